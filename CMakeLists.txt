@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.20)
+project(erodem VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# Portable, reproducible floating point: no -ffast-math, no FMA contraction differences across builds.
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(GSL REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(Catch2 REQUIRED)
+find_path(CLI11_INCLUDE CLI/CLI.hpp REQUIRED)
+
+# ---- the library: every lib/<module>/*.cpp ------------------------------------
+file(GLOB_RECURSE ERODEM_LIB_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/lib/*.cpp)
+add_library(erodem STATIC ${ERODEM_LIB_SRC})
+target_include_directories(erodem PUBLIC ${CMAKE_SOURCE_DIR}/lib ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(erodem PUBLIC ERODEM_VERSION="${PROJECT_VERSION}"
+  ERODEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" CGAL_DISABLE_ROUNDING_MATH_CHECK)
+target_link_libraries(erodem PUBLIC Eigen3::Eigen ${HDF5_C_LIBRARIES} GSL::gsl NLopt::nlopt
+  CGAL::CGAL OpenMP::OpenMP_CXX OpenSSL::Crypto)
+
+# ---- tools: one executable per tools/<name>.cpp (file name = command name) -----
+file(GLOB ERODEM_TOOLS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/*.cpp)
+foreach(src ${ERODEM_TOOLS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${CLI11_INCLUDE})
+  target_link_libraries(${name} PRIVATE erodem)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endforeach()
+
+# ---- tests: one executable per tests/test_*.cpp, cases registered with CTest ----
+enable_testing()
+include(Catch)
+add_library(catch_main OBJECT tests/catch_main.cpp)
+target_link_libraries(catch_main PUBLIC Catch2::Catch2)
+file(GLOB ERODEM_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.cpp)
+foreach(src ${ERODEM_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src} $<TARGET_OBJECTS:catch_main>)
+  target_link_libraries(${name} PRIVATE erodem Catch2::Catch2)
+  target_compile_definitions(${name} PRIVATE ERODEM_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  catch_discover_tests(${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+endforeach()
+# Python checks (files must open in h5py without our code); system python has h5py.
+file(GLOB ERODEM_PYTESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/py/test_*.py)
+foreach(src ${ERODEM_PYTESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_test(NAME py_${name} COMMAND /usr/bin/python3 ${src} ${CMAKE_BINARY_DIR}/bin)
+endforeach()
+
+# ---- benchmarks (not part of make test) ----------------------------------------
+file(GLOB ERODEM_BENCH CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/bench/*.cpp)
+foreach(src ${ERODEM_BENCH})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${CLI11_INCLUDE})
+  target_link_libraries(${name} PRIVATE erodem)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endforeach()

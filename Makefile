@@ -1,0 +1,21 @@
+# erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
+JOBS ?= 2
+BUILD ?= build
+.PHONY: all bootstrap build test demo bench format clean
+all: build
+bootstrap:
+	@scripts/bootstrap.sh
+$(BUILD)/CMakeCache.txt: | bootstrap
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+build: bootstrap $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j $(JOBS)
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+demo: build
+	$(MAKE) -f Makefile.runs CAMPAIGN=demo BIN=$(CURDIR)/$(BUILD)/bin
+bench: build
+	pipeline/bench/run_bench.sh $(BUILD)
+format:
+	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
+clean:
+	rm -rf $(BUILD)
