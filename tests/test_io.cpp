@@ -1,0 +1,161 @@
+// Unit tests of lib/io: state round trip, atomic output, and rejection of bad files.
+#include "core/error.hpp"
+#include "io/h5.hpp"
+#include "io/state_io.hpp"
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+using namespace erodem;
+namespace fs = std::filesystem;
+
+namespace {
+std::string tmpdir() {
+  static std::string d = [] {
+    auto p = fs::temp_directory_path() / ("erodem_test_io_" + std::to_string(::getpid()));
+    fs::create_directories(p);
+    return p.string();
+  }();
+  return d;
+}
+
+io::StateFile small_file() {
+  io::StateFile sf;
+  State& s = sf.state;
+  s.resize(3);
+  s.id = {10, 11, 12};
+  s.radius = {1e-3, 2e-3, 0.5e-3};
+  s.pos = {Vec3(0.002, 0.002, 0.002), Vec3(0.0049, 0.002, 0.002), Vec3(0.008, 0.008, 0.008)};
+  s.vel[1] = Vec3(0.1, -0.2, 0.3);
+  s.angvel[2] = Vec3(1, 2, 3);
+  s.fraction = {coarse, coarse, fine};
+  s.box.lo = Vec3(0, 0, 0);
+  s.box.hi = Vec3(0.01, 0.01, 0.01);
+  s.box.reference_size = s.box.size();
+  s.box.control = {AxisControl::strain, AxisControl::stress, AxisControl::stress};
+  s.box.stress_target = Vec3(0, 1e5, 1e5);
+  s.contacts.push_back({0, 1, 1.5, Vec3(0, 0.1, 0)});
+  s.contacts.push_back({2, wall_code(5), 0.25, Vec3::Zero()});
+  s.time = 1.25;
+  s.step = 42;
+  s.dt = 1e-6;
+  s.original_solid_mass = 3.0;
+  sf.kind = "compacted";
+  sf.summary.set("e", 0.5);
+  sf.summary.set("note", std::string("hello"));
+  sf.series.push("eps_1", 0.0);
+  sf.series.push("eps_1", 0.01);
+  sf.series.push("q", 1.0);
+  sf.series.push("q", 2.0);
+  sf.provenance.tool = "test";
+  sf.provenance.seed = 7;
+  sf.provenance.parameters_json = R"({"a": 1})";
+  return sf;
+}
+} // namespace
+
+TEST_CASE("state file round trip keeps every field", "[io]") {
+  auto path = tmpdir() + "/rt.h5";
+  auto sf = small_file();
+  io::write_state_file(path, sf);
+  auto rd = io::read_state_file(path);
+  CHECK(rd.kind == "compacted");
+  const State& a = sf.state;
+  const State& b = rd.state;
+  REQUIRE(b.size() == 3);
+  CHECK(b.id == a.id);
+  CHECK(b.radius == a.radius);
+  CHECK(b.fraction == a.fraction);
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(b.pos[i] == a.pos[i]);
+    CHECK(b.vel[i] == a.vel[i]);
+    CHECK(b.angvel[i] == a.angvel[i]);
+  }
+  CHECK(b.box.lo == a.box.lo);
+  CHECK(b.box.hi == a.box.hi);
+  CHECK(b.box.control == a.box.control);
+  CHECK(b.box.stress_target == a.box.stress_target);
+  REQUIRE(b.contacts.size() == 2);
+  CHECK(b.contacts[0].a == 0);
+  CHECK(b.contacts[0].b == 1);
+  CHECK(b.contacts[0].ft == a.contacts[0].ft);
+  CHECK(b.contacts[1].b == wall_code(5));
+  CHECK(b.contacts[1].fn == 0.25);
+  CHECK(b.time == 1.25);
+  CHECK(b.step == 42);
+  CHECK(b.original_solid_mass == 3.0);
+  CHECK(rd.summary.get("e") == 0.5);
+  CHECK(rd.summary.text.at("note") == "hello");
+  CHECK(rd.series.columns[rd.series.column("q")] == std::vector<double>{1.0, 2.0});
+  CHECK(rd.provenance.tool == "test");
+  CHECK(rd.provenance.seed == std::optional<std::uint64_t>(7));
+}
+
+TEST_CASE("bad files are rejected with the right error kind", "[io]") {
+  auto d = tmpdir();
+  CHECK_THROWS_AS(io::read_state_file(d + "/missing.h5"), IoError);
+  {
+    std::ofstream(d + "/text.h5") << "not hdf5 at all\n";
+  }
+  CHECK_THROWS_AS(io::read_state_file(d + "/text.h5"), InputError);
+
+  // truncated copy of a good file
+  auto good = d + "/good.h5";
+  io::write_state_file(good, small_file());
+  auto size = fs::file_size(good);
+  fs::copy_file(good, d + "/trunc.h5", fs::copy_options::overwrite_existing);
+  fs::resize_file(d + "/trunc.h5", size / 2);
+  CHECK_THROWS_AS(io::read_state_file(d + "/trunc.h5"), InputError);
+
+  // another kind, newer version, mis-shaped dataset
+  {
+    auto f = h5::File::create(d + "/other.h5");
+    f.attr("/", "schema", "erodem.porenet");
+    f.attr("/", "schema_version", std::int64_t(1));
+  }
+  CHECK_THROWS_WITH(io::read_state_file(d + "/other.h5"), Catch::Contains("not a state file"));
+  {
+    auto f = h5::File::create(d + "/newer.h5");
+    f.attr("/", "schema", io::state_schema);
+    f.attr("/", "schema_version", std::int64_t(99));
+  }
+  CHECK_THROWS_WITH(io::read_state_file(d + "/newer.h5"), Catch::Contains("newer"));
+  // wrong kind
+  io::ReadOptions ro;
+  ro.accept_kinds = {"sample"};
+  CHECK_THROWS_WITH(io::read_state_file(good, ro), Catch::Contains("kind is 'compacted'"));
+}
+
+TEST_CASE("invalid particle data is rejected", "[io]") {
+  auto d = tmpdir();
+  auto sf = small_file();
+  sf.state.radius[1] = -1.0;
+  CHECK_THROWS_AS(io::write_state_file(d + "/neg.h5", sf), InputError);
+  CHECK_FALSE(fs::exists(d + "/neg.h5"));
+  sf = small_file();
+  sf.state.radius[0] = std::nan("");
+  CHECK_THROWS_WITH(io::validate_state(sf.state, "x"), Catch::Contains("radius"));
+  sf = small_file();
+  sf.state.pos[2] = Vec3(1, 0, 0);
+  CHECK_THROWS_WITH(io::validate_state(sf.state, "x"), Catch::Contains("outside the box"));
+}
+
+TEST_CASE("atomic output leaves nothing when not committed", "[io]") {
+  auto path = tmpdir() + "/atomic.h5";
+  {
+    h5::AtomicOutput out(path);
+    auto f = h5::File::create(out.temp_path());
+    f.attr("/", "schema", "x");
+    CHECK(fs::exists(out.temp_path()));
+  }
+  CHECK_FALSE(fs::exists(path));
+  CHECK_FALSE(fs::exists(path + ".tmp-" + std::to_string(::getpid())));
+  CHECK_THROWS_AS(h5::check_writable("/nonexistent_dir_xyz/out.h5"), UsageError);
+}
+
+TEST_CASE("sha256 of a known string", "[io]") {
+  auto p = tmpdir() + "/abc.txt";
+  std::ofstream(p) << "abc";
+  CHECK(h5::sha256_file(p) == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
