@@ -95,9 +95,7 @@ TEST_CASE("state file round trip keeps every field", "[io]") {
 TEST_CASE("bad files are rejected with the right error kind", "[io]") {
   auto d = tmpdir();
   CHECK_THROWS_AS(io::read_state_file(d + "/missing.h5"), IoError);
-  {
-    std::ofstream(d + "/text.h5") << "not hdf5 at all\n";
-  }
+  { std::ofstream(d + "/text.h5") << "not hdf5 at all\n"; }
   CHECK_THROWS_AS(io::read_state_file(d + "/text.h5"), InputError);
 
   // truncated copy of a good file

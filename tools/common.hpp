@@ -56,7 +56,65 @@ struct WallTimer {
   }
 };
 
+/// JSON string escape
+inline std::string json_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+    case '"':
+      o += "\\\"";
+      break;
+    case '\\':
+      o += "\\\\";
+      break;
+    case '\n':
+      o += "\\n";
+      break;
+    case '\t':
+      o += "\\t";
+      break;
+    default:
+      if (static_cast<unsigned char>(c) < 0x20) {
+        char b[8];
+        std::snprintf(b, sizeof b, "\\u%04x", c);
+        o += b;
+      } else
+        o += c;
+    }
+  }
+  return o;
+}
+
+/// Every option of the app (given or default) as a JSON object of strings: the full
+/// parameters of the run, written into the provenance of each output file.
+inline std::string params_json(const CLI::App& app) {
+  std::string out = "{";
+  bool first = true;
+  for (const CLI::Option* o : app.get_options()) {
+    std::string name = o->get_name(false, true);
+    if (name.empty() || name == "--help" || name == "-h")
+      continue;
+    while (!name.empty() && name.front() == '-')
+      name.erase(name.begin());
+    std::string val;
+    if (o->count() > 0) {
+      auto r = o->results();
+      for (std::size_t i = 0; i < r.size(); ++i)
+        val += (i ? " " : "") + r[i];
+    } else {
+      val = o->get_default_str();
+    }
+    if (!first)
+      out += ", ";
+    first = false;
+    out += "\"" + json_escape(name) + "\": \"" + json_escape(val) + "\"";
+  }
+  return out + "}";
+}
+
 /// progress lines: on a terminal a rewritten line, otherwise plain log lines
-inline bool stderr_is_tty() { return ::isatty(2) != 0; }
+inline bool stderr_is_tty() {
+  return ::isatty(2) != 0;
+}
 
 } // namespace erodem

@@ -8,11 +8,12 @@ namespace erodem {
 
 enum class Exit : int {
   ok = 0,
-  internal = 1,   // a bug or an unexpected library failure
-  usage = 2,      // bad or inconsistent command-line options
-  bad_input = 3,  // an input file exists but is wrong: not HDF5, truncated, other kind, newer schema, bad values
-  io = 4,         // cannot open/read/write a file (missing, permission, disk full)
-  numerical = 5,  // the simulation became unhealthy (NaN, blow-up, excessive overlap)
+  internal = 1,  // a bug or an unexpected library failure
+  usage = 2,     // bad or inconsistent command-line options
+  bad_input = 3, // an input file exists but is wrong: not HDF5, truncated, other kind, newer
+                 // schema, bad values
+  io = 4,        // cannot open/read/write a file (missing, permission, disk full)
+  numerical = 5, // the simulation became unhealthy (NaN, blow-up, excessive overlap)
 };
 
 class Error : public std::runtime_error {

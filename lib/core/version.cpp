@@ -1,4 +1,6 @@
 #include "core/version.hpp"
 namespace erodem {
-const char* version() { return ERODEM_VERSION; }
+const char* version() {
+  return ERODEM_VERSION;
+}
 } // namespace erodem

@@ -23,15 +23,31 @@ std::string parent_of(const std::string& path) {
 }
 
 template <class T> hid_t mem_type();
-template <> hid_t mem_type<double>() { return H5T_NATIVE_DOUBLE; }
-template <> hid_t mem_type<std::int64_t>() { return H5T_NATIVE_INT64; }
-template <> hid_t mem_type<std::int32_t>() { return H5T_NATIVE_INT32; }
-template <> hid_t mem_type<std::uint8_t>() { return H5T_NATIVE_UINT8; }
+template <> hid_t mem_type<double>() {
+  return H5T_NATIVE_DOUBLE;
+}
+template <> hid_t mem_type<std::int64_t>() {
+  return H5T_NATIVE_INT64;
+}
+template <> hid_t mem_type<std::int32_t>() {
+  return H5T_NATIVE_INT32;
+}
+template <> hid_t mem_type<std::uint8_t>() {
+  return H5T_NATIVE_UINT8;
+}
 template <class T> hid_t file_type();
-template <> hid_t file_type<double>() { return H5T_IEEE_F64LE; }
-template <> hid_t file_type<std::int64_t>() { return H5T_STD_I64LE; }
-template <> hid_t file_type<std::int32_t>() { return H5T_STD_I32LE; }
-template <> hid_t file_type<std::uint8_t>() { return H5T_STD_U8LE; }
+template <> hid_t file_type<double>() {
+  return H5T_IEEE_F64LE;
+}
+template <> hid_t file_type<std::int64_t>() {
+  return H5T_STD_I64LE;
+}
+template <> hid_t file_type<std::int32_t>() {
+  return H5T_STD_I32LE;
+}
+template <> hid_t file_type<std::uint8_t>() {
+  return H5T_STD_U8LE;
+}
 
 Id vlen_string_type() {
   Id t(H5Tcopy(H5T_C_S1), H5Tclose);
@@ -43,10 +59,13 @@ Id vlen_string_type() {
 template <class T>
 void write_impl(File& f, const std::string& path, const std::vector<T>& v,
                 std::vector<hsize_t> dims) {
-  if (dims.empty()) dims = {static_cast<hsize_t>(v.size())};
+  if (dims.empty())
+    dims = {static_cast<hsize_t>(v.size())};
   hsize_t n = 1;
-  for (auto d : dims) n *= d;
-  if (n != v.size()) throw Error(Exit::internal, "h5 write " + path + ": shape does not match data");
+  for (auto d : dims)
+    n *= d;
+  if (n != v.size())
+    throw Error(Exit::internal, "h5 write " + path + ": shape does not match data");
   f.group(parent_of(path));
   Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
@@ -54,7 +73,8 @@ void write_impl(File& f, const std::string& path, const std::vector<T>& v,
   if (n >= 4096) {
     std::vector<hsize_t> chunk = dims;
     hsize_t row = 1;
-    for (std::size_t i = 1; i < dims.size(); ++i) row *= dims[i];
+    for (std::size_t i = 1; i < dims.size(); ++i)
+      row *= dims[i];
     chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 65536 / std::max<hsize_t>(1, row)));
     H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
     H5Pset_shuffle(dcpl.get());
@@ -63,7 +83,8 @@ void write_impl(File& f, const std::string& path, const std::vector<T>& v,
   Id ds(H5Dcreate2(f.id(), path.c_str(), file_type<T>(), space.get(), H5P_DEFAULT, dcpl.get(),
                    H5P_DEFAULT),
         H5Dclose);
-  if (!ds.valid()) throw IoError(f.path() + ": cannot create dataset " + path);
+  if (!ds.valid())
+    throw IoError(f.path() + ": cannot create dataset " + path);
   if (n > 0 && H5Dwrite(ds.get(), mem_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
     throw IoError(f.path() + ": cannot write dataset " + path);
 }
@@ -71,8 +92,10 @@ void write_impl(File& f, const std::string& path, const std::vector<T>& v,
 void put_attr(File& f, const std::string& obj, const std::string& name, hid_t ftype, hid_t mtype,
               const void* data, std::vector<hsize_t> dims) {
   Id o(H5Oopen(f.id(), obj.c_str(), H5P_DEFAULT), H5Oclose);
-  if (!o.valid()) throw IoError(f.path() + ": cannot open " + obj + " for attribute " + name);
-  if (H5Aexists(o.get(), name.c_str()) > 0) H5Adelete(o.get(), name.c_str());
+  if (!o.valid())
+    throw IoError(f.path() + ": cannot open " + obj + " for attribute " + name);
+  if (H5Aexists(o.get(), name.c_str()) > 0)
+    H5Adelete(o.get(), name.c_str());
   Id space(dims.empty() ? H5Screate(H5S_SCALAR)
                         : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
            H5Sclose);
@@ -85,22 +108,27 @@ void put_attr(File& f, const std::string& obj, const std::string& name, hid_t ft
 
 File File::create(const std::string& path) {
   Id f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-  if (!f.valid()) throw IoError(path + ": cannot create file: " + std::strerror(errno));
+  if (!f.valid())
+    throw IoError(path + ": cannot create file: " + std::strerror(errno));
   return File(std::move(f), path);
 }
 
 File File::open_read(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw IoError(path + ": no such file");
-  if (std::filesystem::is_directory(path, ec)) throw IoError(path + ": is a directory");
+  if (!std::filesystem::exists(path, ec))
+    throw IoError(path + ": no such file");
+  if (std::filesystem::is_directory(path, ec))
+    throw IoError(path + ": is a directory");
   {
     std::ifstream probe(path, std::ios::binary);
-    if (!probe) throw IoError(path + ": cannot open for reading");
+    if (!probe)
+      throw IoError(path + ": cannot open for reading");
   }
   if (H5Fis_hdf5(path.c_str()) <= 0)
     throw InputError(path + ": not an HDF5 file (or truncated/corrupt)");
   Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!f.valid()) throw InputError(path + ": cannot be opened as HDF5 (truncated or corrupt?)");
+  if (!f.valid())
+    throw InputError(path + ": cannot be opened as HDF5 (truncated or corrupt?)");
   return File(std::move(f), path);
 }
 
@@ -109,20 +137,31 @@ void File::fail(const std::string& object, const std::string& what) const {
 }
 
 void File::group(const std::string& path) {
-  if (path == "/" || path.empty()) return;
+  if (path == "/" || path.empty())
+    return;
   if (exists(path)) {
-    if (!is_group(path)) throw IoError(path_ + ": " + path + " exists and is not a group");
+    if (!is_group(path))
+      throw IoError(path_ + ": " + path + " exists and is not a group");
     return;
   }
   group(parent_of(path));
   Id g(H5Gcreate2(file_.get(), path.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-  if (!g.valid()) throw IoError(path_ + ": cannot create group " + path);
+  if (!g.valid())
+    throw IoError(path_ + ": cannot create group " + path);
 }
 
-void File::write(const std::string& p, const std::vector<double>& v, std::vector<hsize_t> d) { write_impl(*this, p, v, d); }
-void File::write(const std::string& p, const std::vector<std::int64_t>& v, std::vector<hsize_t> d) { write_impl(*this, p, v, d); }
-void File::write(const std::string& p, const std::vector<std::int32_t>& v, std::vector<hsize_t> d) { write_impl(*this, p, v, d); }
-void File::write(const std::string& p, const std::vector<std::uint8_t>& v, std::vector<hsize_t> d) { write_impl(*this, p, v, d); }
+void File::write(const std::string& p, const std::vector<double>& v, std::vector<hsize_t> d) {
+  write_impl(*this, p, v, d);
+}
+void File::write(const std::string& p, const std::vector<std::int64_t>& v, std::vector<hsize_t> d) {
+  write_impl(*this, p, v, d);
+}
+void File::write(const std::string& p, const std::vector<std::int32_t>& v, std::vector<hsize_t> d) {
+  write_impl(*this, p, v, d);
+}
+void File::write(const std::string& p, const std::vector<std::uint8_t>& v, std::vector<hsize_t> d) {
+  write_impl(*this, p, v, d);
+}
 
 void File::write_strings(const std::string& path, const std::vector<std::string>& v) {
   group(parent_of(path));
@@ -133,8 +172,10 @@ void File::write_strings(const std::string& path, const std::vector<std::string>
                    H5P_DEFAULT),
         H5Dclose);
   std::vector<const char*> ptrs;
-  for (auto& s : v) ptrs.push_back(s.c_str());
-  if (!ds.valid() || (n > 0 && H5Dwrite(ds.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0))
+  for (auto& s : v)
+    ptrs.push_back(s.c_str());
+  if (!ds.valid() ||
+      (n > 0 && H5Dwrite(ds.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0))
     throw IoError(path_ + ": cannot write dataset " + path);
 }
 
@@ -152,55 +193,68 @@ void File::attr(const std::string& obj, const std::string& name, const std::stri
 void File::attr(const std::string& obj, const std::string& name, const std::vector<double>& v) {
   put_attr(*this, obj, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v.data(), {v.size()});
 }
-void File::attr(const std::string& obj, const std::string& name, const std::vector<std::int64_t>& v) {
+void File::attr(const std::string& obj, const std::string& name,
+                const std::vector<std::int64_t>& v) {
   put_attr(*this, obj, name, H5T_STD_I64LE, H5T_NATIVE_INT64, v.data(), {v.size()});
 }
-void File::attr(const std::string& obj, const std::string& name, const std::vector<std::string>& v) {
+void File::attr(const std::string& obj, const std::string& name,
+                const std::vector<std::string>& v) {
   Id t = vlen_string_type();
   std::vector<const char*> ptrs;
-  for (auto& s : v) ptrs.push_back(s.c_str());
+  for (auto& s : v)
+    ptrs.push_back(s.c_str());
   put_attr(*this, obj, name, t.get(), t.get(), ptrs.data(), {v.size()});
 }
 
 bool File::exists(const std::string& path) const {
-  if (path == "/") return true;
+  if (path == "/")
+    return true;
   // check every prefix: H5Lexists fails on a missing intermediate group
   std::size_t pos = 0;
   while ((pos = path.find('/', pos + 1)) != std::string::npos) {
     std::string pre = path.substr(0, pos);
-    if (H5Lexists(file_.get(), pre.c_str(), H5P_DEFAULT) <= 0) return false;
+    if (H5Lexists(file_.get(), pre.c_str(), H5P_DEFAULT) <= 0)
+      return false;
   }
   return H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0 &&
          H5Oexists_by_name(file_.get(), path.c_str(), H5P_DEFAULT) > 0;
 }
 
 bool File::is_group(const std::string& path) const {
-  if (!exists(path)) return false;
+  if (!exists(path))
+    return false;
   H5O_info_t info;
-  if (H5Oget_info_by_name2(file_.get(), path.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) return false;
+  if (H5Oget_info_by_name2(file_.get(), path.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0)
+    return false;
   return info.type == H5O_TYPE_GROUP;
 }
 
 std::vector<std::string> File::children(const std::string& group) const {
   std::vector<std::string> out;
-  if (!is_group(group)) return out;
+  if (!is_group(group))
+    return out;
   Id g(H5Gopen2(file_.get(), group.c_str(), H5P_DEFAULT), H5Gclose);
   H5G_info_t info;
   H5Gget_info(g.get(), &info);
   for (hsize_t i = 0; i < info.nlinks; ++i) {
-    ssize_t len = H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
-    if (len < 0) continue;
+    ssize_t len =
+        H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (len < 0)
+      continue;
     std::string name(static_cast<std::size_t>(len), '\0');
-    H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), len + 1, H5P_DEFAULT);
+    H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), len + 1,
+                       H5P_DEFAULT);
     out.push_back(name);
   }
   return out;
 }
 
 Id File::open_obj(const std::string& path) const {
-  if (!exists(path)) fail(path, "missing");
+  if (!exists(path))
+    fail(path, "missing");
   Id ds(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!ds.valid()) fail(path, "is not a dataset");
+  if (!ds.valid())
+    fail(path, "is not a dataset");
   return ds;
 }
 
@@ -209,7 +263,8 @@ std::vector<hsize_t> File::dims(const std::string& path) const {
   Id space(H5Dget_space(ds.get()), H5Sclose);
   int nd = H5Sget_simple_extent_ndims(space.get());
   std::vector<hsize_t> d(static_cast<std::size_t>(std::max(nd, 0)));
-  if (nd > 0) H5Sget_simple_extent_dims(space.get(), d.data(), nullptr);
+  if (nd > 0)
+    H5Sget_simple_extent_dims(space.get(), d.data(), nullptr);
   return d;
 }
 
@@ -217,7 +272,8 @@ namespace {
 std::string shape_str(const std::vector<hsize_t>& d) {
   std::ostringstream s;
   s << "(";
-  for (std::size_t i = 0; i < d.size(); ++i) s << (i ? "," : "") << d[i];
+  for (std::size_t i = 0; i < d.size(); ++i)
+    s << (i ? "," : "") << d[i];
   s << ")";
   return s.str();
 }
@@ -227,14 +283,18 @@ std::vector<T> read_impl(const File& f, const std::string& path, const std::vect
   auto d = f.dims(path);
   if (!shape.empty()) {
     bool ok = d.size() == shape.size();
-    for (std::size_t i = 0; ok && i < d.size(); ++i) ok = shape[i] == 0 || shape[i] == d[i];
-    if (!ok) f.fail(path, "has shape " + shape_str(d) + ", expected " + shape_str(shape));
+    for (std::size_t i = 0; ok && i < d.size(); ++i)
+      ok = shape[i] == 0 || shape[i] == d[i];
+    if (!ok)
+      f.fail(path, "has shape " + shape_str(d) + ", expected " + shape_str(shape));
   }
   Id ds(H5Dopen2(f.id(), path.c_str(), H5P_DEFAULT), H5Dclose);
   Id t(H5Dget_type(ds.get()), H5Tclose);
-  if (H5Tget_class(t.get()) != want_class) f.fail(path, "has the wrong data type");
+  if (H5Tget_class(t.get()) != want_class)
+    f.fail(path, "has the wrong data type");
   hsize_t n = 1;
-  for (auto x : d) n *= x;
+  for (auto x : d)
+    n *= x;
   std::vector<T> v(n);
   if (n > 0 && H5Dread(ds.get(), mem_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
     f.fail(path, "cannot be read (truncated file?)");
@@ -254,29 +314,35 @@ std::vector<std::uint8_t> File::read_uint8(const std::string& p, std::vector<hsi
 
 std::vector<std::string> File::read_strings(const std::string& path) const {
   auto d = dims(path);
-  if (d.size() != 1) fail(path, "expected a 1-d string dataset");
+  if (d.size() != 1)
+    fail(path, "expected a 1-d string dataset");
   Id ds(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), H5Dclose);
   Id t(H5Dget_type(ds.get()), H5Tclose);
-  if (H5Tget_class(t.get()) != H5T_STRING || !H5Tis_variable_str(t.get())) fail(path, "is not a variable-length string dataset");
+  if (H5Tget_class(t.get()) != H5T_STRING || !H5Tis_variable_str(t.get()))
+    fail(path, "is not a variable-length string dataset");
   std::vector<char*> ptrs(d[0], nullptr);
   Id mt = vlen_string_type();
   if (d[0] > 0 && H5Dread(ds.get(), mt.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
     fail(path, "cannot be read");
   std::vector<std::string> out;
-  for (auto p : ptrs) out.emplace_back(p ? p : "");
+  for (auto p : ptrs)
+    out.emplace_back(p ? p : "");
   Id space(H5Dget_space(ds.get()), H5Sclose);
-  if (d[0] > 0) H5Dvlen_reclaim(mt.get(), space.get(), H5P_DEFAULT, ptrs.data());
+  if (d[0] > 0)
+    H5Dvlen_reclaim(mt.get(), space.get(), H5P_DEFAULT, ptrs.data());
   return out;
 }
 
 bool File::has_attr(const std::string& obj, const std::string& name) const {
-  if (!exists(obj)) return false;
+  if (!exists(obj))
+    return false;
   return H5Aexists_by_name(file_.get(), obj.c_str(), name.c_str(), H5P_DEFAULT) > 0;
 }
 
 namespace {
 Id open_attr(const File& f, const std::string& obj, const std::string& name) {
-  if (!f.has_attr(obj, name)) f.fail(obj, "missing attribute '" + name + "'");
+  if (!f.has_attr(obj, name))
+    f.fail(obj, "missing attribute '" + name + "'");
   return Id(H5Aopen_by_name(f.id(), obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
 }
 hssize_t attr_count(const Id& a) {
@@ -289,7 +355,8 @@ double File::attr_double(const std::string& obj, const std::string& name) const 
   Id a = open_attr(*this, obj, name);
   Id t(H5Aget_type(a.get()), H5Tclose);
   auto cls = H5Tget_class(t.get());
-  if ((cls != H5T_FLOAT && cls != H5T_INTEGER) || attr_count(a) != 1) fail(obj, "attribute '" + name + "' is not a number");
+  if ((cls != H5T_FLOAT && cls != H5T_INTEGER) || attr_count(a) != 1)
+    fail(obj, "attribute '" + name + "' is not a number");
   double v = 0;
   H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v);
   return v;
@@ -297,7 +364,8 @@ double File::attr_double(const std::string& obj, const std::string& name) const 
 std::int64_t File::attr_int(const std::string& obj, const std::string& name) const {
   Id a = open_attr(*this, obj, name);
   Id t(H5Aget_type(a.get()), H5Tclose);
-  if (H5Tget_class(t.get()) != H5T_INTEGER || attr_count(a) != 1) fail(obj, "attribute '" + name + "' is not an integer");
+  if (H5Tget_class(t.get()) != H5T_INTEGER || attr_count(a) != 1)
+    fail(obj, "attribute '" + name + "' is not an integer");
   std::int64_t v = 0;
   H5Aread(a.get(), H5T_NATIVE_INT64, &v);
   return v;
@@ -305,7 +373,8 @@ std::int64_t File::attr_int(const std::string& obj, const std::string& name) con
 std::string File::attr_string(const std::string& obj, const std::string& name) const {
   Id a = open_attr(*this, obj, name);
   Id t(H5Aget_type(a.get()), H5Tclose);
-  if (H5Tget_class(t.get()) != H5T_STRING || attr_count(a) != 1) fail(obj, "attribute '" + name + "' is not a string");
+  if (H5Tget_class(t.get()) != H5T_STRING || attr_count(a) != 1)
+    fail(obj, "attribute '" + name + "' is not a string");
   if (H5Tis_variable_str(t.get())) {
     Id mt = vlen_string_type();
     char* p = nullptr;
@@ -322,21 +391,26 @@ std::string File::attr_string(const std::string& obj, const std::string& name) c
 std::vector<double> File::attr_doubles(const std::string& obj, const std::string& name) const {
   Id a = open_attr(*this, obj, name);
   Id t(H5Aget_type(a.get()), H5Tclose);
-  if (H5Tget_class(t.get()) != H5T_FLOAT && H5Tget_class(t.get()) != H5T_INTEGER) fail(obj, "attribute '" + name + "' is not numeric");
+  if (H5Tget_class(t.get()) != H5T_FLOAT && H5Tget_class(t.get()) != H5T_INTEGER)
+    fail(obj, "attribute '" + name + "' is not numeric");
   std::vector<double> v(static_cast<std::size_t>(attr_count(a)));
-  if (!v.empty()) H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data());
+  if (!v.empty())
+    H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data());
   return v;
 }
 std::vector<std::string> File::attr_names(const std::string& obj) const {
   std::vector<std::string> out;
   Id o(H5Oopen(file_.get(), obj.c_str(), H5P_DEFAULT), H5Oclose);
-  if (!o.valid()) return out;
+  if (!o.valid())
+    return out;
   H5O_info_t info;
   H5Oget_info2(o.get(), &info, H5O_INFO_NUM_ATTRS);
   for (hsize_t i = 0; i < info.num_attrs; ++i) {
-    ssize_t len = H5Aget_name_by_idx(o.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    ssize_t len =
+        H5Aget_name_by_idx(o.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
     std::string name(static_cast<std::size_t>(len), '\0');
-    H5Aget_name_by_idx(o.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), len + 1, H5P_DEFAULT);
+    H5Aget_name_by_idx(o.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), len + 1,
+                       H5P_DEFAULT);
     out.push_back(name);
   }
   return out;
@@ -346,7 +420,8 @@ AtomicOutput::AtomicOutput(std::string final_path) : final_(std::move(final_path
   tmp_ = final_ + ".tmp-" + std::to_string(::getpid());
 }
 AtomicOutput::~AtomicOutput() {
-  if (!done_) std::remove(tmp_.c_str());
+  if (!done_)
+    std::remove(tmp_.c_str());
 }
 void AtomicOutput::commit() {
   if (std::rename(tmp_.c_str(), final_.c_str()) != 0)
@@ -356,33 +431,40 @@ void AtomicOutput::commit() {
 
 void check_writable(const std::string& path, const std::string& option) {
   namespace fs = std::filesystem;
-  if (path.empty()) throw UsageError(option + ": an output path is required");
+  if (path.empty())
+    throw UsageError(option + ": an output path is required");
   fs::path p(path);
   fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
   std::error_code ec;
   if (!fs::is_directory(dir, ec))
     throw UsageError(option + " " + path + ": directory " + dir.string() + " does not exist");
-  if (fs::is_directory(p, ec)) throw UsageError(option + " " + path + ": is a directory");
+  if (fs::is_directory(p, ec))
+    throw UsageError(option + " " + path + ": is a directory");
   if (::access(dir.c_str(), W_OK) != 0)
     throw UsageError(option + " " + path + ": directory " + dir.string() + " is not writable");
 }
 
 std::string sha256_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open for hashing");
+  if (!in)
+    throw IoError(path + ": cannot open for hashing");
   std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
   EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr);
   std::vector<char> buf(1 << 16);
   while (in) {
     in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    if (in.gcount() > 0) EVP_DigestUpdate(ctx.get(), buf.data(), static_cast<std::size_t>(in.gcount()));
+    if (in.gcount() > 0)
+      EVP_DigestUpdate(ctx.get(), buf.data(), static_cast<std::size_t>(in.gcount()));
   }
   unsigned char md[EVP_MAX_MD_SIZE];
   unsigned int len = 0;
   EVP_DigestFinal_ex(ctx.get(), md, &len);
   static const char* hex = "0123456789abcdef";
   std::string s;
-  for (unsigned i = 0; i < len; ++i) { s += hex[md[i] >> 4]; s += hex[md[i] & 15]; }
+  for (unsigned i = 0; i < len; ++i) {
+    s += hex[md[i] >> 4];
+    s += hex[md[i] & 15];
+  }
   return s;
 }
 

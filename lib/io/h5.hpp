@@ -3,8 +3,8 @@
 // pore network). Paths inside the file are absolute ("/particles/all/radius").
 // Read errors throw erodem::InputError naming the file and the object.
 #include "core/error.hpp"
-#include <hdf5.h>
 #include <cstdint>
+#include <hdf5.h>
 #include <string>
 #include <vector>
 
@@ -16,13 +16,25 @@ public:
   Id() = default;
   Id(hid_t id, herr_t (*closer)(hid_t)) : id_(id), close_(closer) {}
   Id(Id&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = H5I_INVALID_HID; }
-  Id& operator=(Id&& o) noexcept { if (this != &o) { reset(); id_ = o.id_; close_ = o.close_; o.id_ = H5I_INVALID_HID; } return *this; }
+  Id& operator=(Id&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = o.id_;
+      close_ = o.close_;
+      o.id_ = H5I_INVALID_HID;
+    }
+    return *this;
+  }
   Id(const Id&) = delete;
   Id& operator=(const Id&) = delete;
   ~Id() { reset(); }
   hid_t get() const { return id_; }
   bool valid() const { return id_ >= 0; }
-  void reset() { if (id_ >= 0 && close_) close_(id_); id_ = H5I_INVALID_HID; }
+  void reset() {
+    if (id_ >= 0 && close_)
+      close_(id_);
+    id_ = H5I_INVALID_HID;
+  }
 
 private:
   hid_t id_ = H5I_INVALID_HID;
@@ -32,37 +44,46 @@ private:
 /// An open HDF5 file, for writing (create) or reading (open_read).
 class File {
 public:
-  static File create(const std::string& path);     ///< truncates; IoError if impossible
-  static File open_read(const std::string& path);  ///< IoError if missing, InputError if not HDF5
+  static File create(const std::string& path);    ///< truncates; IoError if impossible
+  static File open_read(const std::string& path); ///< IoError if missing, InputError if not HDF5
   const std::string& path() const { return path_; }
   hid_t id() const { return file_.get(); }
   void close() { file_.reset(); }
 
   // ---- writing ----
-  void group(const std::string& path);  ///< creates the group and its parents if missing
+  void group(const std::string& path); ///< creates the group and its parents if missing
   void write(const std::string& path, const std::vector<double>& v, std::vector<hsize_t> dims = {});
-  void write(const std::string& path, const std::vector<std::int64_t>& v, std::vector<hsize_t> dims = {});
-  void write(const std::string& path, const std::vector<std::int32_t>& v, std::vector<hsize_t> dims = {});
-  void write(const std::string& path, const std::vector<std::uint8_t>& v, std::vector<hsize_t> dims = {});
+  void write(const std::string& path, const std::vector<std::int64_t>& v,
+             std::vector<hsize_t> dims = {});
+  void write(const std::string& path, const std::vector<std::int32_t>& v,
+             std::vector<hsize_t> dims = {});
+  void write(const std::string& path, const std::vector<std::uint8_t>& v,
+             std::vector<hsize_t> dims = {});
   void write_strings(const std::string& path, const std::vector<std::string>& v);
   void attr(const std::string& obj, const std::string& name, double v);
   void attr(const std::string& obj, const std::string& name, std::int64_t v);
-  void attr(const std::string& obj, const std::string& name, int v) { attr(obj, name, std::int64_t(v)); }
+  void attr(const std::string& obj, const std::string& name, int v) {
+    attr(obj, name, std::int64_t(v));
+  }
   void attr(const std::string& obj, const std::string& name, const std::string& v);
-  void attr(const std::string& obj, const std::string& name, const char* v) { attr(obj, name, std::string(v)); }
+  void attr(const std::string& obj, const std::string& name, const char* v) {
+    attr(obj, name, std::string(v));
+  }
   void attr(const std::string& obj, const std::string& name, const std::vector<double>& v);
   void attr(const std::string& obj, const std::string& name, const std::vector<std::int64_t>& v);
   void attr(const std::string& obj, const std::string& name, const std::vector<std::string>& v);
 
   // ---- reading ----
-  bool exists(const std::string& path) const;  ///< link exists (parents checked)
+  bool exists(const std::string& path) const; ///< link exists (parents checked)
   bool is_group(const std::string& path) const;
-  std::vector<std::string> children(const std::string& group) const;  ///< names, creation order
-  std::vector<hsize_t> dims(const std::string& path) const;  ///< InputError if missing
+  std::vector<std::string> children(const std::string& group) const; ///< names, creation order
+  std::vector<hsize_t> dims(const std::string& path) const;          ///< InputError if missing
   /// read a dataset; `shape` (if given) must match exactly, a 0 entry means "any"
   std::vector<double> read_double(const std::string& path, std::vector<hsize_t> shape = {}) const;
-  std::vector<std::int64_t> read_int64(const std::string& path, std::vector<hsize_t> shape = {}) const;
-  std::vector<std::uint8_t> read_uint8(const std::string& path, std::vector<hsize_t> shape = {}) const;
+  std::vector<std::int64_t> read_int64(const std::string& path,
+                                       std::vector<hsize_t> shape = {}) const;
+  std::vector<std::uint8_t> read_uint8(const std::string& path,
+                                       std::vector<hsize_t> shape = {}) const;
   std::vector<std::string> read_strings(const std::string& path) const;
   bool has_attr(const std::string& obj, const std::string& name) const;
   double attr_double(const std::string& obj, const std::string& name) const;
@@ -92,7 +113,7 @@ public:
   AtomicOutput& operator=(const AtomicOutput&) = delete;
   const std::string& temp_path() const { return tmp_; }
   const std::string& final_path() const { return final_; }
-  void commit();  ///< rename temp -> final (IoError on failure)
+  void commit(); ///< rename temp -> final (IoError on failure)
 
 private:
   std::string final_, tmp_;

@@ -10,7 +10,8 @@ namespace erodem::io {
 
 double Summary::get(const std::string& k) const {
   auto it = values.find(k);
-  if (it == values.end()) throw InputError("summary value '" + k + "' missing");
+  if (it == values.end())
+    throw InputError("summary value '" + k + "' missing");
   return it->second;
 }
 
@@ -24,28 +25,35 @@ std::string now_iso8601() {
 std::string join_argv(int argc, char** argv) {
   std::string s;
   for (int i = 0; i < argc; ++i) {
-    if (i) s.push_back(' ');
+    if (i)
+      s.push_back(' ');
     s.append(argv[i]);
   }
   return s;
 }
 
-InputRef input_ref(const std::string& path) { return {path, h5::sha256_file(path)}; }
+InputRef input_ref(const std::string& path) {
+  return {path, h5::sha256_file(path)};
+}
 
 namespace {
 
 std::vector<double> flat(const std::vector<Vec3>& v) {
   std::vector<double> out(3 * v.size());
   for (std::size_t i = 0; i < v.size(); ++i)
-    for (int k = 0; k < 3; ++k) out[3 * i + k] = v[i][k];
+    for (int k = 0; k < 3; ++k)
+      out[3 * i + k] = v[i][k];
   return out;
 }
 std::vector<Vec3> unflat(const std::vector<double>& d) {
   std::vector<Vec3> out(d.size() / 3);
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = Vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = Vec3(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
   return out;
 }
-std::vector<double> v3(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+std::vector<double> v3(const Vec3& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
 /// particles, walls, contacts, stage attributes of one state under `root` ("" or "/snapshots/x")
 void write_state_group(h5::File& f, const std::string& root, const State& s) {
@@ -86,7 +94,8 @@ void write_state_group(h5::File& f, const std::string& root, const State& s) {
     pair[2 * k] = s.id.at(static_cast<std::size_t>(ct.a));
     pair[2 * k + 1] = ct.b >= 0 ? s.id.at(static_cast<std::size_t>(ct.b)) : ct.b;
     fn[k] = ct.fn;
-    for (int d = 0; d < 3; ++d) ft[3 * k + d] = ct.ft[d];
+    for (int d = 0; d < 3; ++d)
+      ft[3 * k + d] = ct.ft[d];
   }
   f.write(c + "/pair", pair, {m, 2});
   f.write(c + "/normal_force", fn);
@@ -103,7 +112,8 @@ void write_state_group(h5::File& f, const std::string& root, const State& s) {
 State read_state_group(const h5::File& f, const std::string& root) {
   State s;
   const std::string p = root + "/particles/all";
-  if (!f.is_group(p)) f.fail(p, "missing (not a state?)");
+  if (!f.is_group(p))
+    f.fail(p, "missing (not a state?)");
   auto ids = f.read_int64(p + "/id", {0});
   const hsize_t n = ids.size();
   s.resize(n);
@@ -123,7 +133,8 @@ State read_state_group(const h5::File& f, const std::string& root) {
     s.box.lo[k] = lo[k];
     s.box.hi[k] = hi[k];
     s.box.reference_size[k] = ref[k];
-    if (ctl[k] > 2) f.fail(w + "/control", "value " + std::to_string(ctl[k]) + " is not 0, 1 or 2");
+    if (ctl[k] > 2)
+      f.fail(w + "/control", "value " + std::to_string(ctl[k]) + " is not 0, 1 or 2");
     s.box.control[k] = static_cast<AxisControl>(ctl[k]);
     s.box.strain_rate[k] = sr[k];
     s.box.stress_target[k] = tg[k];
@@ -143,15 +154,21 @@ State read_state_group(const h5::File& f, const std::string& root) {
   for (std::size_t k = 0; k < m; ++k) {
     Contact& ct = s.contacts[k];
     auto ia = index.find(pair[2 * k]);
-    if (ia == index.end()) f.fail(c + "/pair", "row " + std::to_string(k) + " names unknown particle id " + std::to_string(pair[2 * k]));
+    if (ia == index.end())
+      f.fail(c + "/pair", "row " + std::to_string(k) + " names unknown particle id " +
+                              std::to_string(pair[2 * k]));
     ct.a = ia->second;
     std::int64_t b = pair[2 * k + 1];
     if (b < 0) {
-      if (b < -n_walls) f.fail(c + "/pair", "row " + std::to_string(k) + ": wall code " + std::to_string(b) + " is not -1..-6");
+      if (b < -n_walls)
+        f.fail(c + "/pair",
+               "row " + std::to_string(k) + ": wall code " + std::to_string(b) + " is not -1..-6");
       ct.b = b;
     } else {
       auto ib = index.find(b);
-      if (ib == index.end()) f.fail(c + "/pair", "row " + std::to_string(k) + " names unknown particle id " + std::to_string(b));
+      if (ib == index.end())
+        f.fail(c + "/pair",
+               "row " + std::to_string(k) + " names unknown particle id " + std::to_string(b));
       ct.b = ib->second;
     }
     ct.fn = fn[k];
@@ -169,15 +186,20 @@ State read_state_group(const h5::File& f, const std::string& root) {
 void write_provenance(h5::File& f, const Provenance& pv) {
   f.group("/provenance");
   f.attr("/provenance", "tool", pv.tool);
-  f.attr("/provenance", "project_version", pv.project_version.empty() ? std::string(version()) : pv.project_version);
+  f.attr("/provenance", "project_version",
+         pv.project_version.empty() ? std::string(version()) : pv.project_version);
   f.attr("/provenance", "command_line", pv.command_line);
-  f.attr("/provenance", "parameters", pv.parameters_json.empty() ? std::string("{}") : pv.parameters_json);
+  f.attr("/provenance", "parameters",
+         pv.parameters_json.empty() ? std::string("{}") : pv.parameters_json);
   f.attr("/provenance", "has_seed", std::int64_t(pv.seed.has_value()));
   f.attr("/provenance", "seed", static_cast<std::int64_t>(pv.seed.value_or(0)));
   f.attr("/provenance", "wall_time_s", pv.wall_time_s);
   f.attr("/provenance", "created", pv.created.empty() ? now_iso8601() : pv.created);
   std::vector<std::string> paths, hashes;
-  for (auto& in : pv.inputs) { paths.push_back(in.path); hashes.push_back(in.sha256); }
+  for (auto& in : pv.inputs) {
+    paths.push_back(in.path);
+    hashes.push_back(in.sha256);
+  }
   f.write_strings("/provenance/input_path", paths);
   f.write_strings("/provenance/input_sha256", hashes);
 }
@@ -189,13 +211,16 @@ Provenance read_provenance(const h5::File& f) {
   pv.project_version = f.attr_string(g, "project_version");
   pv.command_line = f.attr_string(g, "command_line");
   pv.parameters_json = f.attr_string(g, "parameters");
-  if (f.attr_int(g, "has_seed")) pv.seed = static_cast<std::uint64_t>(f.attr_int(g, "seed"));
+  if (f.attr_int(g, "has_seed"))
+    pv.seed = static_cast<std::uint64_t>(f.attr_int(g, "seed"));
   pv.wall_time_s = f.attr_double(g, "wall_time_s");
   pv.created = f.attr_string(g, "created");
   auto paths = f.read_strings(g + "/input_path");
   auto hashes = f.read_strings(g + "/input_sha256");
-  if (paths.size() != hashes.size()) f.fail(g, "input_path and input_sha256 differ in length");
-  for (std::size_t i = 0; i < paths.size(); ++i) pv.inputs.push_back({paths[i], hashes[i]});
+  if (paths.size() != hashes.size())
+    f.fail(g, "input_path and input_sha256 differ in length");
+  for (std::size_t i = 0; i < paths.size(); ++i)
+    pv.inputs.push_back({paths[i], hashes[i]});
   return pv;
 }
 
@@ -204,25 +229,37 @@ Provenance read_provenance(const h5::File& f) {
 void validate_state(const State& s, const std::string& where) {
   auto bad = [&](const std::string& what) { throw InputError(where + ": " + what); };
   const std::size_t n = s.size();
-  if (s.id.size() != n || s.pos.size() != n || s.vel.size() != n || s.angvel.size() != n || s.fraction.size() != n)
+  if (s.id.size() != n || s.pos.size() != n || s.vel.size() != n || s.angvel.size() != n ||
+      s.fraction.size() != n)
     bad("per-particle arrays differ in length");
   for (int k = 0; k < 3; ++k) {
     if (!std::isfinite(s.box.lo[k]) || !std::isfinite(s.box.hi[k]) || !(s.box.hi[k] > s.box.lo[k]))
       bad("walls: box is empty or not finite on axis " + std::to_string(k + 1));
   }
   for (std::size_t i = 0; i < n; ++i) {
-    const std::string who = "particle id " + std::to_string(s.id[i]) + " (index " + std::to_string(i) + ")";
-    if (!std::isfinite(s.radius[i]) || !(s.radius[i] > 0)) bad("/particles/all/radius: " + who + " has radius " + std::to_string(s.radius[i]) + " (must be finite and > 0)");
-    if (!s.pos[i].allFinite()) bad("/particles/all/position: " + who + " is not finite");
-    if (!s.vel[i].allFinite() || !s.angvel[i].allFinite()) bad("/particles/all/velocity: " + who + " is not finite");
-    if (s.fraction[i] > 1) bad("/particles/all/fraction: " + who + " has fraction " + std::to_string(s.fraction[i]) + " (0 coarse, 1 fine)");
+    const std::string who =
+        "particle id " + std::to_string(s.id[i]) + " (index " + std::to_string(i) + ")";
+    if (!std::isfinite(s.radius[i]) || !(s.radius[i] > 0))
+      bad("/particles/all/radius: " + who + " has radius " + std::to_string(s.radius[i]) +
+          " (must be finite and > 0)");
+    if (!s.pos[i].allFinite())
+      bad("/particles/all/position: " + who + " is not finite");
+    if (!s.vel[i].allFinite() || !s.angvel[i].allFinite())
+      bad("/particles/all/velocity: " + who + " is not finite");
+    if (s.fraction[i] > 1)
+      bad("/particles/all/fraction: " + who + " has fraction " + std::to_string(s.fraction[i]) +
+          " (0 coarse, 1 fine)");
     for (int k = 0; k < 3; ++k)
-      if (s.pos[i][k] < s.box.lo[k] || s.pos[i][k] > s.box.hi[k]) bad("/particles/all/position: " + who + " lies outside the box on axis " + std::to_string(k + 1));
+      if (s.pos[i][k] < s.box.lo[k] || s.pos[i][k] > s.box.hi[k])
+        bad("/particles/all/position: " + who + " lies outside the box on axis " +
+            std::to_string(k + 1));
   }
   for (std::size_t k = 0; k < s.contacts.size(); ++k) {
     const Contact& c = s.contacts[k];
-    if (!std::isfinite(c.fn) || c.fn < 0 || !c.ft.allFinite()) bad("/contacts: row " + std::to_string(k) + " has a negative or non-finite force");
-    if (c.a < 0 || static_cast<std::size_t>(c.a) >= n || (c.b >= 0 && static_cast<std::size_t>(c.b) >= n) || c.b < -n_walls)
+    if (!std::isfinite(c.fn) || c.fn < 0 || !c.ft.allFinite())
+      bad("/contacts: row " + std::to_string(k) + " has a negative or non-finite force");
+    if (c.a < 0 || static_cast<std::size_t>(c.a) >= n ||
+        (c.b >= 0 && static_cast<std::size_t>(c.b) >= n) || c.b < -n_walls)
       bad("/contacts: row " + std::to_string(k) + " refers to no particle");
   }
 }
@@ -255,8 +292,10 @@ void write_state_file(const std::string& path, const StateFile& sf) {
     f.attr("/material", "dt_safety", m.dt_safety);
 
     f.group("/summary");
-    for (auto& [k, v] : sf.summary.values) f.attr("/summary", k, v);
-    for (auto& [k, v] : sf.summary.text) f.attr("/summary", k, v);
+    for (auto& [k, v] : sf.summary.values)
+      f.attr("/summary", k, v);
+    for (auto& [k, v] : sf.summary.text)
+      f.attr("/summary", k, v);
 
     // H5MD observables: one group per column with step, time, value.
     const Series& se = sf.series;
@@ -264,17 +303,23 @@ void write_state_file(const std::string& path, const StateFile& sf) {
       f.group("/observables");
       std::vector<double> steps, times;
       for (std::size_t i = 0; i < se.names.size(); ++i) {
-        if (se.names[i] == "step") steps = se.columns[i];
-        if (se.names[i] == "time") times = se.columns[i];
+        if (se.names[i] == "step")
+          steps = se.columns[i];
+        if (se.names[i] == "time")
+          times = se.columns[i];
       }
       const std::size_t rows = se.rows();
       std::vector<std::int64_t> step_i(rows);
-      for (std::size_t r = 0; r < rows; ++r) step_i[r] = steps.empty() ? std::int64_t(r) : std::int64_t(steps[r]);
-      if (times.empty()) times.assign(rows, 0.0);
+      for (std::size_t r = 0; r < rows; ++r)
+        step_i[r] = steps.empty() ? std::int64_t(r) : std::int64_t(steps[r]);
+      if (times.empty())
+        times.assign(rows, 0.0);
       std::vector<std::string> order;
       for (std::size_t i = 0; i < se.names.size(); ++i) {
-        if (se.names[i] == "step" || se.names[i] == "time") continue;
-        if (se.columns[i].size() != rows) throw Error(Exit::internal, "series column " + se.names[i] + " has a different length");
+        if (se.names[i] == "step" || se.names[i] == "time")
+          continue;
+        if (se.columns[i].size() != rows)
+          throw Error(Exit::internal, "series column " + se.names[i] + " has a different length");
         const std::string g = "/observables/" + se.names[i];
         f.write(g + "/value", se.columns[i]);
         f.write(g + "/step", step_i);
@@ -301,23 +346,29 @@ void write_state_file(const std::string& path, const StateFile& sf) {
 StateFile read_state_file(const std::string& path, const ReadOptions& opt) {
   h5::File f = h5::File::open_read(path);
   StateFile sf;
-  if (!f.has_attr("/", "schema")) f.fail("/", "no 'schema' attribute: not an erodem file");
+  if (!f.has_attr("/", "schema"))
+    f.fail("/", "no 'schema' attribute: not an erodem file");
   std::string schema = f.attr_string("/", "schema");
-  if (schema != state_schema) f.fail("/", "is a '" + schema + "' file, not a state file (" + state_schema + ")");
+  if (schema != state_schema)
+    f.fail("/", "is a '" + schema + "' file, not a state file (" + state_schema + ")");
   std::int64_t ver = f.attr_int("/", "schema_version");
   if (ver > state_schema_version)
-    f.fail("/", "schema version " + std::to_string(ver) + " is newer than this build supports (" + std::to_string(state_schema_version) + ")");
-  if (ver < 1) f.fail("/", "invalid schema version " + std::to_string(ver));
+    f.fail("/", "schema version " + std::to_string(ver) + " is newer than this build supports (" +
+                    std::to_string(state_schema_version) + ")");
+  if (ver < 1)
+    f.fail("/", "invalid schema version " + std::to_string(ver));
   sf.kind = f.attr_string("/", "kind");
   if (!opt.accept_kinds.empty()) {
     bool ok = false;
     std::string list;
     for (auto& k : opt.accept_kinds) {
       ok |= k == sf.kind;
-      if (!list.empty()) list.append(", ");
+      if (!list.empty())
+        list.append(", ");
       list.append(k);
     }
-    if (!ok) f.fail("/", "kind is '" + sf.kind + "', expected one of: " + list);
+    if (!ok)
+      f.fail("/", "kind is '" + sf.kind + "', expected one of: " + list);
   }
   sf.state = read_state_group(f, "");
   Material& m = sf.state.material;
@@ -327,15 +378,19 @@ StateFile read_state_file(const std::string& path, const ReadOptions& opt) {
   m.friction_deg = f.attr_double("/material", "friction_deg");
   m.damping = f.attr_double("/material", "damping");
   m.dt_safety = f.attr_double("/material", "dt_safety");
-  if (!(m.density > 0) || !(m.kn_over_d > 0) || !(m.kt_over_kn >= 0) || !(m.friction_deg >= 0 && m.friction_deg < 90) ||
-      !(m.damping >= 0 && m.damping < 1) || !(m.dt_safety > 0 && m.dt_safety <= 1))
+  if (!(m.density > 0) || !(m.kn_over_d > 0) || !(m.kt_over_kn >= 0) ||
+      !(m.friction_deg >= 0 && m.friction_deg < 90) || !(m.damping >= 0 && m.damping < 1) ||
+      !(m.dt_safety > 0 && m.dt_safety <= 1))
     f.fail("/material", "a material parameter is out of range");
   validate_state(sf.state, path);
 
   for (auto& name : f.attr_names("/summary")) {
     if (f.has_attr("/summary", name)) {
-      try { sf.summary.values[name] = f.attr_double("/summary", name); }
-      catch (const InputError&) { sf.summary.text[name] = f.attr_string("/summary", name); }
+      try {
+        sf.summary.values[name] = f.attr_double("/summary", name);
+      } catch (const InputError&) {
+        sf.summary.text[name] = f.attr_string("/summary", name);
+      }
     }
   }
   if (f.is_group("/observables")) {
@@ -348,7 +403,8 @@ StateFile read_state_file(const std::string& path, const ReadOptions& opt) {
         steps = f.read_int64(g + "/step", {v.size()});
         times = f.read_double(g + "/time", {v.size()});
       }
-      if (v.size() != steps.size()) f.fail(g + "/value", "length differs from the other observables");
+      if (v.size() != steps.size())
+        f.fail(g + "/value", "length differs from the other observables");
       sf.series.names.push_back(name);
       sf.series.columns.push_back(std::move(v));
     }

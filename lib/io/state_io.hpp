@@ -20,14 +20,14 @@ struct InputRef {
 
 /// Provenance written with every file (DESIGN "Files").
 struct Provenance {
-  std::string tool;                 ///< e.g. "generate"
-  std::string project_version;      ///< filled by the writer when empty
-  std::string command_line;         ///< argv joined
-  std::string parameters_json;      ///< the full parameters as a JSON object
+  std::string tool;            ///< e.g. "generate"
+  std::string project_version; ///< filled by the writer when empty
+  std::string command_line;    ///< argv joined
+  std::string parameters_json; ///< the full parameters as a JSON object
   std::optional<std::uint64_t> seed;
-  std::vector<InputRef> inputs;     ///< path + SHA-256 of every input file
+  std::vector<InputRef> inputs; ///< path + SHA-256 of every input file
   double wall_time_s = 0.0;
-  std::string created;              ///< ISO 8601 UTC; filled by the writer when empty
+  std::string created; ///< ISO 8601 UTC; filled by the writer when empty
 };
 
 /// Named scalar results and error indicators of a stage (attributes of /summary).
@@ -37,29 +37,29 @@ struct Summary {
   void set(const std::string& k, double v) { values[k] = v; }
   void set(const std::string& k, const std::string& v) { text[k] = v; }
   bool has(const std::string& k) const { return values.count(k) != 0; }
-  double get(const std::string& k) const;  ///< throws InputError if missing
+  double get(const std::string& k) const; ///< throws InputError if missing
 };
 
 struct Snapshot {
-  std::string label;   ///< e.g. "peak", "end", "eps_0.05"
+  std::string label; ///< e.g. "peak", "end", "eps_0.05"
   State state;
 };
 
 /// Everything a state file holds.
 struct StateFile {
-  std::string kind = "sample";  ///< stage that wrote it: sample | compacted | sheared | eroded | ...
-  State state;                  ///< the (final) state
+  std::string kind = "sample"; ///< stage that wrote it: sample | compacted | sheared | eroded | ...
+  State state;                 ///< the (final) state
   Summary summary;
-  Series series;                ///< optional time series, written under /observables
+  Series series; ///< optional time series, written under /observables
   std::vector<Snapshot> snapshots;
-  Provenance provenance;        ///< as written (when read)
+  Provenance provenance; ///< as written (when read)
 };
 
 /// Writes atomically (temporary name, renamed when complete).
 void write_state_file(const std::string& path, const StateFile& f);
 
 struct ReadOptions {
-  bool snapshots = true;  ///< also read /snapshots/*
+  bool snapshots = true; ///< also read /snapshots/*
   /// when non-empty, the file's kind must be one of these (InputError otherwise)
   std::vector<std::string> accept_kinds;
 };
