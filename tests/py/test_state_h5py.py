@@ -1,0 +1,64 @@
+#!/usr/bin/env python3
+"""A generated state file opens in h5py without our code, and the validator accepts it
+and rejects a corrupted copy. usage: test_state_h5py.py BIN_DIR"""
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import h5py
+import numpy as np
+
+here = os.path.dirname(os.path.abspath(__file__))
+validator = os.path.join(here, "..", "..", "data-schema", "validate.py")
+bindir = sys.argv[1]
+d = tempfile.mkdtemp(prefix="erodem_py_")
+fails = 0
+
+
+def check(cond, what):
+    global fails
+    print(("ok   " if cond else "FAIL ") + what)
+    fails += 0 if cond else 1
+
+
+f = os.path.join(d, "s.h5")
+subprocess.run([os.path.join(bindir, "generate"), "-o", f, "--coarse", "10", "--fc", "0.25", "--seed", "2"],
+               check=True, stdout=subprocess.DEVNULL)
+with h5py.File(f, "r") as h:
+    r = h["particles/all/radius"][:]
+    x = h["particles/all/position"][:]
+    fr = h["particles/all/fraction"][:]
+    lo, hi = h["walls/lo"][:], h["walls/hi"][:]
+    check(h.attrs["schema"] == "erodem.state", "schema attribute")
+    check(x.shape == (r.size, 3), "position shape (N,3)")
+    check(bool(np.all((x - r[:, None] >= lo) & (x + r[:, None] <= hi))), "particles inside the box")
+    m = r ** 3
+    fc = m[fr == 1].sum() / m.sum()
+    check(abs(fc - h["summary"].attrs["fc"]) < 1e-12, "fc recomputed from particles = summary fc")
+    check(abs(fc - 0.25) < 0.01, "fc near the target 0.25")
+check(subprocess.run([sys.executable, validator, f]).returncode == 0, "validator accepts the file")
+
+g = os.path.join(d, "extra.h5")
+shutil.copy(f, g)
+with h5py.File(g, "a") as h:
+    h["particles/all/undocumented"] = np.zeros(3)
+check(subprocess.run([sys.executable, validator, g], stdout=subprocess.DEVNULL).returncode == 1,
+      "validator rejects an undescribed dataset")
+g2 = os.path.join(d, "missing.h5")
+shutil.copy(f, g2)
+with h5py.File(g2, "a") as h:
+    del h["particles/all/velocity"]
+check(subprocess.run([sys.executable, validator, g2], stdout=subprocess.DEVNULL).returncode == 1,
+      "validator rejects a missing required dataset")
+g3 = os.path.join(d, "shape.h5")
+shutil.copy(f, g3)
+with h5py.File(g3, "a") as h:
+    del h["particles/all/radius"]
+    h["particles/all/radius"] = np.ones(3)
+check(subprocess.run([sys.executable, validator, g3], stdout=subprocess.DEVNULL).returncode == 1,
+      "validator rejects an inconsistent dimension N")
+shutil.rmtree(d)
+print(f"{8 - fails} passed, {fails} failed")
+sys.exit(1 if fails else 0)
