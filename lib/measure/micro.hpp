@@ -1,0 +1,44 @@
+#pragma once
+// Everything METHODS 4 computes from one state, in one pass (tool analyze-micro).
+#include "core/state.hpp"
+#include "measure/contact_geometry.hpp"
+#include "measure/coordination.hpp"
+#include "measure/fabric.hpp"
+#include "measure/networks.hpp"
+#include "measure/skeleton.hpp"
+#include "measure/stress.hpp"
+#include "measure/void_ratio.hpp"
+
+namespace erodem::measure {
+
+struct MicroOptions {
+  SkeletonOptions skeleton;
+  MicroCategoryOptions category;
+  int pdf_bins = 60;      ///< bins of the f_n/<f_n> histogram
+  double pdf_x_max = 6.0; ///< upper end of the histogram (-)
+};
+
+struct MicroAnalysis {
+  VoidRatios voids;
+  Coordination coordination;
+  Fabric fabric;
+  Vec3 wall_stress = Vec3::Zero(); ///< METHODS 2.3 (Pa)
+  HomogenisedStress stress;
+  /// max_i |sigma_ii - wall_stress_i| / p_wall: the homogenised vs wall stress
+  /// mismatch (an error indicator, METHODS 7); NaN when p_wall = 0
+  double stress_mismatch = 0.0;
+  InternalMoments moments;
+  std::vector<Mat3> particle_stress;
+  FractionStress fractions;
+  ForceNetworks networks;
+  ForcePdf pdf;
+  SkeletonClass skeleton;
+  SkeletonStats skeleton_stats;
+  MicroCategory category;
+};
+
+/// METHODS 4 on state s. Throws InputError when the state has no contact (a
+/// fresh sample has nothing to analyse) or its contacts are inconsistent.
+MicroAnalysis analyze_micro(const State& s, const MicroOptions& opt = {});
+
+} // namespace erodem::measure

@@ -1,0 +1,46 @@
+#pragma once
+// Representative elementary volume (REV) statistics across replicate samples (METHODS 4).
+#include <string>
+#include <vector>
+
+namespace erodem::measure {
+
+/// C_v = std/mean in percent, std the sample standard deviation (n - 1);
+/// NaN with fewer than 2 values or a zero mean.
+double coefficient_of_variation_percent(const std::vector<double>& v);
+
+/// Linear relation C_v = c0 + c_LD (L/D_max) + c_fc fc + c_Gr Gr (C_v and fc in %).
+struct CvRelation {
+  double c0 = 0.0, c_LD = 0.0, c_fc = 0.0, c_Gr = 0.0;
+  double eval(double L_over_D, double fc_percent, double Gr) const {
+    return c0 + c_LD * L_over_D + c_fc * fc_percent + c_Gr * Gr;
+  }
+  /// smallest L/D_max with C_v <= cv_admissible (the relation decreases in L/D);
+  /// NaN when c_LD >= 0
+  double min_L_over_D(double cv_admissible, double fc_percent, double Gr) const;
+};
+
+/// The study's fit for Gr = 3: C_v = -2.0 (L/D_max) - 0.196 fc + 21.8 (METHODS 4).
+CvRelation study_cv_gr3();
+/// The study's fit across Gr: C_v = -2.11 (L/D_max) - 0.15 fc + 1.41 Gr + 17.96 (METHODS 4).
+CvRelation study_cv_all_gr();
+
+/// One replicate set: its mean L/D_max, fc (%), Gr and the measured C_v (%).
+struct CvPoint {
+  double L_over_D = 0.0, fc_percent = 0.0, Gr = 0.0, cv_percent = 0.0;
+};
+
+/// Least-squares refit (gsl_multifit_linear) of the relation on replicate-set points.
+/// with_gr = false fits c0, c_LD, c_fc (c_Gr = 0: one gap ratio).
+struct CvFit {
+  CvRelation relation;
+  std::vector<double> std_error; ///< standard errors of the fitted coefficients, in order
+                                 ///< c0, c_LD, c_fc[, c_Gr]
+  double chi2 = 0.0;             ///< residual sum of squares (%^2)
+  int n_points = 0, n_coefficients = 0;
+};
+/// Throws InputError when there are fewer points than coefficients or the design is
+/// singular (e.g. one fc only); a single L/D value cannot fit c_LD either.
+CvFit fit_cv_relation(const std::vector<CvPoint>& pts, bool with_gr);
+
+} // namespace erodem::measure

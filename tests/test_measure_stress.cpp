@@ -1,0 +1,186 @@
+// Homogenised stress, internal moments and fraction stresses (METHODS 4):
+// exact identities on a random, unbalanced configuration and analytic answers
+// on a cubic lattice in equilibrium.
+#include "core/error.hpp"
+#include "core/rng.hpp"
+#include "measure/micro.hpp"
+#include <catch2/catch.hpp>
+
+using namespace erodem;
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
+
+namespace {
+
+double maxabs(const Mat3& m) {
+  return m.cwiseAbs().maxCoeff();
+}
+
+/// N particles at random in a box, random radii and fractions, random contacts
+/// (pairs and walls) with random normal and tangential forces: no equilibrium,
+/// so only the exact identities hold.
+State random_state(std::uint64_t seed, int n = 60, int m = 300) {
+  Rng rng(seed);
+  State s;
+  s.box.lo = Vec3(-0.01, 0.0, 0.02);
+  s.box.hi = Vec3(0.05, 0.04, 0.09);
+  s.box.reference_size = s.box.size();
+  s.resize(n);
+  for (int i = 0; i < n; ++i) {
+    s.id[i] = 100 + i;
+    s.fraction[i] = rng.uniform() < 0.4 ? fine : coarse;
+    s.radius[i] = s.fraction[i] == fine ? rng.uniform(5e-4, 1e-3) : rng.uniform(3e-3, 6e-3);
+    for (int k = 0; k < 3; ++k)
+      s.pos[i][k] = rng.uniform(s.box.lo[k], s.box.hi[k]);
+  }
+  for (int k = 0; k < m; ++k) {
+    Contact c;
+    c.a = static_cast<std::int64_t>(rng.index(n));
+    if (rng.uniform() < 0.2) {
+      c.b = wall_code(static_cast<int>(rng.index(6)));
+    } else {
+      do
+        c.b = static_cast<std::int64_t>(rng.index(n));
+      while (c.b == c.a);
+      c.ft = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    }
+    c.fn = rng.uniform(0.0, 10.0);
+    s.contacts.push_back(c);
+  }
+  return s;
+}
+
+/// Simple cubic lattice of 3x3x3 spheres of radius R touching each other and
+/// the walls; every contact along axis i carries f[i]; the centre one is fine.
+State lattice(double R, Vec3 f) {
+  State s;
+  s.box.lo = Vec3::Zero();
+  s.box.hi = Vec3::Constant(6.0 * R);
+  s.box.reference_size = s.box.size();
+  auto index = [](int i, int j, int k) { return 9 * i + 3 * j + k; };
+  s.resize(27);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        const int p = index(i, j, k);
+        s.id[p] = p;
+        s.radius[p] = R;
+        s.pos[p] = Vec3((2 * i + 1) * R, (2 * j + 1) * R, (2 * k + 1) * R);
+        s.fraction[p] = p == index(1, 1, 1) ? fine : coarse;
+      }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        const int p = index(i, j, k);
+        const int ijk[3] = {i, j, k};
+        for (int ax = 0; ax < 3; ++ax) {
+          int q[3] = {i, j, k};
+          q[ax] += 1;
+          if (q[ax] < 3)
+            s.contacts.push_back(Contact{p, index(q[0], q[1], q[2]), f[ax], Vec3::Zero()});
+          if (ijk[ax] == 0)
+            s.contacts.push_back(Contact{p, wall_code(2 * ax), f[ax], Vec3::Zero()});
+          if (ijk[ax] == 2)
+            s.contacts.push_back(Contact{p, wall_code(2 * ax + 1), f[ax], Vec3::Zero()});
+        }
+      }
+  return s;
+}
+
+} // namespace
+
+TEST_CASE("homogenised stress identities on an unbalanced random state", "[measure]") {
+  const State s = random_state(12345);
+  const auto g = measure::contact_geometry(s);
+  const auto h = measure::homogenised_stress(s, g);
+  const double scale = maxabs(h.total);
+  REQUIRE(scale > 0.0);
+  const double tol = 1e-12 * scale; // round-off over ~300 terms
+  // sigma = sigma^CC + sigma^CF + sigma^FF + sigma^wall
+  CHECK(maxabs(h.total - (h.cc + h.cf + h.ff + h.wall)) <= tol);
+  CHECK(maxabs(h.interior() + h.wall - h.total) <= tol);
+  // every category is populated, so the identity is not trivially 0 = 0
+  CHECK(maxabs(h.cc) > 0.0);
+  CHECK(maxabs(h.cf) > 0.0);
+  CHECK(maxabs(h.ff) > 0.0);
+  CHECK(maxabs(h.wall) > 0.0);
+
+  // sum over particles of M^p = V sigma
+  const auto im = measure::internal_moments(s, g);
+  Mat3 sum = Mat3::Zero();
+  for (const Mat3& M : im.M)
+    sum += M;
+  const double V = s.box.volume();
+  CHECK(maxabs(sum - V * h.total) <= tol * V);
+  for (std::size_t p = 0; p < s.size(); ++p)
+    CHECK(im.m[p] == im.M[p].trace());
+
+  // particle stress = M^p / V_s^p
+  const auto ps = measure::particle_stress(s, im);
+  CHECK(maxabs(ps[7] * measure::sphere_volume(s.radius[7]) - im.M[7]) <= 1e-14 * maxabs(im.M[7]));
+
+  // sigma = phi_F sigma^F + phi_C sigma^C (dry sample) = hat sigma^F + hat sigma^C
+  const auto fr = measure::fraction_stresses(s, im);
+  const auto vr = measure::void_ratios(s);
+  CHECK_THAT(fr.phi_F, WithinRel(vr.V_s_fine / V, 1e-14));
+  CHECK_THAT(fr.phi_C, WithinRel(vr.V_s_coarse / V, 1e-14));
+  CHECK(maxabs(fr.phi_F * fr.intrinsic_F + fr.phi_C * fr.intrinsic_C - h.total) <= tol);
+  CHECK(maxabs(fr.partial_F + fr.partial_C - h.total) <= tol);
+  CHECK(maxabs(fr.partial_F - fr.phi_F * fr.intrinsic_F) <= tol);
+  CHECK_THAT(fr.alpha,
+             WithinRel(measure::mean_stress(fr.partial_F) / measure::mean_stress(h.total), 1e-12));
+
+  // skeleton + loose and strong + weak partitions
+  const auto sk = measure::classify_skeleton(s);
+  const auto st = measure::skeleton_stats(s, sk, im);
+  CHECK(maxabs(st.sigma_skeleton + st.sigma_loose - h.total) <= tol);
+  const auto nw = measure::force_networks(s, g);
+  CHECK(maxabs(nw.sigma_strong + nw.sigma_weak - h.interior()) <= tol);
+  CHECK_THAT(nw.p_share_strong + nw.p_share_weak, WithinAbs(1.0, 1e-12));
+}
+
+TEST_CASE("cubic lattice in equilibrium: homogenised = wall stress, analytic values", "[measure]") {
+  const double R = 0.004;
+  const Vec3 f(6.0, 3.0, 2.0); // N per contact along x, y, z
+  const State s = lattice(R, f);
+  const auto a = measure::analyze_micro(s);
+  // METHODS 2.3: 9 rows of f_i on a wall of area (6R)^2 -> f_i / (4 R^2)
+  for (int i = 0; i < 3; ++i) {
+    CHECK_THAT(a.wall_stress[i], WithinRel(f[i] / (4 * R * R), 1e-14));
+    CHECK_THAT(a.stress.total(i, i), WithinRel(a.wall_stress[i], 1e-12));
+  }
+  CHECK(maxabs(a.stress.total - a.stress.total.diagonal().asDiagonal().toDenseMatrix()) <=
+        1e-12 * maxabs(a.stress.total));
+  CHECK(a.stress_mismatch < 1e-12);
+  // interior: each axis has 9 rows x 2 contacts of branch 2R -> 36 f R / (216 R^3);
+  // walls: 9 rows x 2 contacts of branch R -> 18 f R / (216 R^3)
+  for (int i = 0; i < 3; ++i) {
+    CHECK_THAT(a.stress.interior()(i, i), WithinRel(36 * f[i] / (216 * R * R), 1e-12));
+    CHECK_THAT(a.stress.wall(i, i), WithinRel(18 * f[i] / (216 * R * R), 1e-12));
+  }
+  // the centre (fine) particle carries 1/27 of the mean stress: alpha = 1/27
+  CHECK_THAT(a.fractions.alpha, WithinRel(1.0 / 27.0, 1e-12));
+  CHECK_THAT(a.moments.m[13], WithinRel(2 * R * (f[0] + f[1] + f[2]), 1e-12));
+  // its particle stress is the lattice stress
+  CHECK_THAT(a.particle_stress[13](0, 0),
+             WithinRel(2 * R * f[0] / measure::sphere_volume(R), 1e-12));
+  // mechanical check of coordination on the lattice: 54 pp contacts, 6 of them C-F
+  CHECK(a.coordination.n_CC == 48);
+  CHECK(a.coordination.n_CF == 6);
+  CHECK(a.coordination.n_wall == 54);
+  CHECK_THAT(a.coordination.Z, WithinRel(108.0 / 27.0, 1e-15));
+  // fabric: 18 contacts of length 2R along each axis -> isotropic
+  CHECK_THAT(a.fabric.total.H(0, 0), WithinRel(36 * R, 1e-14));
+  CHECK(a.fabric.H_d() < 1e-12);
+  // p, q of the homogenised stress (METHODS 2.3)
+  const double p = (f[0] + f[1] + f[2]) / (12 * R * R),
+               q = (f[0] - 0.5 * (f[1] + f[2])) / (4 * R * R);
+  CHECK_THAT(measure::mean_stress(a.stress.total), WithinRel(p, 1e-12));
+  CHECK_THAT(measure::deviator_stress(a.stress.total), WithinRel(q, 1e-12));
+}
+
+TEST_CASE("analyze_micro refuses a state without contacts", "[measure]") {
+  State s = lattice(0.004, Vec3(1, 1, 1));
+  s.contacts.clear();
+  CHECK_THROWS_AS(measure::analyze_micro(s), InputError);
+}
