@@ -1,0 +1,148 @@
+#include "erosion/select.hpp"
+#include "core/error.hpp"
+#include "measure/skeleton.hpp"
+#include "measure/stress.hpp"
+#include <algorithm>
+#include <numbers>
+#include <numeric>
+
+namespace erodem::erosion {
+
+const char* criterion_name(Criterion c) {
+  switch (c) {
+  case Criterion::random:
+    return "random";
+  case Criterion::forcechain:
+    return "forcechain";
+  case Criterion::moment:
+    return "moment";
+  }
+  return "?";
+}
+
+double particle_mass(const State& s, std::size_t i) {
+  const double r = s.radius[i];
+  return s.material.density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+}
+
+double fine_mass(const State& s) {
+  double m = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.fraction[i] == fine)
+      m += particle_mass(s, i);
+  return m;
+}
+
+void remove_particles(State& s, const std::vector<std::size_t>& indices) {
+  const std::size_t n = s.size();
+  std::vector<std::int64_t> map(n, 0);
+  for (std::size_t i : indices) {
+    if (i >= n)
+      throw Error(Exit::internal, "remove_particles: index out of range");
+    map[i] = -1;
+  }
+  std::size_t m = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (map[i] < 0)
+      continue;
+    map[i] = std::int64_t(m);
+    s.id[m] = s.id[i];
+    s.radius[m] = s.radius[i];
+    s.pos[m] = s.pos[i];
+    s.vel[m] = s.vel[i];
+    s.angvel[m] = s.angvel[i];
+    s.fraction[m] = s.fraction[i];
+    ++m;
+  }
+  s.resize(m);
+  std::vector<Contact> kept;
+  kept.reserve(s.contacts.size());
+  for (Contact c : s.contacts) {
+    if (map[std::size_t(c.a)] < 0 || (c.b >= 0 && map[std::size_t(c.b)] < 0))
+      continue;
+    c.a = map[std::size_t(c.a)];
+    if (c.b >= 0)
+      c.b = map[std::size_t(c.b)];
+    kept.push_back(c);
+  }
+  s.contacts.swap(kept);
+}
+
+Selection take_until(const State& s, const std::vector<std::size_t>& ordered, double target) {
+  Selection sel;
+  for (std::size_t i : ordered) {
+    if (sel.mass >= target)
+      break;
+    sel.indices.push_back(i);
+    sel.mass += particle_mass(s, i);
+  }
+  return sel;
+}
+
+namespace {
+std::vector<std::size_t> fines_of(const State& s) {
+  std::vector<std::size_t> f;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.fraction[i] == fine)
+      f.push_back(i);
+  return f;
+}
+/// seeded Fisher-Yates shuffle (portable: erodem::Rng, not std::shuffle)
+void shuffle(std::vector<std::size_t>& v, Rng& rng) {
+  for (std::size_t i = v.size(); i > 1; --i)
+    std::swap(v[i - 1], v[rng.index(i)]);
+}
+} // namespace
+
+Selection select_random(const State& s, double target, Rng& rng) {
+  auto f = fines_of(s);
+  shuffle(f, rng);
+  return take_until(s, f, target);
+}
+
+Selection select_forcechain(const State& s, double target, Rng& rng) {
+  const measure::SkeletonClass k = measure::classify_skeleton(s);
+  std::vector<std::size_t> loose, skel;
+  for (std::size_t i : fines_of(s))
+    (k.in_skeleton[i] ? skel : loose).push_back(i);
+  // random order first, then a stable sort by the key: ties stay in the random order
+  shuffle(loose, rng);
+  shuffle(skel, rng);
+  std::stable_sort(loose.begin(), loose.end(),
+                   [&](auto a, auto b) { return k.n_contacts[a] < k.n_contacts[b]; });
+  std::stable_sort(skel.begin(), skel.end(),
+                   [&](auto a, auto b) { return k.n_strong[a] < k.n_strong[b]; });
+  std::vector<std::size_t> order = loose;
+  order.insert(order.end(), skel.begin(), skel.end());
+  Selection sel = take_until(s, order, target);
+  for (std::size_t i : sel.indices) {
+    if (k.in_skeleton[i])
+      sel.mass_from_skeleton += particle_mass(s, i);
+    if (k.n_contacts[i] == 0)
+      ++sel.n_floating;
+  }
+  return sel;
+}
+
+Selection select_moment(const State& s, double target) {
+  const measure::InternalMoments im = measure::internal_moments(s);
+  auto f = fines_of(s);
+  std::stable_sort(f.begin(), f.end(), [&](auto a, auto b) {
+    return im.m[a] != im.m[b] ? im.m[a] < im.m[b] : s.id[a] < s.id[b];
+  });
+  return take_until(s, f, target);
+}
+
+Selection select(Criterion c, const State& s, double target, Rng& rng) {
+  switch (c) {
+  case Criterion::random:
+    return select_random(s, target, rng);
+  case Criterion::forcechain:
+    return select_forcechain(s, target, rng);
+  case Criterion::moment:
+    return select_moment(s, target);
+  }
+  throw Error(Exit::internal, "unknown criterion");
+}
+
+} // namespace erodem::erosion
