@@ -1,0 +1,270 @@
+// Pore network (METHODS 6): analytic lattices and invariants on random packings.
+#include "core/error.hpp"
+#include "porenet/network.hpp"
+#include "test_porenet_fixtures.hpp"
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <map>
+#include <set>
+
+using namespace erodem;
+using namespace erodem::porenet;
+using namespace porenet_fixtures;
+
+namespace {
+const double R = 0.003;                            // 3 mm spheres
+const double r_tet = (std::sqrt(6.0) / 2 - 1) * R; // METHODS 6.4 tetrahedral hole
+const double r_oct = (std::sqrt(2.0) - 1) * R;     // octahedral hole / square gap
+const double r_tri = (2 / std::sqrt(3.0) - 1) * R; // triangular gap
+const double r_cube = (std::sqrt(3.0) - 1) * R;    // simple cubic pore
+
+Options opts(const Packing& p, Criterion c = Criterion::new_technique, double gth = 0.0) {
+  Options o;
+  o.criterion = c;
+  o.gamma_th = gth;
+  o.wall_lo = p.lo;
+  o.wall_hi = p.hi;
+  return o;
+}
+Network build(const Packing& p, const Options& o) {
+  return build_network(p.pos, p.radius, {}, o);
+}
+} // namespace
+
+TEST_CASE("closed-form tangency: four touching equal spheres", "[porenet]") {
+  const Packing p = four_touching(R);
+  std::array<Vec3, 4> c{p.pos[0], p.pos[1], p.pos[2], p.pos[3]};
+  const TangentBall tb = tangent_ball_4(c, {R, R, R, R});
+  REQUIRE(tb.found);
+  CHECK(tb.inside);
+  CHECK(tb.ball.r == Approx(r_tet).epsilon(1e-12));
+  const TangentBall td = tangent_disk_3({c[0], c[1], c[2]}, {R, R, R});
+  REQUIRE(td.found);
+  CHECK(td.ball.r == Approx(r_tri).epsilon(1e-12));
+  // unequal radii: the tangency equations hold exactly
+  const std::array<double, 4> rr{R, 0.8 * R, 0.6 * R, 0.7 * R};
+  const TangentBall tu = tangent_ball_4(c, rr);
+  REQUIRE(tu.found);
+  for (int i = 0; i < 4; ++i)
+    CHECK((tu.ball.c - c[i]).norm() == Approx(tu.ball.r + rr[i]).epsilon(1e-12));
+}
+
+TEST_CASE("four touching spheres: one pore, four face constrictions", "[porenet]") {
+  const Packing p = four_touching(R);
+  for (Criterion c : {Criterion::new_technique, Criterion::shire, Criterion::l1}) {
+    const Network n = build(p, opts(p, c));
+    REQUIRE(n.tri.n_tets() == 1);
+    REQUIRE(n.pores.size() == 1);
+    CHECK(n.pores[0].radius == Approx(r_tet).epsilon(1e-9));
+    // void volume = tetrahedron minus four sectors, Omega = arccos(23/27) (METHODS 6.4)
+    const double vt = std::pow(2 * R, 3) / (6 * std::sqrt(2.0));
+    CHECK(n.pores[0].void_volume ==
+          Approx(vt - 4 * std::acos(23.0 / 27.0) * R * R * R / 3).epsilon(1e-10));
+    REQUIRE(n.constrictions.size() == 4);
+    for (const auto& k : n.constrictions) {
+      CHECK(k.pore_b < 0); // hull faces: boundary constrictions
+      CHECK(k.radius == Approx(r_tri).epsilon(1e-9));
+      CHECK(k.radius_disk == Approx(r_tri).epsilon(1e-9));
+    }
+  }
+}
+
+TEST_CASE("FCC lattice: octahedra merged back, tetrahedral holes kept", "[porenet]") {
+  for (int ncell : {2, 3}) {
+    const Packing p = fcc(ncell, R);
+    const long nn = ncell;
+    for (Criterion c : {Criterion::new_technique, Criterion::shire, Criterion::l1}) {
+      if (ncell == 3 && c != Criterion::new_technique)
+        continue;
+      INFO("cells " << ncell << " criterion " << to_string(c));
+      const Network n = build(p, opts(p, c));
+      // every cell of the FCC Delaunay decomposition has volume a^3/24
+      REQUIRE(static_cast<long>(n.tri.n_tets()) == 24 * nn * nn * nn);
+      long tet_holes = 0, oct_full = 0, oct_half = 0, oct_quarter = 0;
+      for (const Pore& q : n.pores) {
+        if (q.n_tets == 1 && !q.walls) {
+          CHECK(q.radius == Approx(r_tet).epsilon(1e-6));
+          ++tet_holes;
+        } else {
+          CHECK(q.radius == Approx(r_oct).epsilon(1e-6));
+          if (q.n_tets == 4 && !q.walls)
+            ++oct_full;
+          else if (q.n_tets == 2 && q.walls)
+            ++oct_half;
+          else if (q.n_tets == 1 && q.walls)
+            ++oct_quarter;
+          else
+            FAIL("unexpected pore of " << q.n_tets << " tetrahedra");
+        }
+      }
+      // per unit cell 8 tetrahedral holes, 4 octahedral holes (cell centre + 12 edges / 4)
+      CHECK(tet_holes == 8 * nn * nn * nn);
+      CHECK(oct_full == nn * nn * nn + 3 * nn * (nn - 1) * (nn - 1));
+      CHECK(oct_half == 12 * nn * (nn - 1));
+      CHECK(oct_quarter == 12 * nn);
+      long inner = 0;
+      for (const auto& k : n.constrictions) {
+        if (k.pore_b < 0) {
+          CHECK(k.radius == Approx(r_oct).epsilon(1e-6)); // square gaps on the block faces
+          continue;
+        }
+        ++inner;
+        CHECK(k.radius == Approx(r_tri).epsilon(1e-6));
+        CHECK(k.radius_disk == Approx(r_tri).epsilon(1e-6));
+        CHECK(k.n_faces == 1);
+      }
+      CHECK(inner == 4 * tet_holes); // each tetrahedral hole opens on 4 octahedra
+      // interior pore void volume: tetrahedral hole, exact
+      const double vt = std::pow(2 * R, 3) / (6 * std::sqrt(2.0));
+      for (const Pore& q : n.pores)
+        if (q.n_tets == 1 && !q.walls)
+          CHECK(q.void_volume ==
+                Approx(vt - 4 * std::acos(23.0 / 27.0) * R * R * R / 3).epsilon(1e-9));
+    }
+  }
+}
+
+TEST_CASE("simple cubic lattice: one pore per cube", "[porenet]") {
+  const int nc = 3;
+  const Packing p = simple_cubic(nc, R);
+  for (Criterion c : {Criterion::new_technique, Criterion::shire, Criterion::l1}) {
+    INFO("criterion " << to_string(c));
+    const Network n = build(p, opts(p, c));
+    REQUIRE(n.pores.size() == static_cast<std::size_t>(nc * nc * nc));
+    for (const Pore& q : n.pores) {
+      CHECK(q.radius == Approx(r_cube).epsilon(1e-6));
+      // cube minus eight octants of spheres (METHODS 6.4 sectors)
+      CHECK(q.void_volume == Approx((8 - 4 * M_PI / 3) * R * R * R).epsilon(1e-9));
+    }
+    long inner = 0, outer = 0;
+    for (const auto& k : n.constrictions) {
+      CHECK(k.radius == Approx(r_oct).epsilon(1e-6));
+      CHECK(k.n_faces == 2); // the square face is two triangles, grouped
+      CHECK(k.area == Approx((4 - M_PI) * R * R).epsilon(1e-9));
+      (k.pore_b >= 0 ? inner : outer)++;
+    }
+    CHECK(inner == 3 * nc * nc * (nc - 1));
+    CHECK(outer == 6 * nc * nc);
+    CHECK(n.csd_number.quantile(0.35) == Approx(2 * r_oct).epsilon(1e-6));
+  }
+}
+
+namespace {
+// pore -> set of particles (vertices of its tetrahedra)
+std::vector<std::set<int>> pore_particles(const Network& n) {
+  std::vector<std::set<int>> s(n.pores.size());
+  for (std::size_t t = 0; t < n.tri.n_tets(); ++t)
+    for (int v : n.tri.vert[t])
+      s[n.tet_pore[t]].insert(v);
+  return s;
+}
+} // namespace
+
+TEST_CASE("random packing: criteria invariants", "[porenet]") {
+  const Packing p = rsa(300, 0.5e-3, 1e-3, 0.012, 7);
+  const Network nn = build(p, opts(p));
+  const std::size_t nt = nn.tri.n_tets();
+  REQUIRE(nt > 1000);
+  SECTION("new criterion: the final state violates no rule (METHODS 6.3)") {
+    const auto parts = pore_particles(nn);
+    const double tol = 1e-6;
+    for (const auto& k : nn.constrictions) {
+      if (k.pore_b < 0)
+        continue;
+      const Pore &a = nn.pores[k.pore_a], &b = nn.pores[k.pore_b];
+      const double gamma =
+          (a.radius + b.radius - (a.centre - b.centre).norm()) / (2 * std::min(a.radius, b.radius));
+      CHECK(gamma <= tol); // rule 3 with gamma_th = 0
+      for (int pa : {k.pore_a, k.pore_b}) {
+        const int pb = pa == k.pore_a ? k.pore_b : k.pore_a;
+        const Pore& A = nn.pores[pa];
+        for (int v : parts[pb]) {
+          if (parts[pa].count(v))
+            continue;
+          CHECK((A.centre - p.pos[v]).norm() - p.radius[v] >= A.radius * (1 - 1e-5)); // rule 1
+        }
+      }
+    }
+    long tets = 0;
+    for (const Pore& q : nn.pores)
+      tets += q.n_tets;
+    CHECK(tets == static_cast<long>(nt));
+  }
+  SECTION("every inscribed sphere cuts no particle and no wall (constrained optimizer)") {
+    for (const Pore& q : nn.pores) {
+      for (std::size_t i = 0; i < p.pos.size(); ++i)
+        CHECK((q.centre - p.pos[i]).norm() - p.radius[i] >= q.radius * (1 - 1e-5));
+      for (int a = 0; a < 3; ++a) {
+        CHECK(q.centre[a] - p.lo[a] >= q.radius * (1 - 1e-9));
+        CHECK(p.hi[a] - q.centre[a] >= q.radius * (1 - 1e-9));
+      }
+    }
+  }
+  SECTION("sphere-definition constriction never exceeds the Reboul disk") {
+    for (const auto& k : nn.constrictions)
+      CHECK(k.radius <= k.radius_disk * (1 + 1e-9));
+  }
+  SECTION("Shire: gamma_th = 0.5 merges fewer tetrahedra than gamma_th = 0") {
+    const Network s0 = build(p, opts(p, Criterion::shire, 0.0));
+    const Network s5 = build(p, opts(p, Criterion::shire, 0.5));
+    CHECK(s5.stats.merges_gamma < s0.stats.merges_gamma);
+    CHECK(s5.pores.size() > s0.pores.size());
+    int big0 = 0, big5 = 0;
+    for (const Pore& q : s0.pores)
+      big0 = std::max(big0, q.n_tets);
+    for (const Pore& q : s5.pores)
+      big5 = std::max(big5, q.n_tets);
+    CHECK(big5 <= big0);
+  }
+  SECTION("L1 never merges beyond the host's direct neighbours") {
+    const Network l = build(p, opts(p, Criterion::l1));
+    REQUIRE(l.tet_group0.size() == nt);
+    // adjacency of the L'0 groups
+    std::set<std::pair<int, int>> gadj;
+    for (std::size_t t = 0; t < nt; ++t)
+      for (int u : l.tri.nbr[t])
+        if (u >= 0)
+          gadj.insert({l.tet_group0[t], l.tet_group0[u]});
+    long absorbed = 0;
+    for (std::size_t t = 0; t < nt; ++t) {
+      const int host = l.tet_group0[l.pores[l.tet_pore[t]].host_tet];
+      const int g = l.tet_group0[t];
+      if (g != host) {
+        ++absorbed;
+        CHECK(gadj.count({host, g}) == 1);
+      }
+    }
+    CHECK(absorbed > 0); // the test exercises absorption
+  }
+  SECTION("the study's optimizer gives the same octahedral pores on FCC") {
+    const Packing f = fcc(2, R);
+    Options o = opts(f);
+    o.optimizer = Optimizer::study;
+    const Network s = build(f, o);
+    for (const Pore& q : s.pores)
+      CHECK((std::abs(q.radius - r_tet) < 1e-4 * R || std::abs(q.radius - r_oct) < 1e-4 * R));
+  }
+}
+
+TEST_CASE("bad input: clear errors", "[porenet]") {
+  Packing p = four_touching(R);
+  SECTION("fewer than 4 particles") {
+    p.pos.pop_back();
+    p.radius.pop_back();
+    CHECK_THROWS_AS(build(p, opts(p)), InputError);
+  }
+  SECTION("coplanar") {
+    for (auto& x : p.pos)
+      x.z() = 0;
+    p.pos[3] = Vec3(5 * R, 5 * R, 0);
+    CHECK_THROWS_AS(build(p, opts(p)), InputError);
+  }
+  SECTION("overlapping duplicates") {
+    p.pos.push_back(p.pos[2]);
+    p.radius.push_back(R);
+    CHECK_THROWS_AS(build(p, opts(p)), InputError);
+  }
+  SECTION("mask leaves fewer than 4") {
+    CHECK_THROWS_AS(build_network(p.pos, p.radius, {1, 1, 1, 0}, opts(p)), InputError);
+  }
+}
