@@ -1,9 +1,29 @@
 #include "measure/micro.hpp"
 #include "core/error.hpp"
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 namespace erodem::measure {
+
+SampleSize sample_size(const State& s) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  SampleSize r;
+  double dmf = -1.0, Dmc = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double d = 2.0 * s.radius[i];
+    r.D_max = std::max(r.D_max, d);
+    if (s.fraction[i] == fine)
+      dmf = std::max(dmf, d);
+    else
+      Dmc = std::min(Dmc, d);
+  }
+  r.d_max_fine = dmf > 0.0 ? dmf : nan;
+  r.D_min_coarse = std::isfinite(Dmc) ? Dmc : nan;
+  r.Gr = r.D_min_coarse / r.d_max_fine; // METHODS 1.1: Gr = D_min / d_max
+  r.L_over_D_max = r.D_max > 0.0 ? std::cbrt(s.box.volume()) / r.D_max : nan;
+  return r;
+}
 
 MicroAnalysis analyze_micro(const State& s, const MicroOptions& opt) {
   if (s.contacts.empty())
@@ -13,6 +33,7 @@ MicroAnalysis analyze_micro(const State& s, const MicroOptions& opt) {
     throw InputError("the box has no volume");
   MicroAnalysis a;
   const ContactGeometry g = contact_geometry(s); // checks the contacts
+  a.size = sample_size(s);
   a.voids = void_ratios(s);
   a.coordination = coordination(s);
   a.fabric = fabric(g);

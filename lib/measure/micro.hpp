@@ -18,7 +18,18 @@ struct MicroOptions {
   double pdf_x_max = 6.0; ///< upper end of the histogram (-)
 };
 
+/// Size descriptors of a sample for the REV statistics (METHODS 1.1, 4).
+struct SampleSize {
+  double D_max = 0.0;        ///< largest diameter (m)
+  double d_max_fine = 0.0;   ///< largest fine diameter (m); NaN without fines
+  double D_min_coarse = 0.0; ///< smallest coarse diameter (m); NaN without coarse
+  double Gr = 0.0;           ///< gap ratio D_min / d_max as found in the sample (-)
+  double L_over_D_max = 0.0; ///< V^(1/3) / D_max (cube edge over largest diameter) (-)
+};
+SampleSize sample_size(const State& s);
+
 struct MicroAnalysis {
+  SampleSize size;
   VoidRatios voids;
   Coordination coordination;
   Fabric fabric;

@@ -1,0 +1,217 @@
+// Tests of the analyze-micro tool: outputs of a state and of a shear file with
+// snapshots, the schema validator, and bad inputs (no contacts, missing snapshot,
+// wrong file kind, bad options) that must leave no output.
+#include "io/analysis_io.hpp"
+#include "io/h5.hpp"
+#include "io/state_io.hpp"
+#include "tool_runner.hpp"
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+using namespace erodem;
+using Catch::Matchers::WithinRel;
+using erodem::test::run_tool;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// 3x3x3 simple cubic lattice of radius R touching the walls, force f[i] on every
+/// contact along axis i, the centre particle fine (as in test_measure_stress).
+State lattice(double R, Vec3 f) {
+  State s;
+  s.box.hi = Vec3::Constant(6.0 * R);
+  s.box.reference_size = s.box.size();
+  auto index = [](int i, int j, int k) { return 9 * i + 3 * j + k; };
+  s.resize(27);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        const int p = index(i, j, k);
+        s.id[p] = 1000 + p;
+        s.radius[p] = R;
+        s.pos[p] = Vec3((2 * i + 1) * R, (2 * j + 1) * R, (2 * k + 1) * R);
+        s.fraction[p] = p == 13 ? fine : coarse;
+        const int ijk[3] = {i, j, k};
+        for (int ax = 0; ax < 3; ++ax) {
+          int q[3] = {i, j, k};
+          q[ax] += 1;
+          if (q[ax] < 3)
+            s.contacts.push_back(Contact{p, index(q[0], q[1], q[2]), f[ax], Vec3::Zero()});
+          if (ijk[ax] == 0)
+            s.contacts.push_back(Contact{p, wall_code(2 * ax), f[ax], Vec3::Zero()});
+          if (ijk[ax] == 2)
+            s.contacts.push_back(Contact{p, wall_code(2 * ax + 1), f[ax], Vec3::Zero()});
+        }
+      }
+  s.time = 1.5;
+  s.step = 42;
+  return s;
+}
+
+void write(const std::string& path, const std::string& kind, const State& s,
+           std::vector<io::Snapshot> snaps = {}) {
+  io::StateFile sf;
+  sf.kind = kind;
+  sf.state = s;
+  sf.snapshots = std::move(snaps);
+  sf.summary.set("q_p_max", 0.75);
+  sf.provenance.tool = "test";
+  io::write_state_file(path, sf);
+}
+
+bool no_leftovers(const std::string& dir, const std::vector<std::string>& keep) {
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (std::find(keep.begin(), keep.end(), n) == keep.end())
+      return false;
+  }
+  return true;
+}
+
+int validate(const std::string& file) {
+  const std::string cmd = "/usr/bin/python3 " ERODEM_SOURCE_DIR "/data-schema/validate.py " + file +
+                          " > /dev/null 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+} // namespace
+
+TEST_CASE("analyze-micro of a state file: values, summary, schema", "[analyze-micro]") {
+  const auto d = test::temp_dir("am1");
+  const double R = 0.004;
+  const Vec3 f(6, 3, 2);
+  write(d + "/c.h5", "compacted", lattice(R, f));
+  REQUIRE(run_tool("analyze-micro", d + "/c.h5 -o " + d + "/a.h5", d + "/log") == 0);
+  REQUIRE(fs::exists(d + "/a.h5"));
+  REQUIRE(fs::exists(d + "/a.summary.json"));
+  CHECK(no_leftovers(d, {"c.h5", "a.h5", "a.summary.json", "log"}));
+  CHECK(validate(d + "/a.h5") == 0);
+
+  const auto r = io::read_analysis_scalars(d + "/a.h5");
+  CHECK(r.source_kind == "compacted");
+  REQUIRE(r.labels == std::vector<std::string>{"final"});
+  const auto& v = r.values.at("final");
+  CHECK_THAT(v.at("p"), WithinRel((f[0] + f[1] + f[2]) / (12 * R * R), 1e-12));
+  CHECK_THAT(v.at("wall_s1"), WithinRel(f[0] / (4 * R * R), 1e-12));
+  CHECK_THAT(v.at("alpha"), WithinRel(1.0 / 27.0, 1e-12));
+  CHECK(v.at("n_CC") == 48);
+  CHECK(v.at("n_CF") == 6);
+  CHECK(v.at("step") == 42);
+  CHECK(v.at("time") == 1.5);
+  CHECK(v.at("stress_mismatch") < 1e-12);
+  CHECK(r.source_summary.at("q_p_max") == 0.75);
+  const std::string js = test::slurp(d + "/a.summary.json");
+  CHECK(js.find("\"final\"") != std::string::npos);
+  CHECK(js.find("\"N_C_CC\"") != std::string::npos);
+
+  // per-particle datasets: the centre's mean internal moment 2 R (f1 + f2 + f3)
+  auto h = h5::File::open_read(d + "/a.h5");
+  const auto m = h.read_double("/analyses/final/particles/mean_internal_moment", {27});
+  CHECK_THAT(m[13], WithinRel(2 * R * (f[0] + f[1] + f[2]), 1e-12));
+  CHECK(h.read_int64("/analyses/final/particles/id", {27})[13] == 1013);
+  h.close();
+
+  SECTION("--no-particles and --summary") {
+    REQUIRE(run_tool("analyze-micro",
+                     d + "/c.h5 -o " + d + "/b.h5 --no-particles --summary " + d + "/b.json") == 0);
+    CHECK(fs::exists(d + "/b.json"));
+    CHECK(validate(d + "/b.h5") == 0);
+    auto b = h5::File::open_read(d + "/b.h5");
+    CHECK(!b.exists("/analyses/final/particles"));
+  }
+  SECTION("same input, same analysis values (deterministic)") {
+    REQUIRE(run_tool("analyze-micro", d + "/c.h5 -o " + d + "/b.h5") == 0);
+    const auto b = io::read_analysis_scalars(d + "/b.h5").values.at("final");
+    REQUIRE(b.size() == v.size());
+    for (const auto& [k, x] : v) {
+      INFO(k);
+      CHECK(((std::isnan(x) && std::isnan(b.at(k))) || x == b.at(k)));
+    }
+  }
+}
+
+TEST_CASE("analyze-micro of a shear file analyses every snapshot and the final state",
+          "[analyze-micro]") {
+  const auto d = test::temp_dir("am2");
+  State peak = lattice(0.004, Vec3(6, 3, 3)), end = lattice(0.004, Vec3(5, 3, 3));
+  write(d + "/s.h5", "sheared", lattice(0.004, Vec3(5, 3, 3)),
+        {io::Snapshot{"peak", peak}, io::Snapshot{"end", end}});
+  REQUIRE(run_tool("analyze-micro", d + "/s.h5 -o " + d + "/a.h5") == 0);
+  CHECK(validate(d + "/a.h5") == 0);
+  auto r = io::read_analysis_scalars(d + "/a.h5");
+  // snapshots in the order read_state_file gives them, then the final state
+  REQUIRE(r.labels.size() == 3);
+  CHECK(r.labels.back() == "final");
+  CHECK(std::is_permutation(r.labels.begin(), r.labels.end(),
+                            std::vector<std::string>{"peak", "end", "final"}.begin()));
+  CHECK(r.source_kind == "sheared");
+  // q/p of the peak snapshot: sigma = f/(4R^2) per axis -> q/p = 3 (6 - 3)/(6 + 3 + 3)
+  CHECK_THAT(r.values.at("peak").at("q_over_p"), WithinRel(0.75, 1e-12));
+  CHECK_THAT(r.values.at("end").at("q_over_p"), WithinRel(6.0 / 11.0, 1e-12));
+
+  REQUIRE(run_tool("analyze-micro", d + "/s.h5 -o " + d + "/b.h5 --snapshot peak") == 0);
+  CHECK(io::read_analysis_scalars(d + "/b.h5").labels == std::vector<std::string>{"peak", "final"});
+  REQUIRE(run_tool("analyze-micro", d + "/s.h5 -o " + d + "/c.h5 --final-only") == 0);
+  CHECK(io::read_analysis_scalars(d + "/c.h5").labels == std::vector<std::string>{"final"});
+
+  // a requested snapshot that is not there: exit 3, nothing written
+  CHECK(run_tool("analyze-micro", d + "/s.h5 -o " + d + "/x.h5 --snapshot eps_0.05", d + "/log") ==
+        3);
+  CHECK(test::slurp(d + "/log").find("no snapshot 'eps_0.05'") != std::string::npos);
+  CHECK(!fs::exists(d + "/x.h5"));
+  CHECK(!fs::exists(d + "/x.summary.json"));
+}
+
+TEST_CASE("analyze-micro bad inputs: clear errors, no output", "[analyze-micro]") {
+  const auto d = test::temp_dir("am3");
+  State fresh = lattice(0.004, Vec3(1, 1, 1));
+  fresh.contacts.clear();
+  write(d + "/fresh.h5", "sample", fresh);
+  write(d + "/c.h5", "compacted", lattice(0.004, Vec3(1, 1, 1)));
+  const std::string o = " -o " + d + "/x.h5";
+  const std::vector<std::string> keep{"fresh.h5", "c.h5", "log", "a.h5", "a.summary.json"};
+
+  CHECK(run_tool("analyze-micro", d + "/fresh.h5" + o, d + "/log") == 3);
+  CHECK(test::slurp(d + "/log").find("no contacts") != std::string::npos);
+  CHECK(no_leftovers(d, keep));
+
+  // a snapshot without contacts inside a shear file: the whole run fails
+  write(d + "/s.h5", "sheared", lattice(0.004, Vec3(1, 1, 1)), {io::Snapshot{"eps_0", fresh}});
+  CHECK(run_tool("analyze-micro", d + "/s.h5" + o, d + "/log") == 3);
+  CHECK(test::slurp(d + "/log").find("snapshot 'eps_0'") != std::string::npos);
+  fs::remove(d + "/s.h5");
+  CHECK(no_leftovers(d, keep));
+
+  // wrong kind of file: an analysis file given as the input
+  REQUIRE(run_tool("analyze-micro", d + "/c.h5 -o " + d + "/a.h5") == 0);
+  CHECK(run_tool("analyze-micro", d + "/a.h5" + o, d + "/log") == 3);
+  CHECK(test::slurp(d + "/log").find("not a state file") != std::string::npos);
+  // not HDF5 at all
+  {
+    std::ofstream t(d + "/text.h5");
+    t << "hello";
+  }
+  CHECK(run_tool("analyze-micro", d + "/text.h5" + o) == 3);
+  fs::remove(d + "/text.h5");
+  CHECK(run_tool("analyze-micro", d + "/missing.h5" + o) == 4);
+  CHECK(no_leftovers(d, keep));
+
+  // options
+  const std::string in = d + "/c.h5";
+  CHECK(run_tool("analyze-micro", in) == 2); // no --output
+  CHECK(run_tool("analyze-micro", in + o + " --pdf-bins 0") == 2);
+  CHECK(run_tool("analyze-micro", in + o + " --pdf-xmax -1") == 2);
+  CHECK(run_tool("analyze-micro", in + o + " --floating-share 2") == 2);
+  CHECK(run_tool("analyze-micro", in + o + " --final-only --snapshot x") == 2);
+  CHECK(run_tool("analyze-micro", in + o + " --no-such-option") == 2);
+  CHECK(run_tool("analyze-micro", in + " -o /nonexistent_dir_q/x.h5") == 2);
+  CHECK(run_tool("analyze-micro", in + " -o " + in) == 2); // would overwrite the input
+  CHECK(run_tool("analyze-micro", "--help") == 0);
+  CHECK(no_leftovers(d, keep));
+  // the input is untouched
+  CHECK(io::read_state_file(in).state.contacts.size() == 108);
+}

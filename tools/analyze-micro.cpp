@@ -1,0 +1,167 @@
+// analyze-micro: the micro-mechanical analysis of METHODS 4 for a state file, or
+// for every snapshot and the final state of a shear file; writes an analysis file
+// (data-schema/analysis.md) and a JSON summary beside it.
+#include "common.hpp"
+#include "io/analysis_io.hpp"
+#include "io/h5.hpp"
+#include "io/state_io.hpp"
+#include "measure/micro.hpp"
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+
+using namespace erodem;
+
+namespace {
+std::string default_summary_path(const std::string& out) {
+  std::string base = out;
+  for (const char* ext : {".h5", ".hdf5"}) {
+    const std::string e(ext);
+    if (base.size() > e.size() && base.compare(base.size() - e.size(), e.size(), e) == 0) {
+      base.resize(base.size() - e.size());
+      break;
+    }
+  }
+  return base + ".summary.json";
+}
+bool same_file(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return std::filesystem::equivalent(a, b, ec);
+}
+} // namespace
+
+int main(int argc, char** argv) {
+  return tool_main("analyze-micro", argc, argv, [&](CLI::App& app) {
+    app.description(
+        "Micro-mechanical analysis (METHODS 4) of a state file, or of every snapshot and the\n"
+        "final state of a shear file: void ratios, coordination numbers, fabric, homogenised\n"
+        "stress split by contact category and walls, internal moments, fine/coarse stresses,\n"
+        "strong/weak networks, skeleton/loose fraction, micro-structure category. Writes an\n"
+        "analysis file (schema erodem.analysis) and a JSON summary. A state without contacts\n"
+        "(a fresh sample) is refused (exit 3).");
+    auto in = std::make_shared<std::string>();
+    auto out = std::make_shared<std::string>();
+    auto summary = std::make_shared<std::string>();
+    auto snaps = std::make_shared<std::vector<std::string>>();
+    auto final_only = std::make_shared<bool>(false);
+    auto no_particles = std::make_shared<bool>(false);
+    auto no_walls = std::make_shared<bool>(false);
+    auto opt = std::make_shared<measure::MicroOptions>();
+    app.add_option("input", *in, "input state file (any erodem.state kind with contacts)")
+        ->required();
+    app.add_option("-o,--output", *out, "output analysis file (HDF5)")->required();
+    app.add_option("--summary", *summary,
+                   "JSON summary path (default: the output name with .h5 replaced by "
+                   ".summary.json)");
+    app.add_option("--snapshot", *snaps,
+                   "analyse only these snapshot labels (repeatable; a missing label is an "
+                   "error); default: every snapshot")
+        ->take_all();
+    app.add_flag("--final-only", *final_only, "analyse the final state only, no snapshot");
+    app.add_flag("--no-particles", *no_particles,
+                 "omit the per-particle datasets (moments, particle stress, class)");
+    app.add_flag("--skeleton-ignores-walls", *no_walls,
+                 "do not count particle-wall contacts for the skeleton (default: they count)");
+    app.add_option("--pdf-bins", opt->pdf_bins, "bins of the f_n/<f_n> histogram")
+        ->capture_default_str();
+    app.add_option("--pdf-xmax", opt->pdf_x_max, "upper end of the f_n/<f_n> histogram (-)")
+        ->capture_default_str();
+    app.add_option("--floating-share", opt->category.fines_floating_share,
+                   "category 1 (fines floating) when C-C dominates and the C-F + F-F share of "
+                   "q is below this (-)")
+        ->capture_default_str();
+    app.add_option("--isotropic-qp", opt->category.isotropic_q_over_p,
+                   "below this |q/p| the categories use the shares of p, not q (-)")
+        ->capture_default_str();
+    return [=, &app]() -> int {
+      WallTimer timer;
+      if (*final_only && !snaps->empty())
+        throw UsageError("--final-only and --snapshot exclude each other");
+      if (opt->pdf_bins < 1 || !(opt->pdf_x_max > 0))
+        throw UsageError("--pdf-bins must be >= 1 and --pdf-xmax > 0");
+      if (!(opt->category.fines_floating_share >= 0 && opt->category.fines_floating_share <= 1))
+        throw UsageError("--floating-share must be in [0, 1]");
+      if (!(opt->category.isotropic_q_over_p >= 0))
+        throw UsageError("--isotropic-qp must be >= 0");
+      opt->skeleton.count_wall_contacts = !*no_walls;
+      const std::string sum_path = summary->empty() ? default_summary_path(*out) : *summary;
+      h5::check_writable(*out, "--output");
+      h5::check_writable(sum_path, "--summary");
+      if (same_file(*in, *out) || same_file(*in, sum_path))
+        throw UsageError("the output would overwrite the input " + *in);
+      if (*out == sum_path)
+        throw UsageError("--summary and --output name the same file");
+
+      io::ReadOptions ro;
+      ro.snapshots = !*final_only;
+      io::StateFile sf = io::read_state_file(*in, ro);
+      // which states: the chosen snapshots (or all), then the final state
+      std::vector<std::pair<std::string, const State*>> todo;
+      if (!snaps->empty()) {
+        for (const std::string& l : *snaps) {
+          auto it = std::find_if(sf.snapshots.begin(), sf.snapshots.end(),
+                                 [&](const io::Snapshot& s) { return s.label == l; });
+          if (it == sf.snapshots.end()) {
+            std::string have;
+            for (auto& s : sf.snapshots)
+              have += (have.empty() ? "" : ", ") + s.label;
+            throw InputError(*in + ": no snapshot '" + l + "' (the file has " +
+                             (have.empty() ? std::string("no snapshots") : have) + ")");
+          }
+          todo.emplace_back(l, &it->state);
+        }
+      } else {
+        for (const io::Snapshot& s : sf.snapshots)
+          todo.emplace_back(s.label, &s.state);
+      }
+      std::string final_label = "final";
+      for (const auto& t : todo)
+        if (t.first == final_label)
+          final_label = "final_state";
+      todo.emplace_back(final_label, &sf.state);
+
+      io::AnalysisFile af;
+      af.source_path = *in;
+      af.source_kind = sf.kind;
+      af.source_summary = sf.summary.values;
+      af.particles = !*no_particles;
+      for (const auto& [label, st] : todo) {
+        WallTimer t;
+        io::AnalysisEntry e;
+        e.label = label;
+        e.time = st->time;
+        e.step = st->step;
+        if (af.particles)
+          e.ids = st->id;
+        try {
+          e.a = measure::analyze_micro(*st, *opt);
+        } catch (const InputError& err) {
+          throw InputError(
+              *in + ": " +
+              (label == final_label ? std::string("final state") : "snapshot '" + label + "'") +
+              ": " + err.what());
+        }
+        const auto& a = e.a;
+        const double p = measure::mean_stress(a.stress.total);
+        std::printf("%-12s N %lld  contacts %zu  e %.4f  e_c %.4f  p %.4g Pa  q/p %.4f  "
+                    "N_C^CC %.3f  alpha %.3f  weak %.1f%%  skeleton %.1f%%  category %d (%s)  "
+                    "|sigma-wall|/p %.2e  (%.3f s)\n",
+                    label.c_str(), (long long)a.coordination.N, st->contacts.size(), a.voids.e,
+                    a.voids.e_c, p, measure::deviator_stress(a.stress.total) / p,
+                    a.coordination.N_C_CC, a.fractions.alpha, a.networks.weak_percent,
+                    a.skeleton_stats.skeleton_percent, a.category.category, a.category.name.c_str(),
+                    a.stress_mismatch, t.seconds());
+        af.entries.push_back(std::move(e));
+      }
+      af.provenance.tool = "analyze-micro";
+      af.provenance.command_line = io::join_argv(argc, argv);
+      af.provenance.parameters_json = params_json(app);
+      af.provenance.inputs.push_back(io::input_ref(*in));
+      af.provenance.wall_time_s = timer.seconds();
+      io::write_analysis_file(*out, sum_path, af);
+      std::printf("wrote %s and %s (%zu analyses) in %.3f s\n", out->c_str(), sum_path.c_str(),
+                  af.entries.size(), timer.seconds());
+      return 0;
+    };
+  });
+}
