@@ -338,6 +338,12 @@ void write_state_file(const std::string& path, const StateFile& sf) {
       }
       f.attr("/snapshots", "labels", labels);
     }
+    if (!sf.removed_id.empty()) {
+      if (sf.removed_step.size() != sf.removed_id.size())
+        throw Error(Exit::internal, "removed_id/removed_step differ in length");
+      f.write("/removed/id", sf.removed_id);
+      f.write("/removed/step", sf.removed_step);
+    }
     write_provenance(f, sf.provenance);
   }
   out.commit();
@@ -420,6 +426,10 @@ StateFile read_state_file(const std::string& path, const ReadOptions& opt) {
       validate_state(sn.state, path + ": /snapshots/" + label);
       sf.snapshots.push_back(std::move(sn));
     }
+  }
+  if (f.is_group("/removed")) {
+    sf.removed_id = f.read_int64("/removed/id", {0});
+    sf.removed_step = f.read_int64("/removed/step", {sf.removed_id.size()});
   }
   sf.provenance = read_provenance(f);
   return sf;

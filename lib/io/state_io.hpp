@@ -53,6 +53,9 @@ struct StateFile {
   Series series; ///< optional time series, written under /observables
   std::vector<Snapshot> snapshots;
   Provenance provenance; ///< as written (when read)
+  /// erosion: ids removed from the input, in removal order, and the step (1..) of each;
+  /// written under /removed when non-empty
+  std::vector<std::int64_t> removed_id, removed_step;
 };
 
 /// Writes atomically (temporary name, renamed when complete).
