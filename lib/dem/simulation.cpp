@@ -1,0 +1,761 @@
+#include "dem/simulation.hpp"
+#include "core/error.hpp"
+#include "dem/contact_law.hpp"
+#include "dem/neighbour.hpp"
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <omp.h>
+#include <sstream>
+
+namespace erodem::dem {
+
+namespace {
+constexpr double pi = 3.14159265358979323846;
+inline double sgn(double x) {
+  return static_cast<double>((x > 0.0) - (x < 0.0));
+}
+inline std::int64_t ssize(const std::vector<double>& v) {
+  return static_cast<std::int64_t>(v.size());
+}
+} // namespace
+
+const char* dt_rule_name(DtRule r) {
+  switch (r) {
+  case DtRule::pwave:
+    return "pwave: alpha*min sqrt(m/k_n) (no contacts)";
+  case DtRule::contacts:
+    return "contacts: alpha*min sqrt(m/K) per dof (METHODS 2.2)";
+  case DtRule::fixed:
+    return "fixed";
+  }
+  return "?";
+}
+
+Simulation::Simulation(const State& s, const Options& opt) : opt_(opt) {
+  const std::size_t n = s.radius.size();
+  // small scenes run on one thread: fork/join costs more than the work there
+  nt_ = n < static_cast<std::size_t>(std::max(0, opt_.serial_below))
+            ? 1
+            : (opt_.threads > 0 ? opt_.threads : omp_get_max_threads());
+  if (s.id.size() != n || s.pos.size() != n || s.vel.size() != n || s.angvel.size() != n ||
+      s.fraction.size() != n)
+    throw InputError("dem: per-particle arrays of the state differ in length");
+  if (n > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() / 2))
+    throw InputError("dem: too many particles");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(s.radius[i] > 0.0) || !std::isfinite(s.radius[i]) || !s.pos[i].allFinite() ||
+        !s.vel[i].allFinite() || !s.angvel[i].allFinite())
+      throw InputError("dem: particle index " + std::to_string(i) +
+                       ": radius must be > 0 and position/velocity finite");
+  id_ = s.id;
+  fraction_ = s.fraction;
+  r_ = s.radius;
+  x_ = s.pos;
+  v_ = s.vel;
+  w_ = s.angvel;
+  f_.assign(n, Vec3::Zero());
+  t_.assign(n, Vec3::Zero());
+  mat_ = s.material;
+  if (!(mat_.density > 0) || !(mat_.kn_over_d > 0) || !(mat_.kt_over_kn >= 0) ||
+      !(mat_.dt_safety > 0) || !(mat_.damping >= 0 && mat_.damping < 1) ||
+      !(mat_.friction_deg >= 0 && mat_.friction_deg < 90))
+    throw InputError("dem: material parameters out of range");
+  friction_deg_ = mat_.friction_deg;
+  tan_phi_ = std::tan(friction_deg_ * pi / 180.0);
+  zeta_ = mat_.damping;
+  box_ = s.box;
+  for (int k = 0; k < 3; ++k)
+    if (!(box_.hi[k] > box_.lo[k]))
+      throw InputError("dem: box has non-positive size");
+  if (box_.reference_size.minCoeff() <= 0.0)
+    box_.reference_size = box_.size();
+  time_ = s.time;
+  step_ = s.step;
+  original_solid_mass_ = s.original_solid_mass;
+  update_particle_properties();
+  rebuild();
+  // restore the contact history
+  for (const Contact& c : s.contacts) {
+    if (c.b < 0)
+      continue; // wall contacts carry no history (frictionless walls)
+    if (c.a < 0 || c.a >= static_cast<std::int64_t>(n) || c.b >= static_cast<std::int64_t>(n) ||
+        c.a == c.b)
+      throw InputError("dem: contact refers to a missing particle");
+    if (!c.ft.allFinite() || !std::isfinite(c.fn))
+      throw InputError("dem: contact force not finite");
+    const auto a = static_cast<std::int32_t>(std::min(c.a, c.b));
+    const auto b = static_cast<std::int32_t>(std::max(c.a, c.b));
+    const auto first = pb_.begin() + own_start_[a], last = pb_.begin() + own_start_[a + 1];
+    auto it = std::lower_bound(first, last, b);
+    if (it == last || *it != b)
+      continue; // not touching: no history to keep
+    const auto k = it - pb_.begin();
+    if (tan_phi_ > 0.0)
+      ft_[k] = (c.a == a) ? c.ft : Vec3(-c.ft);
+    nprev_[k] = (x_[b] - x_[a]).normalized();
+  }
+  compute_forces_static();
+  if (opt_.fixed_dt > 0.0) {
+    dt_ = opt_.fixed_dt;
+    dt_rule_ = DtRule::fixed;
+  } else {
+    update_dt();
+    if (s.dt > 0.0 && step_ % opt_.dt_interval != 0)
+      dt_ = s.dt; // resume mid-interval
+  }
+}
+
+void Simulation::update_particle_properties() {
+  const std::size_t n = r_.size();
+  m_.resize(n);
+  inv_m_.resize(n);
+  inv_i_.resize(n);
+  kn_.resize(n);
+  kt_.resize(n);
+  r_min_ = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = r_[i];
+    m_[i] = mat_.density * 4.0 / 3.0 * pi * r * r * r;
+    inv_m_[i] = 1.0 / m_[i];
+    inv_i_[i] = 1.0 / (0.4 * m_[i] * r * r); // METHODS 2.2: I = (2/5) m R^2
+    kn_[i] = mat_.kn_over_d * 2.0 * r;       // METHODS 1.3: k_n = (k_n/D) D
+    kt_[i] = mat_.kt_over_kn * kn_[i];
+    r_min_ = std::min(r_min_, r);
+  }
+  if (n == 0)
+    r_min_ = 0.0;
+}
+
+// ---------------------------------------------------------------------------
+// Verlet list
+void Simulation::rebuild() {
+  const std::size_t n = r_.size();
+  skin_ = opt_.skin * r_min_;
+  PairList pl = find_pairs(x_, r_, skin_, nt_);
+  const std::size_t np = pl.a.size();
+  std::vector<Vec3> ft(np, Vec3::Zero()), nprev(np, Vec3::Zero());
+  // carry the history of pairs present in both lists (both sorted by (a, b))
+  std::size_t o = 0;
+  for (std::size_t k = 0; k < np && o < pa_.size(); ++k) {
+    const std::int64_t key = (std::int64_t(pl.a[k]) << 32) | pl.b[k];
+    while (o < pa_.size() && ((std::int64_t(pa_[o]) << 32) | pb_[o]) < key)
+      ++o;
+    if (o < pa_.size() && pa_[o] == pl.a[k] && pb_[o] == pl.b[k]) {
+      ft[k] = ft_[o];
+      nprev[k] = nprev_[o];
+    }
+  }
+  pa_ = std::move(pl.a);
+  pb_ = std::move(pl.b);
+  ft_ = std::move(ft);
+  nprev_ = std::move(nprev);
+  pf_.assign(np, Vec3::Zero());
+  pnxt_.assign(np, Vec3::Zero());
+  pfn_.assign(np, 0.0);
+  pla_.assign(np, 0.0);
+  plb_.assign(np, 0.0);
+  own_start_.assign(n + 1, 0);
+  in_start_.assign(n + 1, 0);
+  for (std::size_t k = 0; k < np; ++k) {
+    ++own_start_[pa_[k] + 1];
+    ++in_start_[pb_[k] + 1];
+  }
+  for (std::size_t i = 1; i <= n; ++i) {
+    own_start_[i] += own_start_[i - 1];
+    in_start_[i] += in_start_[i - 1];
+  }
+  in_list_.resize(np);
+  {
+    std::vector<std::int32_t> fill(in_start_.begin(), in_start_.end() - 1);
+    for (std::size_t k = 0; k < np; ++k)
+      in_list_[fill[pb_[k]]++] = static_cast<std::int32_t>(k);
+  }
+  // wall candidates
+  wp_.clear();
+  ww_.clear();
+  wstart_.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int w = 0; w < n_walls; ++w) {
+      const int k = w / 2;
+      const double gap = (w % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]) - r_[i];
+      if (gap < skin_) {
+        wp_.push_back(static_cast<std::int32_t>(i));
+        ww_.push_back(static_cast<std::int8_t>(w));
+      }
+    }
+    wstart_[i + 1] = static_cast<std::int32_t>(wp_.size());
+  }
+  wfn_.assign(wp_.size(), 0.0);
+  x_build_ = x_;
+  r_build_ = r_;
+  box_build_ = box_;
+  ++rebuilds_;
+}
+
+void Simulation::maybe_rebuild() {
+  const std::int64_t n = static_cast<std::int64_t>(r_.size());
+  double dmax2 = 0.0, drmax = 0.0;
+#pragma omp parallel for schedule(static) num_threads(nt_) reduction(max : dmax2, drmax)
+  for (std::int64_t i = 0; i < n; ++i) {
+    dmax2 = std::max(dmax2, (x_[i] - x_build_[i]).squaredNorm());
+    drmax = std::max(drmax, r_[i] - r_build_[i]);
+  }
+  const double d = std::sqrt(dmax2) + drmax;
+  double inward = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    inward = std::max(inward, box_.lo[k] - box_build_.lo[k]);
+    inward = std::max(inward, box_build_.hi[k] - box_.hi[k]);
+  }
+  if (2.0 * d > skin_ || d + inward > skin_ || !(d == d))
+    rebuild();
+}
+
+// ---------------------------------------------------------------------------
+// forces
+template <bool Friction> void Simulation::compute_forces() {
+  const std::int64_t np = static_cast<std::int64_t>(pa_.size());
+  const double dt = dt_, tp = tan_phi_, lim = opt_.max_overlap;
+  double worst = -1.0;
+#pragma omp parallel num_threads(nt_)
+  {
+#pragma omp for schedule(static) reduction(max : worst)
+    for (std::int64_t c = 0; c < np; ++c) {
+      const std::int32_t a = pa_[c], b = pb_[c];
+      const PairForce pf =
+          contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
+                                kn_[b], kt_[a], kt_[b], dt, tp, ft_[c], nprev_[c]);
+      pfn_[c] = pf.fn;
+      pf_[c] = pf.force;
+      if constexpr (Friction) {
+        pnxt_[c] = pf.n_cross_ft;
+        pla_[c] = pf.la;
+        plb_[c] = pf.lb;
+      }
+      worst = std::max(worst, pf.delta - lim * std::min(r_[a], r_[b]));
+    }
+    const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
+#pragma omp for schedule(static) reduction(max : worst)
+    for (std::int64_t e = 0; e < nw; ++e) {
+      const std::int32_t i = wp_[e];
+      const int w = ww_[e], k = w / 2;
+      const double delta = r_[i] - (w % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]);
+      // METHODS 1.3: wall contact K_n = k_n/2, frictionless
+      wfn_[e] = delta > 0.0 ? 0.5 * kn_[i] * delta : 0.0;
+      worst = std::max(worst, delta - lim * r_[i]);
+    }
+  }
+  gather(Friction);
+  if (opt_.health_checks && worst > 0.0)
+    check_health_forces();
+}
+
+void Simulation::compute_forces_static() {
+  const std::int64_t np = static_cast<std::int64_t>(pa_.size());
+#pragma omp parallel for schedule(static) num_threads(nt_)
+  for (std::int64_t c = 0; c < np; ++c) {
+    const std::int32_t a = pa_[c], b = pb_[c];
+    const PairForce pf = contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], ft_[c]);
+    pfn_[c] = pf.fn;
+    pf_[c] = pf.force;
+    pnxt_[c] = pf.n_cross_ft;
+    pla_[c] = pf.la;
+    plb_[c] = pf.lb;
+    if (pf.fn == 0.0)
+      ft_[c].setZero();
+  }
+  const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
+  for (std::int64_t e = 0; e < nw; ++e) {
+    const std::int32_t i = wp_[e];
+    const int w = ww_[e], k = w / 2;
+    const double delta = r_[i] - (w % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]);
+    wfn_[e] = delta > 0.0 ? 0.5 * kn_[i] * delta : 0.0;
+  }
+  gather(tan_phi_ > 0.0);
+}
+
+void Simulation::gather(bool friction) {
+  const std::int64_t n = static_cast<std::int64_t>(r_.size());
+#pragma omp parallel for schedule(static) num_threads(nt_)
+  for (std::int64_t i = 0; i < n; ++i) {
+    Vec3 f = Vec3::Zero();
+    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
+      f += pf_[c];
+    for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
+      f -= pf_[in_list_[q]];
+    for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
+      const int w = ww_[e];
+      f[w / 2] += (w % 2 == 0) ? wfn_[e] : -wfn_[e];
+    }
+    f_[i] = f;
+  }
+  if (friction) {
+#pragma omp parallel for schedule(static) num_threads(nt_)
+    for (std::int64_t i = 0; i < n; ++i) {
+      Vec3 t = Vec3::Zero();
+      for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
+        t += pla_[c] * pnxt_[c];
+      for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q) {
+        const std::int32_t c = in_list_[q];
+        t += plb_[c] * pnxt_[c];
+      }
+      t_[i] = t;
+    }
+  } else {
+    std::fill(t_.begin(), t_.end(), Vec3::Zero());
+  }
+  wall_force_.fill(0.0);
+  wall_stiff_.fill(0.0);
+  for (std::size_t e = 0; e < wp_.size(); ++e) {
+    if (wfn_[e] > 0.0) {
+      wall_force_[ww_[e]] += wfn_[e];
+      wall_stiff_[ww_[e]] += 0.5 * kn_[wp_[e]];
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------
+// walls (METHODS 2.3)
+void Simulation::update_walls() {
+  const Vec3 size = box_.size();
+  const double cap = opt_.servo_max_step * r_min_;
+  for (int k = 0; k < 3; ++k) {
+    switch (box_.control[k]) {
+    case AxisControl::fixed:
+      break;
+    case AxisControl::strain: {
+      // eps_dot = -dL/dt / L_0: each wall moves half of the length change
+      const double dl = box_.strain_rate[k] * box_.reference_size[k] * dt_;
+      box_.lo[k] += 0.5 * dl;
+      box_.hi[k] -= 0.5 * dl;
+      break;
+    }
+    case AxisControl::stress: {
+      const double area = size[(k + 1) % 3] * size[(k + 2) % 3];
+      for (int side = 0; side < 2; ++side) {
+        const int w = 2 * k + side;
+        const double err = wall_force_[w] - box_.stress_target[k] * area; // > 0: too much force
+        // stiffness-scaled servo (YADE TriaxialStressController): move outward by
+        // gain * error / K_wall, at most `cap` per step; a wall without contact advances.
+        const double out = wall_stiff_[w] > 0.0
+                               ? std::clamp(opt_.servo_gain * err / wall_stiff_[w], -cap, cap)
+                               : -cap;
+        if (side == 0)
+          box_.lo[k] -= out;
+        else
+          box_.hi[k] += out;
+      }
+      break;
+    }
+    }
+    if (!(box_.hi[k] > box_.lo[k]))
+      throw NumericalError("dem: step " + std::to_string(step_) + ": the box collapsed on axis " +
+                           std::to_string(k));
+  }
+}
+
+// ---------------------------------------------------------------------------
+// time stepping (METHODS 2.2)
+template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps) {
+  const std::int64_t n = static_cast<std::int64_t>(r_.size());
+  for (std::int64_t s = 0; s < nsteps; ++s) {
+    if (opt_.fixed_dt <= 0.0 && step_ % opt_.dt_interval == 0)
+      update_dt();
+    const double dt = dt_, z = zeta_, lim = opt_.max_step_move;
+    bool bad = false;
+#pragma omp parallel for schedule(static) num_threads(nt_) reduction(|| : bad)
+    for (std::int64_t i = 0; i < n; ++i) {
+      Vec3 a = f_[i] * inv_m_[i];
+      Vec3 v = v_[i];
+      if constexpr (Damping) {
+        // Cundall local damping, YADE form (METHODS 2.2, Appendix A):
+        // a_k *= 1 - zeta sign(a_k (v_k + dt a_k / 2))
+        for (int k = 0; k < 3; ++k)
+          a[k] *= 1.0 - z * sgn(a[k] * (v[k] + 0.5 * dt * a[k]));
+      }
+      v += dt * a;
+      const Vec3 dx = dt * v;
+      x_[i] += dx;
+      v_[i] = v;
+      const double l = lim * r_[i];
+      bad = bad || !(dx.squaredNorm() <= l * l);
+      if constexpr (Friction) {
+        Vec3 al = t_[i] * inv_i_[i];
+        Vec3 w = w_[i];
+        if constexpr (Damping) {
+          for (int k = 0; k < 3; ++k)
+            al[k] *= 1.0 - z * sgn(al[k] * (w[k] + 0.5 * dt * al[k]));
+        }
+        w_[i] = w + dt * al;
+      }
+    }
+    if (bad && opt_.health_checks) {
+      for (std::int64_t i = 0; i < n; ++i) {
+        if (!x_[i].allFinite() || !v_[i].allFinite())
+          fail_particle(i, "NaN/Inf in position or velocity");
+        const double mv = (dt * v_[i]).norm();
+        if (!(mv <= lim * r_[i]))
+          fail_particle(i, "kinetic energy blow-up: moved " + std::to_string(mv / r_[i]) +
+                               " radii in one step");
+      }
+    }
+    update_walls();
+    time_ += dt;
+    ++step_;
+    maybe_rebuild();
+    compute_forces<Friction>();
+  }
+}
+
+void Simulation::step(std::int64_t n) {
+  const bool fr = tan_phi_ > 0.0, dp = zeta_ > 0.0;
+  if (fr && dp)
+    run<true, true>(n);
+  else if (fr)
+    run<true, false>(n);
+  else if (dp)
+    run<false, true>(n);
+  else
+    run<false, false>(n);
+}
+
+double Simulation::critical_dt() const {
+  const std::int64_t n = static_cast<std::int64_t>(r_.size());
+  const bool fr = tan_phi_ > 0.0;
+  double best = std::numeric_limits<double>::infinity();
+#pragma omp parallel for schedule(static) num_threads(nt_) reduction(min : best)
+  for (std::int64_t i = 0; i < n; ++i) {
+    Vec3 ktr = Vec3::Zero(), krot = Vec3::Zero();
+    bool any = false;
+    auto add_pair = [&](std::int32_t c, double arm) {
+      if (pfn_[c] <= 0.0)
+        return;
+      any = true;
+      const std::int32_t a = pa_[c], b = pb_[c];
+      const Vec3 nn = (x_[b] - x_[a]).normalized().cwiseAbs2();
+      const double kn = series_stiffness(kn_[a], kn_[b]);
+      // translational dof k: K_n n_k^2 (+ K_t (1 - n_k^2) with friction)
+      ktr += kn * nn;
+      if (fr) {
+        const double kt = series_stiffness(kt_[a], kt_[b]);
+        ktr += kt * (Vec3::Ones() - nn);
+        krot += kt * arm * arm * (Vec3::Ones() - nn); // rotational: K_t l^2 (1 - n_k^2)
+      }
+    };
+    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
+      add_pair(c, pla_[c]);
+    for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
+      add_pair(in_list_[q], plb_[in_list_[q]]);
+    for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
+      if (wfn_[e] > 0.0) {
+        any = true;
+        ktr[ww_[e] / 2] += 0.5 * kn_[i];
+      }
+    double d = std::numeric_limits<double>::infinity();
+    if (!any) {
+      d = std::sqrt(m_[i] / kn_[i]); // P-wave estimate for a particle without contact
+    } else {
+      for (int k = 0; k < 3; ++k) {
+        if (ktr[k] > 0.0)
+          d = std::min(d, std::sqrt(m_[i] / ktr[k]));
+        if (fr && krot[k] > 0.0)
+          d = std::min(d, std::sqrt(1.0 / (inv_i_[i] * krot[k])));
+      }
+    }
+    best = std::min(best, d);
+  }
+  return best;
+}
+
+void Simulation::update_dt() {
+  bool any = false;
+  for (double fn : pfn_)
+    if (fn > 0.0) {
+      any = true;
+      break;
+    }
+  if (!any)
+    for (double fn : wfn_)
+      if (fn > 0.0) {
+        any = true;
+        break;
+      }
+  const double dc = critical_dt();
+  dt_ = std::isfinite(dc) ? mat_.dt_safety * dc : 0.0;
+  dt_rule_ = any ? DtRule::contacts : DtRule::pwave;
+  if (!(dt_ > 1e-12))
+    throw NumericalError("dem: time step " + std::to_string(dt_) +
+                         " s is below 1e-12 s (radii/stiffness out of range)");
+}
+
+// ---------------------------------------------------------------------------
+// health
+void Simulation::fail_particle(std::size_t i, const std::string& what) const {
+  std::ostringstream o;
+  o.precision(6);
+  o << "dem: step " << step_ << ": particle id " << id_[i] << " (index " << i << ", at "
+    << x_[i].transpose() << ", radius " << r_[i] << "): " << what;
+  throw NumericalError(o.str());
+}
+
+void Simulation::check_health_forces() const {
+  const double lim = opt_.max_overlap;
+  for (std::size_t c = 0; c < pa_.size(); ++c) {
+    const std::int32_t a = pa_[c], b = pb_[c];
+    const double delta = r_[a] + r_[b] - (x_[b] - x_[a]).norm();
+    const double rmin = std::min(r_[a], r_[b]);
+    if (delta > lim * rmin)
+      fail_particle(r_[a] <= r_[b] ? a : b, "overlap " + std::to_string(delta / rmin) +
+                                                " of the smaller radius with particle id " +
+                                                std::to_string(id_[r_[a] <= r_[b] ? b : a]));
+  }
+  for (std::size_t e = 0; e < wp_.size(); ++e) {
+    const std::int32_t i = wp_[e];
+    const int w = ww_[e], k = w / 2;
+    const double delta = r_[i] - (w % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]);
+    if (delta > lim * r_[i])
+      fail_particle(i, "overlap " + std::to_string(delta / r_[i]) + " of its radius with wall " +
+                           std::to_string(w));
+  }
+}
+
+// ---------------------------------------------------------------------------
+// controls and indicators
+void Simulation::set_friction(double deg) {
+  if (!(deg >= 0.0 && deg < 90.0))
+    throw UsageError("dem: friction angle must be in [0, 90) deg");
+  friction_deg_ = deg;
+  tan_phi_ = std::tan(deg * pi / 180.0);
+  for (std::size_t c = 0; c < ft_.size(); ++c) {
+    const double fmax = pfn_[c] * tan_phi_;
+    const double f2 = ft_[c].squaredNorm();
+    if (f2 > fmax * fmax)
+      ft_[c] *= (fmax > 0.0 ? fmax / std::sqrt(f2) : 0.0);
+  }
+  compute_forces_static();
+}
+
+void Simulation::set_damping(double zeta) {
+  if (!(zeta >= 0.0 && zeta < 1.0))
+    throw UsageError("dem: damping must be in [0, 1)");
+  zeta_ = zeta;
+}
+
+void Simulation::set_strain_rate(int axis, double rate) {
+  box_.control.at(axis) = AxisControl::strain;
+  box_.strain_rate[axis] = rate;
+}
+void Simulation::set_stress_target(int axis, double sigma) {
+  box_.control.at(axis) = AxisControl::stress;
+  box_.stress_target[axis] = sigma;
+}
+void Simulation::fix_axis(int axis) {
+  box_.control.at(axis) = AxisControl::fixed;
+}
+
+Vec3 Simulation::wall_stress() const {
+  const Vec3 s = box_.size();
+  Vec3 out;
+  for (int k = 0; k < 3; ++k)
+    out[k] =
+        (wall_force_[2 * k] + wall_force_[2 * k + 1]) / (2.0 * s[(k + 1) % 3] * s[(k + 2) % 3]);
+  return out;
+}
+
+Vec3 Simulation::strain() const {
+  return (box_.reference_size - box_.size()).cwiseQuotient(box_.reference_size);
+}
+
+double Simulation::unbalanced_force_ratio() const {
+  double sum_res = 0.0, sum_c = 0.0;
+  std::size_t nc = 0;
+  for (const Vec3& f : f_)
+    sum_res += f.norm();
+  for (std::size_t c = 0; c < pf_.size(); ++c)
+    if (pfn_[c] > 0.0) {
+      sum_c += pf_[c].norm();
+      ++nc;
+    }
+  for (double fn : wfn_)
+    if (fn > 0.0) {
+      sum_c += fn;
+      ++nc;
+    }
+  if (nc == 0 || sum_c == 0.0 || f_.empty())
+    return 0.0;
+  return (sum_res / static_cast<double>(f_.size())) / (sum_c / static_cast<double>(nc));
+}
+
+double Simulation::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < r_.size(); ++i)
+    e += 0.5 * m_[i] * v_[i].squaredNorm() + 0.5 / inv_i_[i] * w_[i].squaredNorm();
+  return e;
+}
+
+double Simulation::kinetic_energy_synchronized() const {
+  double e = 0.0;
+  const bool fr = tan_phi_ > 0.0;
+  for (std::size_t i = 0; i < r_.size(); ++i) {
+    const Vec3 v = v_[i] + 0.5 * dt_ * inv_m_[i] * f_[i];
+    const Vec3 w = fr ? Vec3(w_[i] + 0.5 * dt_ * inv_i_[i] * t_[i]) : w_[i];
+    e += 0.5 * m_[i] * v.squaredNorm() + 0.5 / inv_i_[i] * w.squaredNorm();
+  }
+  return e;
+}
+
+double Simulation::elastic_energy() const {
+  double e = 0.0;
+  for (std::size_t c = 0; c < pa_.size(); ++c) {
+    if (pfn_[c] <= 0.0)
+      continue;
+    const std::int32_t a = pa_[c], b = pb_[c];
+    e += pfn_[c] * pfn_[c] / (2.0 * series_stiffness(kn_[a], kn_[b]));
+    const double kt = series_stiffness(kt_[a], kt_[b]);
+    if (kt > 0.0)
+      e += ft_[c].squaredNorm() / (2.0 * kt);
+  }
+  for (std::size_t e2 = 0; e2 < wp_.size(); ++e2)
+    if (wfn_[e2] > 0.0)
+      e += wfn_[e2] * wfn_[e2] / (2.0 * 0.5 * kn_[wp_[e2]]);
+  return e;
+}
+
+Mat3 Simulation::contact_stress() const {
+  Mat3 s = Mat3::Zero();
+  for (std::size_t c = 0; c < pa_.size(); ++c) {
+    if (pfn_[c] <= 0.0)
+      continue;
+    const Vec3 fb = -pf_[c]; // force on b
+    s += fb * (x_[pb_[c]] - x_[pa_[c]]).transpose();
+  }
+  for (std::size_t e = 0; e < wp_.size(); ++e) {
+    if (wfn_[e] <= 0.0)
+      continue;
+    const int w = ww_[e], k = w / 2;
+    const std::int32_t i = wp_[e];
+    // force on the wall (outward) times centre -> contact point on the wall plane
+    const double arm = (w % 2 == 0) ? box_.lo[k] - x_[i][k] : box_.hi[k] - x_[i][k];
+    const double fw = (w % 2 == 0) ? -wfn_[e] : wfn_[e];
+    s(k, k) += fw * arm;
+  }
+  return s / box_.volume();
+}
+
+double Simulation::solid_volume() const {
+  double v = 0.0;
+  for (double r : r_)
+    v += 4.0 / 3.0 * pi * r * r * r;
+  return v;
+}
+
+std::size_t Simulation::contact_count() const {
+  return static_cast<std::size_t>(
+      std::count_if(pfn_.begin(), pfn_.end(), [](double f) { return f > 0.0; }));
+}
+std::size_t Simulation::wall_contact_count() const {
+  return static_cast<std::size_t>(
+      std::count_if(wfn_.begin(), wfn_.end(), [](double f) { return f > 0.0; }));
+}
+
+State Simulation::state() const {
+  State s;
+  s.id = id_;
+  s.radius = r_;
+  s.pos = x_;
+  s.vel = v_;
+  s.angvel = w_;
+  s.fraction = fraction_;
+  s.box = box_;
+  s.material = mat_;
+  s.material.friction_deg = friction_deg_;
+  s.material.damping = zeta_;
+  for (std::size_t i = 0; i < r_.size(); ++i) {
+    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
+      if (pfn_[c] > 0.0)
+        s.contacts.push_back(Contact{pa_[c], pb_[c], pfn_[c], ft_[c]});
+    for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
+      if (wfn_[e] > 0.0)
+        s.contacts.push_back(Contact{std::int64_t(i), wall_code(ww_[e]), wfn_[e], Vec3::Zero()});
+  }
+  s.time = time_;
+  s.step = step_;
+  s.dt = dt_;
+  s.original_solid_mass = original_solid_mass_;
+  return s;
+}
+
+// ---------------------------------------------------------------------------
+// particle set changes
+void Simulation::remove_particles(std::vector<std::size_t> idx) {
+  std::sort(idx.begin(), idx.end());
+  idx.erase(std::unique(idx.begin(), idx.end()), idx.end());
+  const std::size_t n = r_.size();
+  if (!idx.empty() && idx.back() >= n)
+    throw UsageError("dem: remove_particles: index out of range");
+  std::vector<std::int32_t> map(n, -1);
+  std::size_t q = 0, kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (q < idx.size() && idx[q] == i) {
+      ++q;
+      continue;
+    }
+    map[i] = static_cast<std::int32_t>(kept++);
+  }
+  auto compact = [&](auto& v) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (map[i] >= 0)
+        v[map[i]] = v[i];
+    v.resize(kept);
+  };
+  compact(id_);
+  compact(fraction_);
+  compact(r_);
+  compact(x_);
+  compact(v_);
+  compact(w_);
+  compact(f_);
+  compact(t_);
+  compact(x_build_);
+  compact(r_build_);
+  // keep the history of surviving pairs (the renumbering keeps the (a, b) order)
+  std::size_t k = 0;
+  for (std::size_t c = 0; c < pa_.size(); ++c) {
+    if (map[pa_[c]] < 0 || map[pb_[c]] < 0)
+      continue;
+    pa_[k] = map[pa_[c]];
+    pb_[k] = map[pb_[c]];
+    ft_[k] = ft_[c];
+    nprev_[k] = nprev_[c];
+    ++k;
+  }
+  pa_.resize(k);
+  pb_.resize(k);
+  ft_.resize(k);
+  nprev_.resize(k);
+  update_particle_properties();
+  rebuild();
+  compute_forces_static();
+  if (opt_.fixed_dt <= 0.0)
+    update_dt();
+}
+
+void Simulation::set_radii(const std::vector<double>& r) {
+  if (r.size() != r_.size())
+    throw UsageError("dem: set_radii: wrong number of radii");
+  for (double v : r)
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw UsageError("dem: set_radii: radius must be > 0");
+  r_ = r;
+  update_particle_properties();
+  maybe_rebuild();
+}
+
+void Simulation::scale_radii(double factor) {
+  std::vector<double> r = r_;
+  for (double& v : r)
+    v *= factor;
+  set_radii(r);
+}
+
+} // namespace erodem::dem

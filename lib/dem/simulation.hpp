@@ -1,0 +1,184 @@
+#pragma once
+// erodem::dem::Simulation: the soft-sphere DEM of METHODS 2 on a box of six rigid,
+// frictionless walls. This is the API every stage (compact, shear, erosion) uses.
+//
+//   dem::Simulation sim(state, opts);         // from an erodem::State (contacts keep history)
+//   sim.set_stress_target(0, 100e3);          // axis 0 servo-controlled to 100 kPa
+//   sim.set_strain_rate(2, 0.01);             // axis 2 strain-controlled (compression > 0)
+//   sim.step(1000);
+//   Vec3 s = sim.wall_stress();  double u = sim.unbalanced_force_ratio();
+//   State out = sim.state();                  // positions, velocities, contacts (fn, ft)
+//
+// Conventions (lib/core/state.hpp): wall w = 2*axis + side (side 0 = lower face);
+// stresses and strains compression positive; eps_i = (L_i0 - L_i)/L_i0 with
+// L_i0 = box.reference_size.
+//
+// Time integration order (one step): move particles and walls with the forces of
+// the current positions (leapfrog, Cundall damping), rebuild the Verlet list when
+// the skin is used up, then evaluate the contact forces at the new positions (the
+// tangential increment is the relative displacement of that very step). Hence an
+// exported State holds positions and the contact forces that belong to them, and a
+// Simulation built from it continues bit-identically (checkpoint/resume).
+//
+// Threads: every reduction is done per particle or serially in a fixed order, so
+// results are bit-identical for any thread count (and of course for the same one).
+//
+// Kernel selection ("scenes get only what they need", DESIGN): at every call of
+// step(n) the kernel is chosen once from the scene: friction > 0 or not (tangential
+// history and rotations), damping > 0 or not. No feature branch in the inner loops.
+#include "core/state.hpp"
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace erodem::dem {
+
+struct Options {
+  int threads = 0;              ///< OpenMP threads (<= 0: OpenMP default)
+  int serial_below = 1000;      ///< scenes with fewer particles run on one thread
+  double skin = 0.5;            ///< Verlet skin as a fraction of the smallest radius
+  int dt_interval = 100;        ///< steps between critical time step updates (METHODS 2.2)
+  double fixed_dt = 0.0;        ///< > 0: use this time step (s) instead of the rule
+  double servo_gain = 0.5;      ///< fraction of the wall force error closed per step (METHODS 2.3)
+  double servo_max_step = 1e-3; ///< cap of a servo wall's move per step, fraction of r_min
+  bool health_checks = true;    ///< NaN/Inf, blow-up, overlap checks (METHODS 2.2)
+  double max_overlap = 0.05;    ///< overlap limit, fraction of the smaller radius
+  double max_step_move = 0.1;   ///< blow-up limit: displacement per step, fraction of radius
+};
+
+/// How the time step was chosen (written to files).
+enum class DtRule { pwave, contacts, fixed };
+const char* dt_rule_name(DtRule r);
+
+class Simulation {
+public:
+  /// Builds the scene from a state. Friction and damping come from state.material
+  /// (change them with set_friction/set_damping); the wall controls from state.box.
+  /// Contacts of the state (pairs and ft) are restored as the contact history.
+  /// Throws InputError for an inconsistent state.
+  explicit Simulation(const State& s, const Options& opt = {});
+
+  /// Advance n steps. Throws NumericalError (naming the particle and the step) when
+  /// the simulation becomes unhealthy.
+  void step(std::int64_t n = 1);
+
+  /// Export the current state (positions, velocities at the last half step, radii,
+  /// box with its controls, material with current friction/damping, touching
+  /// contacts with fn and ft; wall contacts with b = wall_code(w)).
+  State state() const;
+
+  // ---- material ----
+  /// New friction angle (deg). Stored f_t are scaled back onto the new cone
+  /// (METHODS 2.1: never creates energy); friction 0 clears the history.
+  void set_friction(double deg);
+  double friction() const { return friction_deg_; }
+  void set_damping(double zeta);
+  double damping() const { return zeta_; }
+
+  // ---- walls (mirrored in state().box) ----
+  void set_strain_rate(int axis, double rate);    ///< imposed eps_dot (1/s, compression > 0)
+  void set_stress_target(int axis, double sigma); ///< servo target (Pa, compression > 0)
+  void fix_axis(int axis);                        ///< walls of that axis stop
+  const Box& box() const { return box_; }
+  /// sigma_i = total normal force on the two walls of axis i / (2 * wall area) (Pa)
+  Vec3 wall_stress() const;
+  /// per wall w total normal force (N)
+  const std::array<double, 6>& wall_force() const { return wall_force_; }
+  /// eps_i = (L_i0 - L_i)/L_i0
+  Vec3 strain() const;
+
+  // ---- indicators (METHODS 2.4) ----
+  /// mean over particles of |resultant force| / mean contact force magnitude
+  /// (particle and wall contacts); 0 when there is no contact.
+  double unbalanced_force_ratio() const;
+  /// translational + rotational kinetic energy from the stored (half-step) velocities (J)
+  double kinetic_energy() const;
+  /// kinetic energy with velocities synchronised to the positions, v + a dt/2 (J)
+  double kinetic_energy_synchronized() const;
+  /// elastic energy stored in the contacts: fn^2/(2K_n) + |ft|^2/(2K_t) (J)
+  double elastic_energy() const;
+  /// homogenised (Love-Weber) stress, compression positive (METHODS 4):
+  /// sigma_ij = (1/V) [sum_pp f_i l_j + sum_walls f_i l_j], f the force on b
+  /// (pushing it away from a), l = x_b - x_a; for a wall contact f is the force on
+  /// the wall, l from the particle centre to the contact point on the wall plane.
+  Mat3 contact_stress() const;
+
+  double dt() const { return dt_; }
+  DtRule dt_rule() const { return dt_rule_; }
+  /// the critical time step min sqrt(m/K) of the current configuration (s), METHODS 2.2
+  double critical_dt() const;
+  double time() const { return time_; }
+  std::int64_t steps_done() const { return step_; }
+  std::int64_t rebuilds() const { return rebuilds_; }
+
+  // ---- particles ----
+  std::size_t size() const { return r_.size(); }
+  const std::vector<Vec3>& positions() const { return x_; }
+  const std::vector<Vec3>& velocities() const { return v_; }
+  const std::vector<double>& radii() const { return r_; }
+  const std::vector<Vec3>& forces() const { return f_; } ///< resultant contact force (N)
+  double solid_volume() const;
+  std::size_t contact_count() const;      ///< touching particle-particle contacts
+  std::size_t wall_contact_count() const; ///< touching particle-wall contacts
+  /// Drop particles (indices into the current arrays) and their contacts (erosion).
+  void remove_particles(std::vector<std::size_t> indices);
+  /// Set every radius (m); mass, inertia and stiffness follow (radius expansion).
+  void set_radii(const std::vector<double>& r);
+  /// Multiply every radius by `factor`.
+  void scale_radii(double factor);
+
+private:
+  template <bool Friction, bool Damping> void run(std::int64_t n);
+  template <bool Friction> void compute_forces();
+  void compute_forces_static();
+  void gather(bool friction);
+  void update_walls();
+  void maybe_rebuild();
+  void rebuild();
+  void update_particle_properties();
+  void update_dt();
+  void check_health_forces() const;
+  [[noreturn]] void fail_particle(std::size_t i, const std::string& what) const;
+
+  Options opt_;
+  int nt_ = 1;
+  // particles (structure of arrays)
+  std::vector<std::int64_t> id_;
+  std::vector<std::uint8_t> fraction_;
+  std::vector<double> r_, m_, inv_m_, inv_i_, kn_, kt_;
+  std::vector<Vec3> x_, v_, w_, f_, t_;
+  // Verlet pairs (sorted by a then b), their history and their last force
+  std::vector<std::int32_t> pa_, pb_;
+  std::vector<Vec3> ft_, nprev_, pf_, pnxt_;
+  std::vector<double> pfn_, pla_, plb_;
+  std::vector<std::int32_t> own_start_;          // CSR: pairs with a == i
+  std::vector<std::int32_t> in_start_, in_list_; // CSR: pairs with b == i
+  // wall candidates (sorted by particle then wall)
+  std::vector<std::int32_t> wp_;
+  std::vector<std::int8_t> ww_;
+  std::vector<double> wfn_;
+  std::vector<std::int32_t> wstart_;
+  // Verlet bookkeeping
+  std::vector<Vec3> x_build_;
+  std::vector<double> r_build_;
+  Box box_build_;
+  double skin_ = 0.0;
+  std::int64_t rebuilds_ = 0;
+  // walls
+  Box box_;
+  std::array<double, 6> wall_force_{};
+  std::array<double, 6> wall_stiff_{};
+  // material and time
+  Material mat_;
+  double friction_deg_ = 0.0, tan_phi_ = 0.0, zeta_ = 0.0;
+  double dt_ = 0.0;
+  DtRule dt_rule_ = DtRule::pwave;
+  double time_ = 0.0;
+  std::int64_t step_ = 0;
+  double original_solid_mass_ = 0.0;
+  double r_min_ = 0.0;
+  mutable double max_overlap_seen_ = 0.0;
+};
+
+} // namespace erodem::dem

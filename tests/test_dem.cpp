@@ -1,0 +1,344 @@
+// DEM core verification against analytic answers (METHODS 2). Tolerances are stated
+// with each check.
+#include "core/error.hpp"
+#include "dem/contact_law.hpp"
+#include "dem/neighbour.hpp"
+#include "dem/simulation.hpp"
+#include "dem/stage.hpp"
+#include "test_dem_util.hpp"
+#include <Eigen/Geometry>
+#include <catch2/catch.hpp>
+#include <cmath>
+
+using namespace erodem;
+using namespace erodem::test;
+
+TEST_CASE("hierarchical grid finds exactly the brute-force pairs (size ratio 12)", "[dem]") {
+  Rng rng(7);
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  for (int i = 0; i < 1500; ++i) {
+    const bool big = i % 50 == 0;
+    r.push_back(big ? rng.uniform(5e-3, 6e-3) : rng.uniform(0.5e-3, 1e-3));
+    x.emplace_back(rng.uniform(0, 0.04), rng.uniform(0, 0.03), rng.uniform(0, 0.05));
+  }
+  const double skin = 0.25e-3;
+  const dem::PairList ref = dem::find_pairs_brute(x, r, skin);
+  for (int t : {1, 2}) {
+    const dem::PairList p = dem::find_pairs(x, r, skin, t);
+    REQUIRE(p.a == ref.a);
+    REQUIRE(p.b == ref.b);
+  }
+  REQUIRE(ref.a.size() > 1000);
+}
+
+TEST_CASE("head-on collision without damping: duration pi sqrt(m*/K_n), energy recovered",
+          "[dem]") {
+  const double R = 1e-3, v0 = 0.05;
+  State s = empty_state(Vec3::Constant(-0.02), Vec3::Constant(0.02));
+  add_particle(s, Vec3(-1.0002 * R, 0, 0), R, Vec3(v0, 0, 0));
+  add_particle(s, Vec3(1.0002 * R, 0, 0), R, Vec3(-v0, 0, 0));
+  const double m = sphere_mass(s, R);
+  const double Kn = 0.5 * s.material.kn_over_d * 2 * R; // k_n in series with itself
+  const double expected = pi * std::sqrt(0.5 * m / Kn);
+  dem::Options o;
+  o.fixed_dt = expected / 400; // fixed: a step change inside the contact would spoil the check
+  dem::Simulation sim(s, o);
+  const double e0 = sim.kinetic_energy();
+  std::int64_t in_contact = 0;
+  bool touched = false;
+  for (int i = 0; i < 200000; ++i) {
+    sim.step(1);
+    if (sim.contact_count() > 0) {
+      ++in_contact;
+      touched = true;
+    } else if (touched) {
+      break;
+    }
+  }
+  const double duration = in_contact * sim.dt();
+  CHECK(duration == Approx(expected).epsilon(0.01));
+  CHECK(sim.kinetic_energy() == Approx(e0).epsilon(1e-3));
+  CHECK(sim.velocities()[0].x() == Approx(-v0).epsilon(1e-3));
+}
+
+namespace {
+// sphere squeezed between two walls along x: harmonic, K = 2 * k_n/2 = k_n
+double wall_oscillator_error(double dt, double T) {
+  const double R = 1e-3;
+  State s = empty_state(Vec3(-0.99 * R, -0.01, -0.01), Vec3(0.99 * R, 0.01, 0.01));
+  const double m = sphere_mass(s, R), k = s.material.kn_over_d * 2 * R;
+  const double w = std::sqrt(k / m), v0 = 0.004 * R * w; // amplitude 0.004 R < overlap 0.01 R
+  add_particle(s, Vec3::Zero(), R, Vec3(v0, 0, 0));
+  dem::Options o;
+  o.fixed_dt = dt;
+  dem::Simulation sim(s, o);
+  const auto n = static_cast<std::int64_t>(std::llround(T / dt));
+  sim.step(n);
+  return std::abs(sim.positions()[0].x() - v0 / w * std::sin(w * n * dt));
+}
+} // namespace
+
+TEST_CASE("leapfrog is second order: halving dt divides the position error by ~4", "[dem]") {
+  const double R = 1e-3;
+  State probe = empty_state(Vec3::Zero(), Vec3::Ones());
+  const double w = std::sqrt(probe.material.kn_over_d * 2 * R / sphere_mass(probe, R));
+  const double T = 3.0 * 2 * pi / w;
+  const double dt = 0.1 / w;
+  const double e1 = wall_oscillator_error(dt, T), e2 = wall_oscillator_error(dt / 2, T),
+               e3 = wall_oscillator_error(dt / 4, T);
+  CHECK(e1 / e2 == Approx(4.0).epsilon(0.1)); // ratio 4 within 10 %
+  CHECK(e2 / e3 == Approx(4.0).epsilon(0.1));
+}
+
+TEST_CASE("Coulomb slider: sliding starts exactly when |f_t| reaches f_n tan(phi)", "[dem]") {
+  // sphere b pressed on a fixed sphere a (overlap delta), then dragged sideways at
+  // constant velocity: elastic |f_t| = K_t u until K_t u >= f_n tan(phi), then sliding.
+  // the "wall" is a fixed sphere of radius 1 m (flat at this scale, same k_n/D)
+  const double R = 1e-3, Ra = 1.0, kn = 250e6 * 2 * R, kt = 0.5 * kn, dt = 1e-7, u_dot = 1e-3;
+  const double kna = 250e6 * 2 * Ra, kta = 0.5 * kna;
+  const double delta = 1e-3 * R, tan_phi = std::tan(30.0 * pi / 180.0);
+  const double Kn = kna * kn / (kna + kn), Kt = kta * kt / (kta + kt), fn = Kn * delta;
+  Vec3 ft = Vec3::Zero(), np(0, 0, 1);
+  const Vec3 xa(0, 0, 0), zero = Vec3::Zero(), vb(u_dot, 0, 0);
+  Vec3 xb(0, 0, Ra + R - delta);
+  std::int64_t onset = -1;
+  const std::int64_t expected =
+      static_cast<std::int64_t>(std::ceil(fn * tan_phi / (Kt * u_dot * dt)));
+  for (std::int64_t s = 1; s <= 2 * expected; ++s) {
+    xb += vb * dt; // positions after the move, velocity of the move (leapfrog)
+    const dem::PairForce pf = dem::contact_law<true>(xa, xb, zero, vb, zero, zero, Ra, R, kna, kn,
+                                                     kta, kt, dt, tan_phi, ft, np);
+    const double elastic = Kt * u_dot * dt * double(s);
+    if (elastic < pf.fn * tan_phi) {
+      CHECK(ft.norm() == Approx(elastic).epsilon(1e-6)); // f_t = K_t u (to the small tilt of n)
+    } else {
+      if (onset < 0)
+        onset = s;
+      CHECK(ft.norm() == Approx(pf.fn * tan_phi).epsilon(1e-12)); // on the cone
+    }
+    CHECK(std::abs(ft.dot(np)) < 1e-12 * ft.norm() + 1e-300); // tangential
+    CHECK(ft.x() > 0.0);                                      // drags a along b's motion
+  }
+  CHECK(std::abs(onset - expected) <= 1); // within the step where K_t u crosses the cone
+}
+
+TEST_CASE("rigid rotation of a touching pair creates no spurious force (objectivity)", "[dem]") {
+  const double R = 1e-3, kn = 250e6 * 2 * R, kt = 0.5 * kn, delta = 1e-3 * R, dt = 1e-6;
+  const double tan_phi = std::tan(35.0 * pi / 180.0);
+  const double Omega = 50.0;                                                 // rad/s
+  const int nsteps = static_cast<int>(std::lround(0.5 * pi / (Omega * dt))); // quarter turn
+  SECTION("normal rotates (spin about an axis perpendicular to the normal)") {
+    const Vec3 ft0(0, 0.3 * 0.5 * kn * delta * tan_phi, 0.2 * 0.5 * kn * delta * tan_phi);
+    Vec3 ft = ft0, np(1, 0, 0);
+    const Vec3 axis(0, 0, 1), w = Omega * axis;
+    const double d = 2 * R - delta;
+    dem::PairForce pf;
+    for (int s = 1; s <= nsteps; ++s) {
+      const double th = Omega * dt * s;
+      const Vec3 xa(-0.5 * d * std::cos(th), -0.5 * d * std::sin(th), 0), xb = -xa;
+      pf = dem::contact_law<true>(xa, xb, w.cross(xa), w.cross(xb), w, w, R, R, kn, kn, kt, kt, dt,
+                                  tan_phi, ft, np);
+    }
+    const double th = Omega * dt * nsteps;
+    const Eigen::AngleAxisd rot(th, axis);
+    const Vec3 expect = rot * ft0;
+    CHECK((ft - expect).norm() < 1e-4 * ft0.norm());        // rotated with the frame
+    CHECK(ft.norm() == Approx(ft0.norm()).epsilon(1e-9));   // no spurious growth
+    CHECK(pf.fn == Approx(0.5 * kn * delta).epsilon(1e-9)); // normal force unchanged
+  }
+  SECTION("twist (both spheres spin about the normal)") {
+    const Vec3 ft0(0, 0.4 * 0.5 * kn * delta * tan_phi, 0);
+    Vec3 ft = ft0, np(1, 0, 0);
+    const Vec3 xa(-R + 0.5 * delta, 0, 0), xb = -xa, w(Omega, 0, 0);
+    for (int s = 1; s <= nsteps; ++s)
+      dem::contact_law<true>(xa, xb, w.cross(xa), w.cross(xb), w, w, R, R, kn, kn, kt, kt, dt,
+                             tan_phi, ft, np);
+    const Vec3 expect = Eigen::AngleAxisd(Omega * dt * nsteps, Vec3(1, 0, 0)) * ft0;
+    CHECK((ft - expect).norm() < 1e-4 * ft0.norm());
+    CHECK(ft.norm() == Approx(ft0.norm()).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("critical time step of a two-sphere system is sqrt(m/K) (METHODS 2.2)", "[dem]") {
+  const double R = 1e-3, delta = 1e-4 * R;
+  State s = empty_state(Vec3::Constant(-0.01), Vec3::Constant(0.01));
+  add_particle(s, Vec3(-R + 0.5 * delta, 0, 0), R);
+  add_particle(s, Vec3(R - 0.5 * delta, 0, 0), R);
+  const double m = sphere_mass(s, R), kn = s.material.kn_over_d * 2 * R, Kn = 0.5 * kn;
+  SECTION("frictionless: translational normal dof only") {
+    dem::Simulation sim(s);
+    CHECK(sim.critical_dt() == Approx(std::sqrt(m / Kn)).epsilon(1e-12));
+    CHECK(sim.dt() == Approx(s.material.dt_safety * std::sqrt(m / Kn)).epsilon(1e-12));
+    CHECK(sim.dt_rule() == dem::DtRule::contacts);
+  }
+  SECTION("frictional: rotational dof I/(K_t l^2) also counts") {
+    s.material.friction_deg = 35;
+    dem::Simulation sim(s);
+    const double Kt = s.material.kt_over_kn * Kn, l = R - 0.5 * delta, I = 0.4 * m * R * R;
+    const double expected = std::min(std::sqrt(m / Kn), std::sqrt(I / (Kt * l * l)));
+    CHECK(sim.critical_dt() == Approx(expected).epsilon(1e-12));
+  }
+  SECTION("no contact: P-wave estimate sqrt(m/k_n)") {
+    s.pos[1].x() += 0.1 * R;
+    dem::Simulation sim(s);
+    CHECK(sim.critical_dt() == Approx(std::sqrt(m / kn)).epsilon(1e-12));
+    CHECK(sim.dt_rule() == dem::DtRule::pwave);
+  }
+}
+
+TEST_CASE("energy: conserved without damping over 1e5 steps, decays with damping", "[dem]") {
+  // small frictionless packing, compressed by a servo then walls fixed, random velocities
+  State s0 = random_cloud(4, 0.8e-3, 1.0e-3, 2.0e-3, 11);
+  s0.material.damping = 0.3;
+  dem::Simulation prep(s0);
+  for (int k = 0; k < 3; ++k)
+    prep.set_stress_target(k, 50e3);
+  prep.step(5000);
+  State s = prep.state();
+  for (int k = 0; k < 3; ++k)
+    s.box.control[k] = AxisControl::fixed;
+  s.material.damping = 0.0;
+  // alpha = 0.5: the linear spring's kink at contact onset makes leapfrog gain a little
+  // energy per contact event, growing like dt^4 (measured over 1e5 steps here: 0.07 % at
+  // alpha 0.5, 0.8 % at 0.6, 1.8 % at 0.8); METHODS 7 reports this knob.
+  s.material.dt_safety = 0.5;
+  Rng rng(3);
+  for (auto& v : s.vel)
+    v = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)) * 0.002;
+  auto energy = [](const dem::Simulation& sim) {
+    return sim.kinetic_energy_synchronized() + sim.elastic_energy();
+  };
+  dem::Simulation sim(s);
+  const double e0 = energy(sim);
+  REQUIRE(sim.contact_count() + sim.wall_contact_count() > 60);
+  double worst = 0.0;
+  for (int k = 0; k < 100; ++k) {
+    sim.step(1000);
+    worst = std::max(worst, std::abs(energy(sim) - e0) / e0);
+  }
+  CHECK(sim.steps_done() - prep.steps_done() == 100000);
+  CHECK(worst < 0.005); // total energy within 0.5 % over 1e5 steps
+  s.material.damping = 0.3;
+  dem::Simulation damped(s);
+  const double ke0 = damped.kinetic_energy_synchronized();
+  double last = energy(damped);
+  for (int k = 0; k < 20; ++k) {
+    damped.step(1000);
+    CHECK(energy(damped) <= last + 1e-6 * e0); // never grows (checked every 1000 steps)
+    last = energy(damped);
+  }
+  CHECK(last < e0);
+  INFO("KE " << damped.kinetic_energy_synchronized() << " from " << ke0);
+  CHECK(damped.kinetic_energy_synchronized() < 1e-2 * ke0);
+}
+
+TEST_CASE("simple cubic lattice follows its analytic isotropic stress-strain relation", "[dem]") {
+  // n^3 spheres of radius R touching each other and the walls; every contact
+  // (particle or wall) has stiffness k_n/2, so a chain of n spheres has n+1 springs:
+  // sigma = (k_n/D) n eps / (2 (n + 1) (1 - eps)^2)
+  const int n = 4;
+  const double R = 1e-3;
+  State s = empty_state(Vec3::Zero(), Vec3::Constant(2 * n * R));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k)
+        add_particle(s, Vec3((2 * i + 1) * R, (2 * j + 1) * R, (2 * k + 1) * R), R);
+  s.material.friction_deg = 35;
+  s.material.damping = 0.3;
+  dem::Simulation sim(s);
+  const double rate = 0.5;
+  double eps_target = 0.0;
+  for (double eps : {2e-4, 5e-4, 1e-3}) {
+    for (int k = 0; k < 3; ++k)
+      sim.set_strain_rate(k, rate);
+    const auto steps =
+        static_cast<std::int64_t>(std::llround((eps - eps_target) / (rate * sim.dt())));
+    sim.step(steps);
+    eps_target = eps;
+    for (int k = 0; k < 3; ++k)
+      sim.fix_axis(k);
+    dem::EquilibriumCriteria c;
+    c.unbalanced_tol = 1e-4;
+    const auto rep = dem::run_until_equilibrium(sim, c, 200000);
+    REQUIRE(rep.converged);
+    const Vec3 e = sim.strain(), sig = sim.wall_stress();
+    for (int k = 0; k < 3; ++k) {
+      const double analytic =
+          s.material.kn_over_d * n * e[k] / (2.0 * (n + 1) * std::pow(1 - e[k], 2));
+      CHECK(sig[k] == Approx(analytic).epsilon(0.01)); // within 1 %
+    }
+  }
+}
+
+TEST_CASE("stress servo reaches 100 kPa and homogenised stress equals wall stress (1 %)", "[dem]") {
+  State s = random_cloud(6, 0.8e-3, 1.2e-3, 3.0e-3, 5, 0.3, 0.4e-3);
+  s.material.friction_deg = 20;
+  s.material.damping = 0.3;
+  std::vector<double> r0 = s.radius, rt = s.radius;
+  for (double& r : rt)
+    r *= 1.2;
+  dem::Simulation sim(s);
+  dem::CompactionParams p;
+  p.phi_c_deg = 20;
+  p.growth_steps = 2000;
+  p.max_steps = 200000;
+  dem::CompactionProgress prog;
+  const auto rep = dem::compact_isotropic(sim, r0, rt, p, prog);
+  REQUIRE(rep.converged);
+  CHECK(sim.friction() == 35.0);
+  const Vec3 sw = sim.wall_stress();
+  const Mat3 sh = sim.contact_stress();
+  for (int k = 0; k < 3; ++k) {
+    CHECK(sw[k] == Approx(100e3).epsilon(0.01));
+    CHECK(sh(k, k) == Approx(sw[k]).epsilon(0.01));
+  }
+  CHECK(sim.unbalanced_force_ratio() < 0.01);
+}
+
+TEST_CASE("stiff case kappa = 1e6 stays stable and equilibrates", "[dem]") {
+  const int n = 4;
+  const double R = 1e-3;
+  State s = empty_state(Vec3::Zero(), Vec3::Constant(2 * n * R * 1.001));
+  Rng rng(9);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k)
+        add_particle(s,
+                     Vec3((2 * i + 1) * R, (2 * j + 1) * R, (2 * k + 1) * R) * 1.001 +
+                         Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)) * 1e-6,
+                     R * rng.uniform(0.98, 1.0));
+  s.material.kn_over_d = 1e11; // kappa = (k_n/D)/p = 1e6 at 100 kPa
+  s.material.friction_deg = 35;
+  s.material.damping = 0.3;
+  dem::Simulation sim(s);
+  for (int k = 0; k < 3; ++k)
+    sim.set_stress_target(k, 100e3);
+  const auto rep = dem::run_until_equilibrium(sim, {}, 400000);
+  CHECK(rep.converged);
+  for (int k = 0; k < 3; ++k)
+    CHECK(sim.wall_stress()[k] == Approx(100e3).epsilon(0.01));
+}
+
+TEST_CASE("health checks name the particle and the step", "[dem]") {
+  State s = empty_state(Vec3::Constant(-0.01), Vec3::Constant(0.01));
+  add_particle(s, Vec3(-0.9e-3, 0, 0), 1e-3);
+  add_particle(s, Vec3(0.9e-3, 0, 0), 1e-3); // 10 % overlap
+  s.id = {41, 42};
+  dem::Simulation sim(s);
+  REQUIRE_THROWS_AS(sim.step(1), NumericalError);
+  try {
+    dem::Simulation again(s);
+    again.step(1);
+  } catch (const NumericalError& e) {
+    CHECK(std::string(e.what()).find("particle id 4") != std::string::npos);
+    CHECK(std::string(e.what()).find("step") != std::string::npos);
+  }
+  State t = empty_state(Vec3::Constant(-0.01), Vec3::Constant(0.01));
+  add_particle(t, Vec3(0, 0, 0), 1e-3, Vec3(std::nan(""), 0, 0));
+  CHECK_THROWS_AS(dem::Simulation(t), InputError);
+  add_particle(t, Vec3(0.005, 0, 0), 1e-3);
+  t.vel[0] = Vec3(1e3, 0, 0); // moves far more than 0.1 R in one step
+  dem::Simulation fast(t);
+  CHECK_THROWS_AS(fast.step(1), NumericalError);
+}

@@ -1,0 +1,127 @@
+// DEM state round trip, determinism across thread counts, checkpoint/resume,
+// friction change, particle removal.
+#include "dem/simulation.hpp"
+#include "dem/stage.hpp"
+#include "test_dem_util.hpp"
+#include <catch2/catch.hpp>
+
+using namespace erodem;
+using namespace erodem::test;
+
+namespace {
+State sheared_scene() {
+  static const State base = [] {
+    State s = random_cloud(5, 0.8e-3, 1.2e-3, 2.6e-3, 21, 0.3, 0.4e-3);
+    s.material.friction_deg = 30;
+    s.material.damping = 0.3;
+    std::vector<double> rt = s.radius;
+    for (double& r : rt)
+      r *= 1.12;
+    dem::Simulation sim(s);
+    for (int k = 0; k < 3; ++k)
+      sim.set_stress_target(k, 50e3);
+    for (int i = 1; i <= 2000; ++i) {
+      sim.set_radii(dem::expansion_radii(s.radius, rt, i, 2000));
+      sim.step(1);
+    }
+    sim.step(3000);
+    return sim.state();
+  }();
+  State s = base;
+  s.box.control = {AxisControl::strain, AxisControl::stress, AxisControl::stress};
+  s.box.strain_rate = Vec3(0.5, 0, 0);
+  s.box.stress_target = Vec3(0, 50e3, 50e3);
+  return s;
+}
+bool same_bits(const State& a, const State& b) {
+  if (a.size() != b.size() || a.contacts.size() != b.contacts.size())
+    return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a.pos[i] != b.pos[i] || a.vel[i] != b.vel[i] || a.angvel[i] != b.angvel[i])
+      return false;
+  for (std::size_t c = 0; c < a.contacts.size(); ++c)
+    if (a.contacts[c].a != b.contacts[c].a || a.contacts[c].b != b.contacts[c].b ||
+        a.contacts[c].fn != b.contacts[c].fn || a.contacts[c].ft != b.contacts[c].ft)
+      return false;
+  return a.box.lo == b.box.lo && a.box.hi == b.box.hi && a.dt == b.dt && a.step == b.step;
+}
+} // namespace
+
+TEST_CASE("same scene on 1 and 2 threads gives bit-identical results", "[dem]") {
+  State s = sheared_scene();
+  dem::Options o1, o2;
+  o1.threads = 1;
+  o2.threads = 2;
+  o1.serial_below = o2.serial_below = 0; // really run the small scene on 2 threads
+  dem::Simulation a(s, o1), b(s, o2);
+  a.step(3000);
+  b.step(3000);
+  REQUIRE(a.contact_count() > 50);
+  CHECK(same_bits(a.state(), b.state()));
+}
+
+TEST_CASE("export/import continues the same contacts bit-identically (resume)", "[dem]") {
+  State s = sheared_scene();
+  dem::Simulation whole(s);
+  whole.step(1000);
+  const State mid = whole.state();
+  whole.step(1234);
+  dem::Simulation resumed(mid);
+  // the contact history survives the round trip
+  const State again = resumed.state();
+  REQUIRE(again.contacts.size() == mid.contacts.size());
+  bool any_ft = false;
+  for (std::size_t c = 0; c < mid.contacts.size(); ++c) {
+    CHECK(again.contacts[c].ft == mid.contacts[c].ft);
+    CHECK(again.contacts[c].fn == mid.contacts[c].fn);
+    any_ft = any_ft || mid.contacts[c].ft.norm() > 0;
+  }
+  CHECK(any_ft);
+  resumed.step(1234);
+  CHECK(same_bits(whole.state(), resumed.state()));
+}
+
+TEST_CASE("friction change scales f_t onto the new cone; friction 0 clears history", "[dem]") {
+  State s = sheared_scene();
+  dem::Simulation sim(s);
+  sim.step(2000);
+  const double e_before = sim.elastic_energy();
+  sim.set_friction(5.0);
+  const double t = std::tan(5.0 * pi / 180.0);
+  for (const Contact& c : sim.state().contacts)
+    CHECK(c.ft.norm() <= c.fn * t * (1 + 1e-12));
+  CHECK(sim.elastic_energy() <= e_before); // never creates energy
+  sim.set_friction(0.0);
+  for (const Contact& c : sim.state().contacts)
+    CHECK(c.ft.norm() == 0.0);
+  sim.step(10); // frictionless kernel runs
+}
+
+TEST_CASE("remove_particles drops particles and their contacts", "[dem]") {
+  State s = sheared_scene();
+  dem::Simulation sim(s);
+  sim.step(500);
+  const State before = sim.state();
+  sim.remove_particles({0, 5, 7});
+  const State after = sim.state();
+  CHECK(after.size() == before.size() - 3);
+  CHECK(after.id[0] == before.id[1]);
+  for (const Contact& c : after.contacts)
+    CHECK(c.a < static_cast<std::int64_t>(after.size()));
+  // contacts between survivors keep their history
+  std::size_t kept = 0;
+  for (const Contact& c : before.contacts) {
+    if (c.b < 0 || c.a == 0 || c.a == 5 || c.a == 7 || c.b == 0 || c.b == 5 || c.b == 7)
+      continue;
+    ++kept;
+  }
+  std::size_t pp = 0;
+  for (const Contact& c : after.contacts)
+    pp += c.b >= 0;
+  CHECK(pp == kept);
+  sim.step(100);
+}
+
+TEST_CASE("inertia number I = eps_dot sqrt(m/(D p))", "[dem]") {
+  CHECK(dem::inertia_number(0.01, 4.0, 1.0, 100.0) == Approx(0.01 * 0.2));
+}
