@@ -98,106 +98,109 @@ void sort_unique(std::vector<int>& v) {
   v.erase(std::unique(v.begin(), v.end()), v.end());
 }
 
-// 1-ring of a set of vertices (the vertices themselves excluded), sorted
-std::vector<int> ring(const Triangulation& tri, const int* v, int nv) {
-  std::vector<int> out;
-  for (int k = 0; k < nv; ++k)
-    for (int e = tri.adj_start[v[k]]; e < tri.adj_start[v[k] + 1]; ++e)
-      out.push_back(tri.adj[e]);
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  out.erase(std::remove_if(out.begin(), out.end(),
-                           [&](int x) { return std::find(v, v + nv, x) != v + nv; }),
-            out.end());
-  return out;
-}
-
-// Uniform hash grid over the solid spheres, for "cuts no other sphere" queries (METHODS 6.2).
+// Hierarchical grid over the solid spheres (one uniform grid per radius level, cell =
+// twice the level's largest radius; Ogarko & Luding 2012), for the "cuts no other
+// sphere" queries of METHODS 6.2 and 6.4 at large size ratios.
 class SphereGrid {
 public:
   SphereGrid(const std::vector<Vec3>& pos, const std::vector<double>& rad,
              const std::vector<std::uint8_t>& use)
       : pos_(pos), rad_(rad) {
-    double sum = 0;
-    long n = 0;
-    lo_ = Vec3::Constant(1e300);
-    Vec3 hi = Vec3::Constant(-1e300);
+    double rmin = 1e300, rmax = 0;
+    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
     for (std::size_t i = 0; i < pos.size(); ++i) {
       if (!use.empty() && !use[i])
         continue;
-      sum += rad[i];
-      ++n;
-      rmax_ = std::max(rmax_, rad[i]);
-      lo_ = lo_.cwiseMin(pos[i]);
+      rmin = std::min(rmin, rad[i]);
+      rmax = std::max(rmax, rad[i]);
+      lo = lo.cwiseMin(pos[i]);
       hi = hi.cwiseMax(pos[i]);
     }
-    h_ = std::max(4.0 * sum / std::max(n, 1L), 1e-300);
-    for (int a = 0; a < 3; ++a)
-      dim_[a] = std::clamp(static_cast<long>((hi[a] - lo_[a]) / h_) + 1, 1L, 1024L);
-    for (int a = 0; a < 3; ++a)
-      h3_[a] = std::max((hi[a] - lo_[a]) / dim_[a], 1e-300) * (1 + 1e-12);
-    start_.assign(dim_[0] * dim_[1] * dim_[2] + 1, 0);
+    if (rmax <= 0)
+      return;
+    const int nl = std::max(1, static_cast<int>(std::ceil(std::log2(rmax / rmin) + 1e-12)));
+    levels_.resize(nl);
+    for (int l = 0; l < nl; ++l) {
+      Level& L = levels_[l];
+      L.rmax = l == nl - 1 ? rmax : rmin * std::pow(2.0, l + 1);
+      L.lo = lo;
+      for (int a = 0; a < 3; ++a) {
+        L.dim[a] = std::clamp(static_cast<long>((hi[a] - lo[a]) / (2 * L.rmax)) + 1, 1L, 512L);
+        L.h[a] = std::max((hi[a] - lo[a]) / L.dim[a], 1e-300) * (1 + 1e-12);
+      }
+      L.start.assign(L.dim[0] * L.dim[1] * L.dim[2] + 1, 0);
+    }
+    std::vector<int> lev(pos.size(), -1);
     std::vector<long> cell(pos.size(), -1);
     for (std::size_t i = 0; i < pos.size(); ++i) {
       if (!use.empty() && !use[i])
         continue;
-      cell[i] = index(pos[i]);
-      ++start_[cell[i] + 1];
+      int l = 0;
+      while (l < nl - 1 && rad[i] > levels_[l].rmax)
+        ++l;
+      lev[i] = l;
+      cell[i] = levels_[l].index(pos[i]);
+      ++levels_[l].start[cell[i] + 1];
     }
-    for (std::size_t c = 1; c < start_.size(); ++c)
-      start_[c] += start_[c - 1];
-    items_.resize(start_.back());
-    std::vector<long> fill(start_.begin(), start_.end() - 1);
+    for (Level& L : levels_) {
+      for (std::size_t c = 1; c < L.start.size(); ++c)
+        L.start[c] += L.start[c - 1];
+      L.items.resize(L.start.back());
+      L.fill.assign(L.start.begin(), L.start.end() - 1);
+    }
     for (std::size_t i = 0; i < pos.size(); ++i)
-      if (cell[i] >= 0)
-        items_[fill[cell[i]]++] = static_cast<int>(i);
+      if (lev[i] >= 0) {
+        Level& L = levels_[lev[i]];
+        L.items[L.fill[cell[i]]++] = static_cast<int>(i);
+      }
   }
   /// spheres that the ball b cuts by more than tol (sorted)
   std::vector<int> cutting(const Ball& b, double tol) const {
     std::vector<int> out;
-    const double reach = b.r + rmax_;
-    long c0[3], c1[3];
-    for (int a = 0; a < 3; ++a) {
-      c0[a] = std::clamp(static_cast<long>(std::floor((b.c[a] - reach - lo_[a]) / h3_[a])), 0L,
-                         dim_[a] - 1);
-      c1[a] = std::clamp(static_cast<long>(std::floor((b.c[a] + reach - lo_[a]) / h3_[a])), 0L,
-                         dim_[a] - 1);
-    }
-    for (long i = c0[0]; i <= c1[0]; ++i)
-      for (long j = c0[1]; j <= c1[1]; ++j)
-        for (long k = c0[2]; k <= c1[2]; ++k) {
-          const long c = (i * dim_[1] + j) * dim_[2] + k;
-          for (long e = start_[c]; e < start_[c + 1]; ++e) {
-            const int p = items_[e];
-            if ((b.c - pos_[p]).norm() - rad_[p] - b.r < -tol)
-              out.push_back(p);
+    for (const Level& L : levels_) {
+      const double reach = b.r + L.rmax;
+      long c0[3], c1[3];
+      for (int a = 0; a < 3; ++a) {
+        c0[a] = std::clamp(static_cast<long>(std::floor((b.c[a] - reach - L.lo[a]) / L.h[a])), 0L,
+                           L.dim[a] - 1);
+        c1[a] = std::clamp(static_cast<long>(std::floor((b.c[a] + reach - L.lo[a]) / L.h[a])), 0L,
+                           L.dim[a] - 1);
+      }
+      for (long i = c0[0]; i <= c1[0]; ++i)
+        for (long j = c0[1]; j <= c1[1]; ++j)
+          for (long k = c0[2]; k <= c1[2]; ++k) {
+            const long c = (i * L.dim[1] + j) * L.dim[2] + k;
+            for (long e = L.start[c]; e < L.start[c + 1]; ++e) {
+              const int p = L.items[e];
+              if ((b.c - pos_[p]).norm() - rad_[p] - b.r < -tol)
+                out.push_back(p);
+            }
           }
-        }
+    }
     std::sort(out.begin(), out.end());
     return out;
   }
-
-private:
-  long index(const Vec3& x) const {
-    long c[3];
-    for (int a = 0; a < 3; ++a)
-      c[a] = std::clamp(static_cast<long>((x[a] - lo_[a]) / h3_[a]), 0L, dim_[a] - 1);
-    return (c[0] * dim_[1] + c[1]) * dim_[2] + c[2];
-  }
-  const std::vector<Vec3>& pos_;
-  const std::vector<double>& rad_;
-  Vec3 lo_;
-
-public:
   const Vec3& centre(int i) const { return pos_[i]; }
   double radius(int i) const { return rad_[i]; }
 
 private:
-  double h_ = 1, rmax_ = 0;
-  double h3_[3]{};
-  long dim_[3]{};
-  std::vector<long> start_;
-  std::vector<int> items_;
+  struct Level {
+    double rmax = 0;
+    Vec3 lo = Vec3::Zero();
+    double h[3]{};
+    long dim[3]{};
+    std::vector<long> start, fill;
+    std::vector<int> items;
+    long index(const Vec3& x) const {
+      long c[3];
+      for (int a = 0; a < 3; ++a)
+        c[a] = std::clamp(static_cast<long>((x[a] - lo[a]) / h[a]), 0L, dim[a] - 1);
+      return (c[0] * dim[1] + c[1]) * dim[2] + c[2];
+    }
+  };
+  const std::vector<Vec3>& pos_;
+  const std::vector<double>& rad_;
+  std::vector<Level> levels_;
 };
 
 /// Solves the maximal-ball problem, adding every sphere the result cuts (found with
@@ -253,6 +256,8 @@ Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos
     }
   }
   ++st.closed_form_rejected;
+  // METHODS 6.2 fallback: maximal ball with the four spheres and every sphere the
+  // tangent ball cuts as constraints (more are added while the result cuts any)
   BallProblem p;
   walls_into(p, opt);
   p.n_own = 4;
@@ -262,10 +267,7 @@ Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos
     p.lo = p.lo.cwiseMin(c[k]);
     p.hi = p.hi.cwiseMax(c[k]);
   }
-  std::vector<int> extra = ring(tri, v.data(), 4);
-  extra.insert(extra.end(), cut.begin(), cut.end());
-  sort_unique(extra);
-  for (int j : extra)
+  for (int j : cut)
     if (std::find(v.begin(), v.end(), j) == v.end())
       p.add(pos[j], radius[j]);
   // the constrained maximisation is the fallback for both optimizers (the study's cost
@@ -273,13 +275,7 @@ Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos
   Options o = opt;
   o.optimizer = Optimizer::constrained;
   const Ball centroid{(c[0] + c[1] + c[2] + c[3]) / 4.0, 0.0};
-  Ball b = feasible_max_ball(p, tb.found ? tb.ball : centroid, grid, o, st.solver);
-  if (tb.found) {
-    const Ball bc = feasible_max_ball(p, centroid, grid, o, st.solver);
-    if (bc.r > b.r)
-      b = bc;
-  }
-  return b;
+  return feasible_max_ball(p, tb.found ? tb.ball : centroid, grid, o, st.solver);
 }
 
 } // namespace
@@ -542,13 +538,14 @@ struct FaceSizer {
   const std::vector<double>& rad;
   const Options& opt;
   Stats& st;
+  const SphereGrid& grid;
   std::vector<double> r_sphere, r_disk;
   std::vector<Vec3> centre;
   std::vector<double> area;
 
   FaceSizer(const Triangulation& t, const std::vector<Vec3>& p, const std::vector<double>& r,
-            const Options& o, Stats& s)
-      : tri(t), pos(p), rad(r), opt(o), st(s), r_sphere(4 * t.n_tets(), -1.0),
+            const Options& o, Stats& s, const SphereGrid& g)
+      : tri(t), pos(p), rad(r), opt(o), st(s), grid(g), r_sphere(4 * t.n_tets(), -1.0),
         r_disk(4 * t.n_tets(), -1.0), centre(4 * t.n_tets()), area(4 * t.n_tets(), 0.0) {}
 
   // METHODS 6.4: sizes of face k of tetrahedron t (cached; the twin face gets the same)
@@ -577,30 +574,73 @@ struct FaceSizer {
       ps.r.push_back(r[j]);
     }
     pd = ps;
-    bool ok_s = tb.found && tb.inside, ok_d = ok_s;
-    const double tolr = opt.tol * (tb.found ? tb.ball.r : 0.0);
-    for (int j : ring(tri, v, 3)) {
+    // constraint spheres are added as they are found to cut a candidate ball (grid query)
+    std::vector<int> have_s, have_d;
+    auto add_s = [&](int j) {
+      if (j == v[0] || j == v[1] || j == v[2] ||
+          std::find(have_s.begin(), have_s.end(), j) != have_s.end())
+        return false;
+      have_s.push_back(j);
       const Vec3 q = pos[j] - c[0];
-      const double h = q.dot(n), rj = rad[j];
       ps.s.push_back(q.dot(ps.e1));
       ps.t.push_back(q.dot(ps.e2));
-      ps.h.push_back(h);
-      ps.r.push_back(rj);
-      if (ok_s && (tb.ball.c - pos[j]).norm() - rj < tb.ball.r - tolr)
-        ok_s = false;
-      if (std::abs(h) < rj) { // Reboul 2010: the disk this sphere cuts from the plane
-        const double sj = std::sqrt(rj * rj - h * h);
-        pd.s.push_back(q.dot(ps.e1));
-        pd.t.push_back(q.dot(ps.e2));
-        pd.h.push_back(0.0);
-        pd.r.push_back(sj);
-        if (ok_d && (tb.ball.c - (pos[j] - h * n)).norm() - sj < tb.ball.r - tolr)
+      ps.h.push_back(q.dot(n));
+      ps.r.push_back(rad[j]);
+      return true;
+    };
+    // Reboul 2010: the disk sphere j cuts from the plane, if it crosses it and meets disk b
+    auto add_d = [&](int j, const Ball& b) {
+      if (j == v[0] || j == v[1] || j == v[2] ||
+          std::find(have_d.begin(), have_d.end(), j) != have_d.end())
+        return false;
+      const Vec3 q = pos[j] - c[0];
+      const double h = q.dot(n), rj = rad[j];
+      if (std::abs(h) >= rj)
+        return false;
+      const double sj = std::sqrt(rj * rj - h * h);
+      if ((b.c - (pos[j] - h * n)).norm() - sj >= b.r * (1 - opt.tol))
+        return false;
+      have_d.push_back(j);
+      pd.s.push_back(q.dot(ps.e1));
+      pd.t.push_back(q.dot(ps.e2));
+      pd.h.push_back(0.0);
+      pd.r.push_back(sj);
+      return true;
+    };
+    const Ball seed = tb.found ? tb.ball : Ball{(c[0] + c[1] + c[2]) / 3.0, 0.0};
+    bool ok_s = tb.found && tb.inside, ok_d = ok_s;
+    if (tb.found)
+      for (int j : grid.cutting(tb.ball, opt.tol * tb.ball.r)) {
+        if (add_s(j))
+          ok_s = false;
+        if (add_d(j, tb.ball))
           ok_d = false;
       }
+    Ball bs = tb.ball;
+    if (!ok_s) {
+      bs = max_plane_ball(ps, seed, opt.tol, st.plane_solver);
+      for (int it = 0; it < 8; ++it) {
+        bool added = false;
+        for (int j : grid.cutting(bs, opt.tol * bs.r))
+          added = add_s(j) || added;
+        if (!added)
+          break;
+        bs = max_plane_ball(ps, bs, opt.tol, st.plane_solver);
+      }
     }
-    const Ball seed = tb.found ? tb.ball : Ball{(c[0] + c[1] + c[2]) / 3.0, 0.0};
-    Ball bs = ok_s ? tb.ball : max_plane_ball(ps, seed, opt.tol, st.plane_solver);
-    const double rd = ok_d ? tb.ball.r : max_plane_ball(pd, seed, opt.tol, st.plane_solver).r;
+    double rd = tb.ball.r;
+    if (!ok_d) {
+      Ball bd = max_plane_ball(pd, seed, opt.tol, st.plane_solver);
+      for (int it = 0; it < 8; ++it) {
+        bool added = false;
+        for (int j : grid.cutting(bd, 0.0))
+          added = add_d(j, bd) || added;
+        if (!added)
+          break;
+        bd = max_plane_ball(pd, bd, opt.tol, st.plane_solver);
+      }
+      rd = bd.r;
+    }
     const double a = face_void_area(c, r);
     // the twin face
     const int u = tri.nbr[t][k];
@@ -710,7 +750,7 @@ Network build_network(const std::vector<Vec3>& pos, const std::vector<double>& r
   net.time.inscribed = since(t0);
 
   t0 = Clock::now();
-  FaceSizer fs(tri, pos, radius, opt, st);
+  FaceSizer fs(tri, pos, radius, opt, st, grid);
   if (opt.criterion == Criterion::new_technique) {
     NewMerger m(net, pos, radius, opt, grid);
     m.run();

@@ -1,0 +1,75 @@
+#pragma once
+// METHODS 6.5: transport and blockage of detached fines through the pore network
+// of the skeleton (the study's unfinished level 3). Physics only: a pore graph and
+// particle arrays in, fates out.
+#include "porenet/network.hpp"
+#include <cstdint>
+#include <vector>
+
+namespace erodem::porenet {
+
+/// What the transport needs of a network (built in memory or read from a file).
+struct PoreGraph {
+  std::vector<std::array<int, 4>> tet_vert, tet_nbr; ///< as Triangulation::vert / nbr
+  std::vector<int> tet_pore;
+  std::vector<Pore> pores;
+  std::vector<Constriction> constrictions;
+};
+PoreGraph graph_of(const Network& n);
+
+/// Tetrahedron containing p by a visibility walk on (tet_vert, tet_nbr) from `start`
+/// (orientation tests on pos); a point outside the hull gets the hull tetrahedron
+/// the walk ends in. Falls back to a scan (largest minimal barycentric) if the walk
+/// does not end. -1 when there is no tetrahedron.
+int locate_walk(const PoreGraph& g, const std::vector<Vec3>& pos, const Vec3& p, int start = 0);
+
+/// Random-walk weight of a constriction (METHODS 6.5; Shire & O'Sullivan's
+/// area-biased walk is the anchor).
+enum class Weight {
+  area,  ///< void area of the constriction faces (default)
+  size2, ///< constriction diameter squared
+};
+
+struct TransportOptions {
+  int axis = 0;       ///< flow axis 0..2 (METHODS axis 1 = x = 0)
+  int direction = -1; ///< -1: flow towards the lower wall of `axis` (outlet), +1: upper
+  Weight weight = Weight::area;
+  bool clogging = false; ///< a blocked particle plugs a constriction; full pores refuse entry
+  std::uint64_t seed = 1;
+  int max_moves =
+      100000; ///< safety cap on moves per particle (a cycle is impossible: moves go downstream)
+};
+
+enum Fate : std::uint8_t { blocked = 0, eroded = 1 };
+
+struct ParticleFate {
+  int particle = -1; ///< index in the state
+  std::uint8_t fate = blocked;
+  int start_pore = -1, final_pore = -1;
+  int moves = 0;
+  double path_length = 0;     ///< sum of the centre-to-centre distances travelled (m)
+  int exit_constriction = -1; ///< eroded: the outlet constriction used; blocked: -1
+};
+
+struct TransportResult {
+  std::vector<ParticleFate> fates; ///< one per detachable particle, in processing order
+  long n_eroded = 0, n_blocked = 0, n_blocked_first_pore = 0;
+  double eroded_mass = 0; ///< in units of density (sum of r^3 * 4 pi / 3) (m3)
+  long plugged_constrictions = 0, filled_pores = 0; ///< clogging indicators
+};
+
+/// METHODS 6.5. Each detachable particle (mask) starts in the pore containing its
+/// centre; particles are processed one by one in a seeded random order. At each move
+/// the particle chooses among its pore's downstream constrictions (the other pore's
+/// centre further along the flow, or a boundary constriction of the outlet wall) whose
+/// diameter exceeds the particle's, with probability proportional to the weight; none:
+/// blocked; an outlet constriction: eroded. With clogging, a blocked particle plugs the
+/// downstream constriction drawn by weight among those it could not pass (closed to
+/// every follower) and adds its volume to the pore, which refuses entry to a particle
+/// whose volume would make the filled volume exceed the pore's void volume.
+TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos,
+                                const std::vector<double>& radius,
+                                const std::vector<std::uint8_t>& detachable,
+                                const TransportOptions& opt);
+
+} // namespace erodem::porenet
