@@ -1,0 +1,298 @@
+#include "io/porenet_io.hpp"
+#include "core/version.hpp"
+#include "io/h5.hpp"
+#include <cmath>
+
+namespace erodem::io {
+
+namespace {
+
+using porenet::Network;
+
+std::vector<double> flat3(const std::vector<Vec3>& v) {
+  std::vector<double> out(3 * v.size());
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      out[3 * i + k] = v[i][k];
+  return out;
+}
+
+template <class A> std::vector<std::int64_t> flat4(const std::vector<A>& v) {
+  std::vector<std::int64_t> out(4 * v.size());
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (int k = 0; k < 4; ++k)
+      out[4 * i + k] = v[i][k];
+  return out;
+}
+
+// the /provenance layout of every erodem file (data-schema/state.md)
+void write_provenance(h5::File& f, const Provenance& pv) {
+  f.group("/provenance");
+  f.attr("/provenance", "tool", pv.tool);
+  f.attr("/provenance", "project_version",
+         pv.project_version.empty() ? std::string(version()) : pv.project_version);
+  f.attr("/provenance", "command_line", pv.command_line);
+  f.attr("/provenance", "parameters",
+         pv.parameters_json.empty() ? std::string("{}") : pv.parameters_json);
+  f.attr("/provenance", "has_seed", std::int64_t(pv.seed.has_value()));
+  f.attr("/provenance", "seed", static_cast<std::int64_t>(pv.seed.value_or(0)));
+  f.attr("/provenance", "wall_time_s", pv.wall_time_s);
+  f.attr("/provenance", "created", pv.created.empty() ? now_iso8601() : pv.created);
+  std::vector<std::string> paths, hashes;
+  for (auto& in : pv.inputs) {
+    paths.push_back(in.path);
+    hashes.push_back(in.sha256);
+  }
+  f.write_strings("/provenance/input_path", paths);
+  f.write_strings("/provenance/input_sha256", hashes);
+}
+
+void write_dist(h5::File& f, const std::string& g, const porenet::Distribution& d) {
+  f.group(g);
+  f.write(g + "/diameter", d.size);
+  f.write(g + "/cumulative", d.cum);
+}
+
+} // namespace
+
+void write_porenet_file(const std::string& path, const Network& net, const PorenetMeta& meta) {
+  h5::AtomicOutput out(path);
+  {
+    h5::File f = h5::File::create(out.temp_path());
+    f.attr("/", "schema", porenet_schema);
+    f.attr("/", "schema_version", std::int64_t(porenet_schema_version));
+    f.attr("/", "boundary", "hull-flag");
+
+    f.group("/parameters");
+    f.attr("/parameters", "criterion", meta.criterion);
+    f.attr("/parameters", "optimizer", meta.optimizer);
+    f.attr("/parameters", "gamma_th", meta.gamma_th);
+    f.attr("/parameters", "tol", meta.tol);
+    f.attr("/parameters", "skeleton_only", std::int64_t(meta.skeleton_only));
+    f.attr("/parameters", "box_lo",
+           std::vector<double>{meta.box_lo.x(), meta.box_lo.y(), meta.box_lo.z()});
+    f.attr("/parameters", "box_hi",
+           std::vector<double>{meta.box_hi.x(), meta.box_hi.y(), meta.box_hi.z()});
+
+    const hsize_t N = meta.used.size();
+    f.group("/particles");
+    f.write("/particles/id", meta.particle_id, {N});
+    f.write("/particles/used", meta.used, {N});
+
+    const hsize_t T = net.tri.n_tets();
+    f.group("/tetrahedra");
+    f.write("/tetrahedra/vertices", flat4(net.tri.vert), {T, 4});
+    f.write("/tetrahedra/neighbours", flat4(net.tri.nbr), {T, 4});
+    std::vector<std::int64_t> tp(net.tet_pore.begin(), net.tet_pore.end());
+    f.write("/tetrahedra/pore", tp, {T});
+    std::vector<Vec3> tc(T);
+    std::vector<double> tr(T);
+    for (std::size_t t = 0; t < T; ++t) {
+      tc[t] = net.tet_ball[t].c;
+      tr[t] = net.tet_ball[t].r;
+    }
+    f.write("/tetrahedra/inscribed_centre", flat3(tc), {T, 3});
+    f.write("/tetrahedra/inscribed_radius", tr, {T});
+
+    const hsize_t P = net.pores.size();
+    f.group("/pores");
+    std::vector<Vec3> pc(P);
+    std::vector<double> pr(P), pdi(P), peq(P), pv(P), pvol(P);
+    std::vector<std::int64_t> pn(P), ph(P);
+    std::vector<std::uint8_t> pw(P);
+    for (std::size_t i = 0; i < P; ++i) {
+      const auto& p = net.pores[i];
+      pc[i] = p.centre;
+      pr[i] = p.radius;
+      pdi[i] = 2 * p.radius;
+      peq[i] = p.eq_diameter();
+      pv[i] = p.void_volume;
+      pvol[i] = p.volume;
+      pn[i] = p.n_tets;
+      ph[i] = p.host_tet;
+      pw[i] = p.walls;
+    }
+    f.write("/pores/centre", flat3(pc), {P, 3});
+    f.write("/pores/inscribed_radius", pr, {P});
+    f.write("/pores/inscribed_diameter", pdi, {P});
+    f.write("/pores/equivalent_diameter", peq, {P});
+    f.write("/pores/void_volume", pv, {P});
+    f.write("/pores/volume", pvol, {P});
+    f.write("/pores/n_tets", pn, {P});
+    f.write("/pores/host_tet", ph, {P});
+    f.write("/pores/walls", pw, {P});
+
+    const hsize_t C = net.constrictions.size();
+    f.group("/constrictions");
+    std::vector<std::int64_t> cp(2 * C), cn(C);
+    std::vector<Vec3> cc(C);
+    std::vector<double> cr(C), cd(C), crd(C), ca(C);
+    for (std::size_t i = 0; i < C; ++i) {
+      const auto& k = net.constrictions[i];
+      cp[2 * i] = k.pore_a;
+      cp[2 * i + 1] = k.pore_b;
+      cc[i] = k.centre;
+      cr[i] = k.radius;
+      cd[i] = 2 * k.radius;
+      crd[i] = k.radius_disk;
+      ca[i] = k.area;
+      cn[i] = k.n_faces;
+    }
+    f.write("/constrictions/pores", cp, {C, 2});
+    f.write("/constrictions/centre", flat3(cc), {C, 3});
+    f.write("/constrictions/radius", cr, {C});
+    f.write("/constrictions/diameter", cd, {C});
+    f.write("/constrictions/radius_disk", crd, {C});
+    f.write("/constrictions/area", ca, {C});
+    f.write("/constrictions/n_faces", cn, {C});
+
+    f.group("/distributions");
+    write_dist(f, "/distributions/psd_number", net.psd_number);
+    write_dist(f, "/distributions/psd_volume", net.psd_volume);
+    write_dist(f, "/distributions/csd_number", net.csd_number);
+    for (int q : {10, 15, 35, 50, 60, 85, 90}) {
+      const double p = q / 100.0;
+      const std::string s = std::to_string(q);
+      f.attr("/distributions", "psd_number_D" + s, net.psd_number.quantile(p));
+      f.attr("/distributions", "psd_volume_D" + s, net.psd_volume.quantile(p));
+      f.attr("/distributions", "csd_Dc" + s, net.csd_number.quantile(p));
+    }
+
+    const auto& st = net.stats;
+    f.group("/summary");
+    int big = 0;
+    for (const auto& p : net.pores)
+      big = std::max(big, p.n_tets);
+    auto S = [&](const char* k, double v) { f.attr("/summary", k, v); };
+    S("n_particles_used", double(st.particles_used));
+    S("n_hidden", double(st.hidden));
+    S("n_tets", double(st.tets));
+    S("n_pores", double(P));
+    S("n_constrictions", double(C));
+    S("largest_pore_tets", double(big));
+    S("n_boundary_pores", double(st.boundary_pores));
+    S("n_boundary_constrictions", double(st.boundary_constrictions));
+    S("closed_form_tets", double(st.closed_form));
+    S("closed_form_rejected", double(st.closed_form_rejected));
+    S("merges_primary", double(st.merges_primary));
+    S("merges_gamma", double(st.merges_gamma));
+    S("merges_l0", double(st.merges_l0));
+    S("merge_rounds", double(st.merge_rounds));
+    S("fast_path", double(st.fast_path));
+    S("solver_calls", double(st.solver.calls));
+    S("solver_evaluations", double(st.solver.evaluations));
+    S("solver_failures", double(st.solver.failures));
+    S("plane_solver_calls", double(st.plane_solver.calls));
+    S("plane_solver_failures", double(st.plane_solver.failures));
+    S("overlap_tets", double(st.overlap_tets));
+    S("centre_outside", double(st.centre_outside));
+
+    f.group("/timings");
+    auto T_ = [&](const char* k, double v) { f.attr("/timings", k, v); };
+    T_("triangulation", net.time.triangulation);
+    T_("inscribed", net.time.inscribed);
+    T_("merging", net.time.merging);
+    T_("pores", net.time.pores);
+    T_("constrictions", net.time.constrictions);
+    T_("distributions", net.time.distributions);
+    T_("total", net.time.total);
+
+    write_provenance(f, meta.provenance);
+  }
+  out.commit();
+}
+
+PorenetFile read_porenet_file(const std::string& path) {
+  h5::File f = h5::File::open_read(path);
+  if (!f.has_attr("/", "schema") || f.attr_string("/", "schema") != porenet_schema)
+    f.fail("/", std::string("not a pore-network file (root attribute schema != ") + porenet_schema +
+                    ")");
+  if (f.attr_int("/", "schema_version") > porenet_schema_version)
+    f.fail("/", "schema_version " + std::to_string(f.attr_int("/", "schema_version")) +
+                    " is newer than this build reads (" + std::to_string(porenet_schema_version) +
+                    ")");
+  PorenetFile out;
+  PorenetMeta& m = out.meta;
+  m.criterion = f.attr_string("/parameters", "criterion");
+  m.optimizer = f.attr_string("/parameters", "optimizer");
+  m.gamma_th = f.attr_double("/parameters", "gamma_th");
+  m.tol = f.attr_double("/parameters", "tol");
+  m.skeleton_only = f.attr_int("/parameters", "skeleton_only") != 0;
+  const auto lo = f.attr_doubles("/parameters", "box_lo"),
+             hi = f.attr_doubles("/parameters", "box_hi");
+  if (lo.size() != 3 || hi.size() != 3)
+    f.fail("/parameters", "box_lo/box_hi need 3 values");
+  m.box_lo = Vec3(lo[0], lo[1], lo[2]);
+  m.box_hi = Vec3(hi[0], hi[1], hi[2]);
+  m.particle_id = f.read_int64("/particles/id");
+  m.used = f.read_uint8("/particles/used", {m.particle_id.size()});
+  const std::int64_t N = static_cast<std::int64_t>(m.used.size());
+
+  porenet::PoreGraph& g = out.graph;
+  const auto tv = f.read_int64("/tetrahedra/vertices", {0, 4});
+  const std::size_t T = tv.size() / 4;
+  const auto tn = f.read_int64("/tetrahedra/neighbours", {T, 4});
+  const auto tp = f.read_int64("/tetrahedra/pore", {T});
+  const auto pc = f.read_double("/pores/centre", {0, 3});
+  const std::size_t P = pc.size() / 3;
+  const auto pr = f.read_double("/pores/inscribed_radius", {P});
+  const auto pv = f.read_double("/pores/void_volume", {P});
+  const auto pvol = f.read_double("/pores/volume", {P});
+  const auto pn = f.read_int64("/pores/n_tets", {P});
+  const auto ph = f.read_int64("/pores/host_tet", {P});
+  const auto pw = f.read_uint8("/pores/walls", {P});
+  const auto cp = f.read_int64("/constrictions/pores", {0, 2});
+  const std::size_t C = cp.size() / 2;
+  const auto cc = f.read_double("/constrictions/centre", {C, 3});
+  const auto cr = f.read_double("/constrictions/radius", {C});
+  const auto crd = f.read_double("/constrictions/radius_disk", {C});
+  const auto ca = f.read_double("/constrictions/area", {C});
+  const auto cn = f.read_int64("/constrictions/n_faces", {C});
+  g.tet_vert.resize(T);
+  g.tet_nbr.resize(T);
+  g.tet_pore.resize(T);
+  for (std::size_t t = 0; t < T; ++t) {
+    for (int k = 0; k < 4; ++k) {
+      const auto v = tv[4 * t + k], u = tn[4 * t + k];
+      if (v < 0 || v >= N)
+        f.fail("/tetrahedra/vertices", "particle index out of range");
+      if (u < -1 || u >= static_cast<std::int64_t>(T))
+        f.fail("/tetrahedra/neighbours", "tetrahedron index out of range");
+      g.tet_vert[t][k] = static_cast<int>(v);
+      g.tet_nbr[t][k] = static_cast<int>(u);
+    }
+    if (tp[t] < 0 || tp[t] >= static_cast<std::int64_t>(P))
+      f.fail("/tetrahedra/pore", "pore index out of range");
+    g.tet_pore[t] = static_cast<int>(tp[t]);
+  }
+  g.pores.resize(P);
+  for (std::size_t i = 0; i < P; ++i) {
+    auto& p = g.pores[i];
+    p.centre = Vec3(pc[3 * i], pc[3 * i + 1], pc[3 * i + 2]);
+    p.radius = pr[i];
+    p.void_volume = pv[i];
+    p.volume = pvol[i];
+    p.n_tets = static_cast<int>(pn[i]);
+    p.host_tet = static_cast<int>(ph[i]);
+    p.walls = pw[i];
+    if (!std::isfinite(p.radius) || !(p.radius >= 0) || !std::isfinite(p.void_volume))
+      f.fail("/pores", "pore " + std::to_string(i) + ": radius or volume not finite");
+  }
+  g.constrictions.resize(C);
+  for (std::size_t i = 0; i < C; ++i) {
+    auto& k = g.constrictions[i];
+    k.pore_a = static_cast<int>(cp[2 * i]);
+    k.pore_b = static_cast<int>(cp[2 * i + 1]);
+    if (k.pore_a < 0 || k.pore_a >= static_cast<int>(P) || k.pore_b >= static_cast<int>(P) ||
+        k.pore_b < wall_code(5))
+      f.fail("/constrictions/pores", "index out of range at row " + std::to_string(i));
+    k.centre = Vec3(cc[3 * i], cc[3 * i + 1], cc[3 * i + 2]);
+    k.radius = cr[i];
+    k.radius_disk = crd[i];
+    k.area = ca[i];
+    k.n_faces = static_cast<int>(cn[i]);
+  }
+  return out;
+}
+
+} // namespace erodem::io

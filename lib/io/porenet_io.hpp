@@ -1,0 +1,37 @@
+#pragma once
+// The pore-network file kind (data-schema/porenet.md, root schema "erodem.porenet"):
+// tetrahedra, pores, constrictions, distributions and timings of METHODS 6.
+#include "io/state_io.hpp"
+#include "porenet/transport.hpp"
+#include <string>
+#include <vector>
+
+namespace erodem::io {
+
+inline constexpr const char* porenet_schema = "erodem.porenet";
+inline constexpr int porenet_schema_version = 1;
+
+/// The run's settings and the particles it was built from.
+struct PorenetMeta {
+  std::string criterion = "new", optimizer = "constrained";
+  double gamma_th = 0.0, tol = 1e-6;
+  bool skeleton_only = false;
+  std::vector<std::int64_t> particle_id; ///< state ids, by particle index of the input state
+  std::vector<std::uint8_t> used;        ///< 1: the particle is a vertex set member (network solid)
+  Vec3 box_lo = Vec3::Zero(), box_hi = Vec3::Zero();
+  Provenance provenance;
+};
+
+/// Writes atomically (temporary name, renamed when complete).
+void write_porenet_file(const std::string& path, const porenet::Network& net,
+                        const PorenetMeta& meta);
+
+struct PorenetFile {
+  porenet::PoreGraph graph;
+  PorenetMeta meta;
+};
+
+/// Reads and checks shapes and index ranges; InputError naming file and object.
+PorenetFile read_porenet_file(const std::string& path);
+
+} // namespace erodem::io

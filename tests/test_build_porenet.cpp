@@ -1,0 +1,126 @@
+// build-porenet tool: output on an FCC lattice, schema validation, bad input.
+#include "io/porenet_io.hpp"
+#include "io/state_io.hpp"
+#include "test_porenet_fixtures.hpp"
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <sys/wait.h>
+#include <unistd.h>
+
+using namespace erodem;
+namespace fs = std::filesystem;
+
+namespace {
+const double R = 0.003;
+
+fs::path tmpdir() {
+  fs::path d =
+      fs::temp_directory_path() / ("erodem_test_build_porenet_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+int run(const std::string& args) {
+  const std::string cmd =
+      std::string(ERODEM_BIN_DIR) + "/build-porenet " + args + " >/dev/null 2>&1";
+  const int st = std::system(cmd.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+io::StateFile state_of(const porenet_fixtures::Packing& p) {
+  io::StateFile sf;
+  sf.kind = "compacted";
+  State& s = sf.state;
+  s.resize(p.pos.size());
+  for (std::size_t i = 0; i < p.pos.size(); ++i) {
+    s.id[i] = static_cast<std::int64_t>(i);
+    s.pos[i] = p.pos[i];
+    s.radius[i] = p.radius[i];
+    s.fraction[i] = coarse;
+  }
+  s.box.lo = p.lo;
+  s.box.hi = p.hi;
+  s.box.reference_size = p.hi - p.lo;
+  sf.provenance.tool = "test";
+  return sf;
+}
+} // namespace
+
+TEST_CASE("build-porenet: FCC lattice file", "[build-porenet]") {
+  const fs::path d = tmpdir();
+  const std::string in = (d / "fcc.h5").string(), out = (d / "fcc_net.h5").string();
+  io::write_state_file(in, state_of(porenet_fixtures::fcc(2, R)));
+  REQUIRE(run("-i " + in + " -o " + out) == 0);
+  const io::PorenetFile f = io::read_porenet_file(out);
+  // 64 tetrahedral holes, 14 interior octahedra, 24 half and 24 quarter octahedra
+  CHECK(f.graph.pores.size() == 126);
+  CHECK(f.graph.tet_vert.size() == 192);
+  int oct = 0;
+  for (const auto& p : f.graph.pores)
+    if (p.n_tets == 4) {
+      ++oct;
+      CHECK(p.radius == Approx((std::sqrt(2.0) - 1) * R).epsilon(1e-6));
+    }
+  CHECK(oct == 14);
+  CHECK(f.meta.criterion == "new");
+  const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
+                        "/data-schema/validate.py " + out + " >/dev/null 2>&1";
+  CHECK(std::system(v.c_str()) == 0);
+  for (const char* c : {"shire", "l1"}) {
+    const std::string o2 = (d / (std::string(c) + ".h5")).string();
+    REQUIRE(run("-i " + in + " -o " + o2 + " --criterion " + c) == 0);
+    CHECK(io::read_porenet_file(o2).graph.pores.size() == 126);
+  }
+  fs::remove_all(d);
+}
+
+TEST_CASE("build-porenet: bad input gives a clear error, an exit code and no file",
+          "[build-porenet]") {
+  const fs::path d = tmpdir();
+  const std::string out = (d / "net.h5").string();
+  auto bad = [&](const porenet_fixtures::Packing& p, const std::string& extra, int code,
+                 io::StateFile* sfp = nullptr) {
+    const std::string in = (d / "in.h5").string();
+    io::write_state_file(in, sfp ? *sfp : state_of(p));
+    CHECK(run("-i " + in + " -o " + out + " " + extra) == code);
+    CHECK_FALSE(fs::exists(out));
+  };
+  porenet_fixtures::Packing p = porenet_fixtures::four_touching(R);
+  SECTION("fewer than 4 particles") {
+    p.pos.pop_back();
+    p.radius.pop_back();
+    bad(p, "", 3);
+  }
+  SECTION("all coplanar") {
+    for (auto& x : p.pos)
+      x.z() = 0;
+    p.pos[3] = erodem::Vec3(4 * R, 4 * R, 0);
+    porenet_fixtures::close_box(p);
+    bad(p, "", 3);
+  }
+  SECTION("overlapping duplicates") {
+    p.pos.push_back(p.pos[1]);
+    p.radius.push_back(R);
+    bad(p, "", 3);
+  }
+  SECTION("--skeleton-only without contacts") {
+    bad(p, "--skeleton-only", 3);
+  }
+  SECTION("--skeleton-only with contacts but no skeleton") {
+    io::StateFile sf = state_of(p);
+    // equal normal forces: none exceeds the mean, so no contact is strong (METHODS 4)
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b)
+        sf.state.contacts.push_back({a, b, 1.0, erodem::Vec3::Zero()});
+    bad(p, "--skeleton-only", 3, &sf);
+  }
+  SECTION("bad option") {
+    bad(p, "--criterion nonsense", 2);
+  }
+  SECTION("missing input") {
+    CHECK(run("-i " + (d / "missing.h5").string() + " -o " + out) == 4);
+    CHECK_FALSE(fs::exists(out));
+  }
+  fs::remove_all(d);
+}
