@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 using namespace erodem;
 using Catch::Matchers::WithinRel;
@@ -20,7 +21,7 @@ namespace {
 
 /// 3x3x3 simple cubic lattice of radius R touching the walls, force f[i] on every
 /// contact along axis i, the centre particle fine (as in test_measure_stress).
-State lattice(double R, Vec3 f) {
+State lattice(double R, Vec3 f, const std::vector<int>& fines = {13}) {
   State s;
   s.box.hi = Vec3::Constant(6.0 * R);
   s.box.reference_size = s.box.size();
@@ -33,7 +34,7 @@ State lattice(double R, Vec3 f) {
         s.id[p] = 1000 + p;
         s.radius[p] = R;
         s.pos[p] = Vec3((2 * i + 1) * R, (2 * j + 1) * R, (2 * k + 1) * R);
-        s.fraction[p] = p == 13 ? fine : coarse;
+        s.fraction[p] = std::find(fines.begin(), fines.end(), p) != fines.end() ? fine : coarse;
         const int ijk[3] = {i, j, k};
         for (int ax = 0; ax < 3; ++ax) {
           int q[3] = {i, j, k};
@@ -52,12 +53,12 @@ State lattice(double R, Vec3 f) {
 }
 
 void write(const std::string& path, const std::string& kind, const State& s,
-           std::vector<io::Snapshot> snaps = {}) {
+           std::vector<io::Snapshot> snaps = {}, double qp_max = 0.75) {
   io::StateFile sf;
   sf.kind = kind;
   sf.state = s;
   sf.snapshots = std::move(snaps);
-  sf.summary.set("q_p_max", 0.75);
+  sf.summary.set("q_p_max", qp_max);
   sf.provenance.tool = "test";
   io::write_state_file(path, sf);
 }
@@ -214,4 +215,65 @@ TEST_CASE("analyze-micro bad inputs: clear errors, no output", "[analyze-micro]"
   CHECK(no_leftovers(d, keep));
   // the input is untouched
   CHECK(io::read_state_file(in).state.contacts.size() == 108);
+}
+
+TEST_CASE("rev-stats: C_v across replicate sets, study relation, refit", "[rev-stats]") {
+  const auto d = test::temp_dir("rev1");
+  // three sets of two replicates: box enlarged by `gap` (porosity, L/D), fines, (q/p)_max
+  struct Rep {
+    double gap;
+    std::vector<int> fines;
+    double qp;
+  };
+  const std::vector<std::vector<Rep>> sets = {
+      {{0.00, {13}, 0.70}, {0.02, {13}, 0.74}},
+      {{0.05, {13, 0}, 0.60}, {0.08, {13, 0}, 0.66}},
+      {{0.10, {13, 0, 26, 4}, 0.50}, {0.11, {13, 0, 26, 4}, 0.52}}};
+  std::string args;
+  int k = 0;
+  for (const auto& set : sets) {
+    args += " --set";
+    for (const auto& r : set) {
+      State s = lattice(0.004, Vec3(3, 2, 2), r.fines);
+      s.box.hi *= 1.0 + r.gap;
+      const std::string st = d + "/s" + std::to_string(k) + ".h5",
+                        an = d + "/a" + std::to_string(k) + ".h5";
+      write(st, "sheared", s, {}, r.qp);
+      REQUIRE(run_tool("analyze-micro", st + " -o " + an) == 0);
+      args += " " + an;
+      ++k;
+    }
+  }
+  REQUIRE(run_tool("rev-stats", args + " -o " + d + "/rev.csv", d + "/log") == 0);
+  const std::string log = test::slurp(d + "/log");
+  CHECK(log.find("refit of C_v(max) on 3 sets") != std::string::npos);
+  const std::string csv = test::slurp(d + "/rev.csv");
+  // header + 3 rows; row 1: C_v of (q/p)_max {0.70, 0.74} = 100 (0.04/sqrt 2)/0.72
+  std::istringstream in(csv);
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  auto column = [](const std::string& line, int c) {
+    std::istringstream ls(line);
+    std::string cell;
+    for (int i = 0; i <= c; ++i)
+      std::getline(ls, cell, ',');
+    return std::stod(cell);
+  };
+  CHECK(header.rfind("set,n,L_over_D_max", 0) == 0);
+  CHECK(column(row, 1) == 2);
+  CHECK_THAT(column(row, 11), WithinRel(100 * 0.04 / std::sqrt(2.0) / 0.72, 1e-5));
+  CHECK_THAT(column(row, 2), WithinRel(3 * 1.01, 1e-5)); // L/D_max = 6R (1 + gap) / 2R
+  CHECK_THAT(column(row, 3), WithinRel(100.0 / 27.0, 1e-5));
+  // C_v of the study's Gr = 3 relation at this set's L/D and fc
+  CHECK_THAT(column(row, 13), WithinRel(-2.0 * 3.03 - 0.196 * 100.0 / 27.0 + 21.8, 1e-5));
+
+  SECTION("bad inputs") {
+    CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5") == 2);                 // one replicate
+    CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/s1.h5") == 3); // a state file
+    CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/a1.h5 --label peak") == 3);
+    CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/nope.h5") == 4);
+    CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/a1.h5 --fit-quantity e") == 2);
+    CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/a1.h5 --cv-admissible 0") == 2);
+  }
 }

@@ -25,10 +25,46 @@ double coefficient_of_variation_percent(const std::vector<double>& v) {
   return mean != 0.0 ? 100.0 * sd / std::abs(mean) : nan; // METHODS 4: C_v = std/mean
 }
 
+namespace {
+double mean_of(const std::vector<Replicate>& r, double Replicate::*m) {
+  double s = 0.0;
+  for (const auto& x : r)
+    s += x.*m;
+  return r.empty() ? nan : s / double(r.size());
+}
+double cv_of(const std::vector<Replicate>& r, double Replicate::*m) {
+  std::vector<double> v;
+  for (const auto& x : r)
+    v.push_back(x.*m);
+  return coefficient_of_variation_percent(v);
+}
+} // namespace
+
+ReplicateSetStats replicate_set_stats(const std::vector<Replicate>& reps) {
+  ReplicateSetStats r;
+  r.n = static_cast<int>(reps.size());
+  r.L_over_D = mean_of(reps, &Replicate::L_over_D);
+  r.fc_percent = mean_of(reps, &Replicate::fc_percent);
+  r.Gr = mean_of(reps, &Replicate::Gr);
+  r.n_particles = mean_of(reps, &Replicate::n_particles);
+  r.porosity = mean_of(reps, &Replicate::porosity);
+  r.N_C_CC = mean_of(reps, &Replicate::N_C_CC);
+  r.qp_max = mean_of(reps, &Replicate::qp_max);
+  r.cv_porosity = cv_of(reps, &Replicate::porosity);
+  r.cv_N_C_CC = cv_of(reps, &Replicate::N_C_CC);
+  r.cv_qp_max = cv_of(reps, &Replicate::qp_max);
+  return r;
+}
+
+double ReplicateSetStats::particles_at(double L_over_D_target) const {
+  const double x = L_over_D_target / L_over_D;
+  return n_particles * x * x * x;
+}
+
 double CvRelation::min_L_over_D(double cv_admissible, double fc_percent, double Gr) const {
   if (!(c_LD < 0.0))
     return nan;
-  return (cv_admissible - c0 - c_fc * fc_percent - c_Gr * Gr) / c_LD;
+  return (cv_admissible - c0 - c_fc * fc_percent - (c_Gr != 0.0 ? c_Gr * Gr : 0.0)) / c_LD;
 }
 
 CvRelation study_cv_gr3() {

@@ -13,7 +13,7 @@ double coefficient_of_variation_percent(const std::vector<double>& v);
 struct CvRelation {
   double c0 = 0.0, c_LD = 0.0, c_fc = 0.0, c_Gr = 0.0;
   double eval(double L_over_D, double fc_percent, double Gr) const {
-    return c0 + c_LD * L_over_D + c_fc * fc_percent + c_Gr * Gr;
+    return c0 + c_LD * L_over_D + c_fc * fc_percent + (c_Gr != 0.0 ? c_Gr * Gr : 0.0);
   }
   /// smallest L/D_max with C_v <= cv_admissible (the relation decreases in L/D);
   /// NaN when c_LD >= 0
@@ -24,6 +24,28 @@ struct CvRelation {
 CvRelation study_cv_gr3();
 /// The study's fit across Gr: C_v = -2.11 (L/D_max) - 0.15 fc + 1.41 Gr + 17.96 (METHODS 4).
 CvRelation study_cv_all_gr();
+
+/// What one replicate sample contributes to the REV statistics.
+struct Replicate {
+  double porosity = 0.0;   ///< n (-)
+  double N_C_CC = 0.0;     ///< 2 n_CC / N_C
+  double qp_max = 0.0;     ///< (q/p)_max of its shear (NaN when not sheared)
+  double L_over_D = 0.0;   ///< V^(1/3) / D_max
+  double fc_percent = 0.0; ///< fine content (%)
+  double Gr = 0.0;         ///< gap ratio
+  double n_particles = 0.0;
+};
+
+/// Means and coefficients of variation (%) over one set of replicates (METHODS 4).
+struct ReplicateSetStats {
+  int n = 0;
+  double L_over_D = 0.0, fc_percent = 0.0, Gr = 0.0, n_particles = 0.0; ///< means
+  double porosity = 0.0, N_C_CC = 0.0, qp_max = 0.0;                    ///< means
+  double cv_porosity = 0.0, cv_N_C_CC = 0.0, cv_qp_max = 0.0;           ///< C_v (%)
+  /// particles of a sample of the same PSD with edge ratio L/D: N (L/D / mean L/D)^3
+  double particles_at(double L_over_D_target) const;
+};
+ReplicateSetStats replicate_set_stats(const std::vector<Replicate>& reps);
 
 /// One replicate set: its mean L/D_max, fc (%), Gr and the measured C_v (%).
 struct CvPoint {

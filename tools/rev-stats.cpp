@@ -1,0 +1,191 @@
+// rev-stats: representative elementary volume statistics across replicate samples
+// (METHODS 4) from analysis files of analyze-micro: per replicate set the means and
+// coefficients of variation C_v of porosity, N_C^CC and (q/p)_max; the study's
+// fitted C_v relations; the minimum L/D_max (and particle count) for an admissible
+// C_v; and a least-squares refit of the relation's coefficients (GSL).
+#include "common.hpp"
+#include "io/analysis_io.hpp"
+#include "io/h5.hpp"
+#include "measure/rev.hpp"
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+using namespace erodem;
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double get(const std::map<std::string, double>& m, const std::string& k) {
+  auto it = m.find(k);
+  return it == m.end() ? kNaN : it->second;
+}
+
+std::string num(double v) {
+  if (!std::isfinite(v))
+    return "nan";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+} // namespace
+
+int main(int argc, char** argv) {
+  return tool_main("rev-stats", argc, argv, [&](CLI::App& app) {
+    app.description(
+        "REV statistics (METHODS 4) across replicate samples. Each --set lists the analysis\n"
+        "files (from analyze-micro) of replicates of one sample definition (same PSD, fc, size;\n"
+        "different seeds). Prints per set the means and C_v = std/mean (%) of porosity,\n"
+        "N_C^CC and (q/p)_max, the study's relations C_v = -2.0 L/D - 0.196 fc + 21.8 (Gr = 3)\n"
+        "and C_v = -2.11 L/D - 0.15 fc + 1.41 Gr + 17.96, the minimum L/D_max (and particles)\n"
+        "for --cv-admissible, and refits the relation on the sets (GSL linear least squares).");
+    auto sets = std::make_shared<std::vector<std::vector<std::string>>>();
+    auto label = std::make_shared<std::string>("final");
+    auto qp_key = std::make_shared<std::string>("q_p_max");
+    auto quantity = std::make_shared<std::string>("max");
+    auto cv_adm = std::make_shared<double>(2.0);
+    auto out = std::make_shared<std::string>();
+    app.add_option("--set", *sets,
+                   "analysis files of one replicate set (repeat --set for each set; >= 2 files)")
+        ->expected(1, -1)
+        ->required();
+    app.add_option("--label", *label, "which analysis of each file (label under /analyses)")
+        ->capture_default_str();
+    app.add_option("--qp-key", *qp_key,
+                   "name of (q/p)_max in the analysed file's summary (/source_summary)")
+        ->capture_default_str();
+    app.add_option("--fit-quantity", *quantity,
+                   "C_v fitted and used for the minimum L/D: porosity | N_C_CC | qp_max | max "
+                   "(the largest of those available)")
+        ->check(CLI::IsMember({"porosity", "N_C_CC", "qp_max", "max"}))
+        ->capture_default_str();
+    app.add_option("--cv-admissible", *cv_adm, "admissible coefficient of variation C_v (%)")
+        ->capture_default_str();
+    app.add_option("-o,--output", *out, "also write the per-set table as CSV to this file");
+    return [=]() -> int {
+      WallTimer timer;
+      if (!(*cv_adm > 0))
+        throw UsageError("--cv-admissible must be > 0");
+      for (const auto& s : *sets)
+        if (s.size() < 2)
+          throw UsageError("--set needs at least 2 replicate files");
+      if (!out->empty())
+        h5::check_writable(*out, "--output");
+
+      std::vector<measure::ReplicateSetStats> stats;
+      for (const auto& files : *sets) {
+        std::vector<measure::Replicate> reps;
+        for (const std::string& path : files) {
+          const io::AnalysisScalars a = io::read_analysis_scalars(path);
+          auto it = a.values.find(*label);
+          if (it == a.values.end())
+            throw InputError(path + ": no analysis '" + *label + "'");
+          const auto& v = it->second;
+          measure::Replicate r;
+          r.porosity = get(v, "porosity");
+          r.N_C_CC = get(v, "N_C_CC");
+          r.qp_max = get(a.source_summary, *qp_key);
+          r.L_over_D = get(v, "L_over_D_max");
+          r.fc_percent = 100.0 * get(v, "fc");
+          r.Gr = get(v, "Gr");
+          r.n_particles = get(v, "N");
+          reps.push_back(r);
+        }
+        stats.push_back(measure::replicate_set_stats(reps));
+      }
+      auto cv_of = [&](const measure::ReplicateSetStats& s) {
+        if (*quantity == "porosity")
+          return s.cv_porosity;
+        if (*quantity == "N_C_CC")
+          return s.cv_N_C_CC;
+        if (*quantity == "qp_max")
+          return s.cv_qp_max;
+        double m = kNaN; // the largest finite C_v
+        for (double c : {s.cv_porosity, s.cv_N_C_CC, s.cv_qp_max})
+          if (std::isfinite(c) && (std::isnan(m) || c > m))
+            m = c;
+        return m;
+      };
+      const auto gr3 = measure::study_cv_gr3(), all = measure::study_cv_all_gr();
+
+      std::ostringstream csv;
+      csv << "set,n,L_over_D_max,fc_percent,Gr,particles,porosity,cv_porosity,N_C_CC,"
+             "cv_N_C_CC,qp_max,cv_qp_max,cv_fit_quantity,cv_study_gr3,cv_study_all_gr,"
+             "min_L_over_D_study,min_particles_study\n";
+      std::printf("%-4s %3s %8s %7s %5s %9s %8s %8s %8s %8s %8s %8s %9s %9s %9s %10s\n", "set", "n",
+                  "L/D", "fc%", "Gr", "N", "n_por", "Cv_n%", "NcCC", "Cv_Nc%", "qpmax", "Cv_qp%",
+                  "Cv_gr3%", "Cv_all%", "minL/D", "minN");
+      std::vector<measure::CvPoint> pts;
+      for (std::size_t i = 0; i < stats.size(); ++i) {
+        const auto& s = stats[i];
+        const double c_gr3 = gr3.eval(s.L_over_D, s.fc_percent, s.Gr);
+        const double c_all = all.eval(s.L_over_D, s.fc_percent, s.Gr);
+        // the study's relation for this set: the Gr = 3 one when Gr is 3, else the general one
+        const bool is3 = std::abs(s.Gr - 3.0) < 0.25;
+        const double ld = (is3 ? gr3 : all).min_L_over_D(*cv_adm, s.fc_percent, s.Gr);
+        const double np = s.particles_at(ld);
+        const double cv = cv_of(s);
+        if (std::isfinite(cv) && std::isfinite(s.L_over_D) && std::isfinite(s.fc_percent))
+          pts.push_back({s.L_over_D, s.fc_percent, s.Gr, cv});
+        std::printf("%-4zu %3d %8.3f %7.2f %5.2f %9.0f %8.5f %8.4f %8.4f %8.4f %8.4f %8.4f %9.4f "
+                    "%9.4f %9.3f %10.0f\n",
+                    i + 1, s.n, s.L_over_D, s.fc_percent, s.Gr, s.n_particles, s.porosity,
+                    s.cv_porosity, s.N_C_CC, s.cv_N_C_CC, s.qp_max, s.cv_qp_max, c_gr3, c_all, ld,
+                    np);
+        csv << i + 1 << "," << s.n;
+        for (double v : {s.L_over_D, s.fc_percent, s.Gr, s.n_particles, s.porosity, s.cv_porosity,
+                         s.N_C_CC, s.cv_N_C_CC, s.qp_max, s.cv_qp_max, cv, c_gr3, c_all, ld, np})
+          csv << "," << num(v);
+        csv << "\n";
+      }
+      std::printf("minimum L/D_max for C_v <= %.3g %% from the study's relation (Gr = 3 fit when "
+                  "Gr ~ 3, else the general one); minN = particles at that L/D\n",
+                  *cv_adm);
+
+      // refit: with Gr when the sets span several gap ratios
+      bool several_gr = false;
+      for (const auto& p : pts)
+        several_gr |= std::abs(p.Gr - pts.front().Gr) > 0.25;
+      const std::size_t need = several_gr ? 4 : 3;
+      if (pts.size() >= need) {
+        try {
+          const auto fit = measure::fit_cv_relation(pts, several_gr);
+          const auto& c = fit.relation;
+          std::printf("refit of C_v(%s) on %d sets: C_v = %.4g (L/D_max) %+.4g fc %+.4g Gr %+.4g  "
+                      "(residual sum of squares %.3g)\n",
+                      quantity->c_str(), fit.n_points, c.c_LD, c.c_fc, c.c_Gr, c.c0, fit.chi2);
+          if (!(c.c_LD < 0))
+            std::printf("  the refit C_v does not decrease with L/D_max: no minimum L/D_max\n");
+          else
+            for (std::size_t i = 0; i < stats.size(); ++i) {
+              const double ld = c.min_L_over_D(*cv_adm, stats[i].fc_percent, stats[i].Gr);
+              std::printf("  set %zu: refit minimum L/D_max %.3f (%.0f particles)\n", i + 1, ld,
+                          stats[i].particles_at(ld));
+            }
+        } catch (const InputError& e) {
+          std::printf("no refit: %s\n", e.what());
+        }
+      } else {
+        std::printf("no refit: %zu sets with a finite C_v, %zu needed (vary L/D_max and fc%s)\n",
+                    pts.size(), need, several_gr ? " and Gr" : "");
+      }
+
+      if (!out->empty()) {
+        h5::AtomicOutput o(*out);
+        {
+          std::ofstream f(o.temp_path(), std::ios::binary);
+          f << csv.str();
+          f.close();
+          if (!f)
+            throw IoError(*out + ": cannot write");
+        }
+        o.commit();
+        std::printf("wrote %s\n", out->c_str());
+      }
+      std::printf("wall time %.3f s\n", timer.seconds());
+      return 0;
+    };
+  });
+}
