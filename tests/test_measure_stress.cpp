@@ -3,7 +3,9 @@
 // on a cubic lattice in equilibrium.
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "dem/stage.hpp"
 #include "measure/micro.hpp"
+#include "test_dem_util.hpp"
 #include <catch2/catch.hpp>
 
 using namespace erodem;
@@ -183,4 +185,46 @@ TEST_CASE("analyze_micro refuses a state without contacts", "[measure]") {
   State s = lattice(0.004, Vec3(1, 1, 1));
   s.contacts.clear();
   CHECK_THROWS_AS(measure::analyze_micro(s), InputError);
+}
+
+// A real DEM equilibrium (lib/dem): a small gap-graded cloud compacted
+// isotropically to 100 kPa. The state exported by the DEM is analysed here with
+// the conventions of state.hpp; METHODS 4: homogenised and wall stress agree
+// within ~1 % at equilibrium.
+TEST_CASE("DEM equilibrium: homogenised stress = wall stress within 1 %", "[measure][dem]") {
+  State s = test::random_cloud(5, 0.8e-3, 1.2e-3, 3.0e-3, 11, 0.3, 0.4e-3);
+  s.material.friction_deg = 20;
+  std::vector<double> r0 = s.radius, rt = s.radius;
+  for (double& r : rt)
+    r *= 1.2;
+  dem::Simulation sim(s);
+  dem::CompactionParams p;
+  p.phi_c_deg = 20;
+  p.growth_steps = 2000;
+  p.max_steps = 200000;
+  dem::CompactionProgress prog;
+  REQUIRE(dem::compact_isotropic(sim, r0, rt, p, prog).converged);
+  const State st = sim.state();
+  REQUIRE(!st.contacts.empty());
+  const auto a = measure::analyze_micro(st);
+  for (int i = 0; i < 3; ++i) {
+    CHECK_THAT(a.wall_stress[i], WithinRel(100e3, 0.01));
+    CHECK_THAT(a.stress.total(i, i), WithinRel(a.wall_stress[i], 0.01));
+  }
+  CHECK(a.stress_mismatch < 0.01);
+  // the measure wall stress is the DEM's (METHODS 2.3, the same definition)
+  CHECK(maxabs(Mat3(a.wall_stress.asDiagonal()) - Mat3(sim.wall_stress().asDiagonal())) <=
+        1e-9 * 100e3);
+  // equilibrium: the off-diagonal part is small against p
+  const double pm = measure::mean_stress(a.stress.total);
+  CHECK(maxabs(a.stress.total - a.stress.total.transpose()) < 0.02 * pm);
+  // exact identities still hold on a real packing
+  Mat3 sum = Mat3::Zero();
+  for (const Mat3& M : a.moments.M)
+    sum += M;
+  CHECK(maxabs(sum - a.voids.V * a.stress.total) <= 1e-10 * a.voids.V * pm);
+  CHECK(maxabs(a.fractions.partial_F + a.fractions.partial_C - a.stress.total) <= 1e-10 * pm);
+  CHECK(a.fractions.alpha > 0.0);
+  CHECK(a.fractions.alpha < 1.0);
+  CHECK(a.coordination.Z_mech >= 2.0);
 }
