@@ -295,4 +295,56 @@ PorenetFile read_porenet_file(const std::string& path) {
   return out;
 }
 
+void write_transport_file(const std::string& path, const porenet::TransportResult& res,
+                          const std::vector<std::uint8_t>& placement, const State& input,
+                          const Summary& summary, const TransportMeta& meta) {
+  h5::AtomicOutput out(path);
+  {
+    h5::File f = h5::File::create(out.temp_path());
+    f.attr("/", "schema", transport_schema);
+    f.attr("/", "schema_version", std::int64_t(transport_schema_version));
+    f.group("/parameters");
+    f.attr("/parameters", "axis", std::int64_t(meta.axis));
+    f.attr("/parameters", "direction", std::int64_t(meta.direction));
+    f.attr("/parameters", "weight", meta.weight);
+    f.attr("/parameters", "clogging", std::int64_t(meta.clogging));
+    f.attr("/parameters", "seed", static_cast<std::int64_t>(meta.seed));
+    f.attr("/parameters", "network", meta.network);
+    const hsize_t F = res.fates.size();
+    std::vector<std::int64_t> id(F), idx(F), sp(F), fp(F), mv(F), ex(F);
+    std::vector<std::uint8_t> fate(F);
+    std::vector<double> len(F), dia(F);
+    for (std::size_t k = 0; k < F; ++k) {
+      const auto& x = res.fates[k];
+      idx[k] = x.particle;
+      id[k] = input.id[x.particle];
+      fate[k] = x.fate;
+      sp[k] = x.start_pore;
+      fp[k] = x.final_pore;
+      mv[k] = x.moves;
+      ex[k] = x.exit_constriction;
+      len[k] = x.path_length;
+      dia[k] = 2 * input.radius[x.particle];
+    }
+    f.group("/fates");
+    f.write("/fates/id", id, {F});
+    f.write("/fates/index", idx, {F});
+    f.write("/fates/diameter", dia, {F});
+    f.write("/fates/eroded", fate, {F});
+    f.write("/fates/start_pore", sp, {F});
+    f.write("/fates/final_pore", fp, {F});
+    f.write("/fates/moves", mv, {F});
+    f.write("/fates/path_length", len, {F});
+    f.write("/fates/exit_constriction", ex, {F});
+    f.write("/fates/placement", placement, {F});
+    f.group("/summary");
+    for (auto& [k, v] : summary.values)
+      f.attr("/summary", k, v);
+    for (auto& [k, v] : summary.text)
+      f.attr("/summary", k, v);
+    write_provenance(f, meta.provenance);
+  }
+  out.commit();
+}
+
 } // namespace erodem::io

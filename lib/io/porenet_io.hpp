@@ -34,4 +34,23 @@ struct PorenetFile {
 /// Reads and checks shapes and index ranges; InputError naming file and object.
 PorenetFile read_porenet_file(const std::string& path);
 
+inline constexpr const char* transport_schema = "erodem.transport";
+inline constexpr int transport_schema_version = 1;
+
+/// Settings of a transport run (METHODS 6.5), data-schema/transport.md.
+struct TransportMeta {
+  int axis = 1;       ///< flow axis, 1-based (METHODS axis 1 = x)
+  int direction = -1; ///< -1: towards the lower wall of the axis
+  std::string weight = "area";
+  bool clogging = false;
+  std::uint64_t seed = 1;
+  std::string network = "built"; ///< "built" (in memory) or the network file path
+  Provenance provenance;
+};
+
+/// Per-particle fates, with the input state's ids and diameters, and a summary.
+void write_transport_file(const std::string& path, const porenet::TransportResult& res,
+                          const std::vector<std::uint8_t>& placement, const State& input,
+                          const Summary& summary, const TransportMeta& meta);
+
 } // namespace erodem::io

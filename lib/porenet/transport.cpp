@@ -73,10 +73,14 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
         down[k.pore_a].push_back({c, -1});
       continue;
     }
-    const double fa = flow(g.pores[k.pore_a].centre), fb = flow(g.pores[k.pore_b].centre);
-    if (fb > fa)
+    // downstream: the other centre further along the flow by more than 1e-6 of their
+    // distance (pores side by side stay lateral despite rounding)
+    const Vec3 &ca = g.pores[k.pore_a].centre, &cb = g.pores[k.pore_b].centre;
+    const double eps = 1e-6 * (ca - cb).norm();
+    const double fa = flow(ca), fb = flow(cb);
+    if (fb > fa + eps)
       down[k.pore_a].push_back({c, k.pore_b});
-    if (fa > fb)
+    if (fa > fb + eps)
       down[k.pore_b].push_back({c, k.pore_a});
   }
   auto weight = [&](int c) {
@@ -182,6 +186,82 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
     res.fates.push_back(f);
   }
   return res;
+}
+
+std::vector<std::uint8_t> place_blocked(const PoreGraph& g, const std::vector<Vec3>& pos,
+                                        const std::vector<double>& radius,
+                                        const TransportResult& res, const Vec3& wall_lo,
+                                        const Vec3& wall_hi, std::vector<Vec3>& new_pos) {
+  const std::size_t n = pos.size();
+  new_pos = pos;
+  std::vector<std::uint8_t> place(res.fates.size(), gone);
+  std::vector<std::uint8_t> removed(n, 0);
+  for (const auto& f : res.fates)
+    if (f.fate == eroded)
+      removed[f.particle] = 1;
+  // uniform grid; a particle is listed in every cell its bounding box touches
+  double rsum = 0;
+  for (double r : radius)
+    rsum += r;
+  const double h = std::max(4.0 * rsum / std::max<std::size_t>(n, 1), 1e-12);
+  long dim[3];
+  for (int a = 0; a < 3; ++a)
+    dim[a] = std::clamp(static_cast<long>((wall_hi[a] - wall_lo[a]) / h) + 1, 1L, 256L);
+  auto cell_of = [&](double x, int a) {
+    return std::clamp(static_cast<long>((x - wall_lo[a]) / (wall_hi[a] - wall_lo[a]) * dim[a]), 0L,
+                      dim[a] - 1);
+  };
+  std::vector<std::vector<int>> cells(dim[0] * dim[1] * dim[2]);
+  auto insert = [&](int i) {
+    long c0[3], c1[3];
+    for (int a = 0; a < 3; ++a) {
+      c0[a] = cell_of(new_pos[i][a] - radius[i], a);
+      c1[a] = cell_of(new_pos[i][a] + radius[i], a);
+    }
+    for (long x = c0[0]; x <= c1[0]; ++x)
+      for (long y = c0[1]; y <= c1[1]; ++y)
+        for (long z = c0[2]; z <= c1[2]; ++z)
+          cells[(x * dim[1] + y) * dim[2] + z].push_back(i);
+  };
+  for (std::size_t i = 0; i < n; ++i)
+    if (!removed[i])
+      insert(static_cast<int>(i));
+  for (std::size_t k = 0; k < res.fates.size(); ++k) {
+    const ParticleFate& f = res.fates[k];
+    if (f.fate == eroded)
+      continue;
+    if (f.moves == 0) {
+      place[k] = in_place;
+      continue;
+    }
+    const int i = f.particle;
+    const Vec3 c = g.pores[f.final_pore].centre;
+    const double r = radius[i];
+    bool fits = true;
+    for (int a = 0; a < 3 && fits; ++a)
+      fits = c[a] - r >= wall_lo[a] && c[a] + r <= wall_hi[a];
+    long c0[3], c1[3];
+    for (int a = 0; a < 3; ++a) {
+      c0[a] = cell_of(c[a] - r, a);
+      c1[a] = cell_of(c[a] + r, a);
+    }
+    for (long x = c0[0]; x <= c1[0] && fits; ++x)
+      for (long y = c0[1]; y <= c1[1] && fits; ++y)
+        for (long z = c0[2]; z <= c1[2] && fits; ++z)
+          for (int j : cells[(x * dim[1] + y) * dim[2] + z])
+            if (j != i && !removed[j] && (new_pos[j] - c).norm() < r + radius[j]) {
+              fits = false;
+              break;
+            }
+    if (fits) {
+      new_pos[i] = c;
+      insert(i);
+      place[k] = moved;
+    } else {
+      place[k] = flagged;
+    }
+  }
+  return place;
 }
 
 } // namespace erodem::porenet

@@ -72,4 +72,21 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
                                 const std::vector<std::uint8_t>& detachable,
                                 const TransportOptions& opt);
 
+/// Where each blocked particle ends (METHODS 6.5 eroded sample).
+enum Placement : std::uint8_t {
+  gone = 0,     ///< eroded (removed from the sample)
+  in_place = 1, ///< blocked in its first pore: not moved
+  moved = 2,    ///< moved to its final pore's centre (fits without overlap)
+  flagged = 3,  ///< did not fit at its final pore's centre: left in place and flagged
+};
+
+/// Moves every blocked particle that travelled to its final pore's inscribed centre
+/// if a sphere of its radius there overlaps no remaining particle (eroded ones are
+/// gone; already moved ones at their new place) and no wall; else flags it. Processed
+/// in the order of the fates. new_pos = positions after the moves.
+std::vector<std::uint8_t> place_blocked(const PoreGraph& g, const std::vector<Vec3>& pos,
+                                        const std::vector<double>& radius,
+                                        const TransportResult& res, const Vec3& wall_lo,
+                                        const Vec3& wall_hi, std::vector<Vec3>& new_pos);
+
 } // namespace erodem::porenet

@@ -1,0 +1,298 @@
+// METHODS 6.5 transport of detached fines: exact outcomes on simple cubic lattices,
+// clogging logic, and the transport-fines tool (eroded state, fates file, bad input).
+#include "io/porenet_io.hpp"
+#include "io/state_io.hpp"
+#include "porenet/transport.hpp"
+#include "test_porenet_fixtures.hpp"
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <sys/wait.h>
+#include <unistd.h>
+
+using namespace erodem;
+using namespace erodem::porenet;
+namespace fs = std::filesystem;
+
+namespace {
+const double R = 0.003;
+const double d_con = 2 * (std::sqrt(2.0) - 1) * R; // square constriction diameter (METHODS 6.4)
+
+struct Scene {
+  porenet_fixtures::Packing p;
+  std::vector<std::uint8_t> skeleton, fines;
+  std::vector<int> cube_i; // x index of each fine's cube
+};
+
+// simple cubic lattice of n^3 cubes with a fine of diameter d at every cube centre
+Scene lattice_with_fines(int n, double d) {
+  Scene s;
+  s.p = porenet_fixtures::simple_cubic(n, R);
+  s.skeleton.assign(s.p.pos.size(), 1);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        s.p.pos.emplace_back((2 * i + 1) * R, (2 * j + 1) * R, (2 * k + 1) * R);
+        s.p.radius.push_back(d / 2);
+        s.skeleton.push_back(0);
+        s.cube_i.push_back(i);
+      }
+  s.fines.resize(s.skeleton.size());
+  for (std::size_t i = 0; i < s.fines.size(); ++i)
+    s.fines[i] = !s.skeleton[i];
+  return s;
+}
+
+PoreGraph network(const Scene& s) {
+  Options o;
+  o.wall_lo = s.p.lo;
+  o.wall_hi = s.p.hi;
+  return graph_of(build_network(s.p.pos, s.p.radius, s.skeleton, o));
+}
+} // namespace
+
+TEST_CASE("transport on a simple cubic lattice: exact fates", "[transport]") {
+  const int n = 4;
+  SECTION("fines smaller than the constriction all leave, path (2i+1)R") {
+    const Scene s = lattice_with_fines(n, 0.95 * d_con);
+    const PoreGraph g = network(s);
+    REQUIRE(g.pores.size() == static_cast<std::size_t>(n * n * n));
+    const TransportResult r = transport_fines(g, s.p.pos, s.p.radius, s.fines, {});
+    REQUIRE(r.fates.size() == static_cast<std::size_t>(n * n * n));
+    CHECK(r.n_eroded == n * n * n);
+    for (const auto& f : r.fates) {
+      CHECK(f.fate == eroded);
+      const int i = s.cube_i[f.particle - (n + 1) * (n + 1) * (n + 1)];
+      CHECK(f.moves == i + 1); // straight down the flow (-x), lateral faces are not downstream
+      CHECK(f.path_length == Approx((2 * i + 1) * R).epsilon(1e-9));
+    }
+  }
+  SECTION("fines larger than the constriction are all blocked in their first pore") {
+    const Scene s = lattice_with_fines(n, 1.05 * d_con);
+    const PoreGraph g = network(s);
+    for (Weight w : {Weight::area, Weight::size2}) {
+      TransportOptions o;
+      o.weight = w;
+      const TransportResult r = transport_fines(g, s.p.pos, s.p.radius, s.fines, o);
+      CHECK(r.n_blocked == n * n * n);
+      CHECK(r.n_blocked_first_pore == n * n * n);
+      for (const auto& f : r.fates) {
+        CHECK(f.moves == 0);
+        CHECK(f.final_pore == f.start_pore);
+        // the pore holding the centre: the cube's centre is the pore centre
+        CHECK((g.pores[f.start_pore].centre - s.p.pos[f.particle]).norm() < 1e-9 * R);
+      }
+      std::vector<Vec3> np;
+      const auto place = place_blocked(g, s.p.pos, s.p.radius, r, s.p.lo, s.p.hi, np);
+      for (auto x : place)
+        CHECK(x == in_place);
+    }
+  }
+  SECTION("flow along +y: the outlet is the upper y wall") {
+    const Scene s = lattice_with_fines(n, 0.95 * d_con);
+    TransportOptions o;
+    o.axis = 1;
+    o.direction = +1;
+    const TransportResult r = transport_fines(network(s), s.p.pos, s.p.radius, s.fines, o);
+    CHECK(r.n_eroded == n * n * n);
+    for (const auto& f : r.fates) {
+      const double y = s.p.pos[f.particle].y();
+      CHECK(f.path_length == Approx(2 * n * R - y).epsilon(1e-9));
+    }
+  }
+}
+
+TEST_CASE("transport: a blocked particle that travelled is moved to its final pore",
+          "[transport]") {
+  // outlet layer (x = 0) of radius R, the others 0.9 R: inner constrictions are wider
+  // (2(sqrt 2 - 0.9) R) than the outlet ones (2(sqrt 2 - 1) R)
+  const int n = 3;
+  Scene s = lattice_with_fines(n, 0.9 * R);
+  for (std::size_t i = 0; i < s.skeleton.size(); ++i)
+    if (s.skeleton[i] && s.p.pos[i].x() > R)
+      s.p.radius[i] = 0.9 * R;
+  std::vector<std::uint8_t> one(s.fines.size(), 0);
+  int pick = -1; // the fine in the cube (2, 1, 1)
+  for (std::size_t i = 0; i < s.p.pos.size(); ++i)
+    if (s.fines[i] && (s.p.pos[i] - Vec3(5 * R, 3 * R, 3 * R)).norm() < 1e-9)
+      pick = int(i);
+  REQUIRE(pick >= 0);
+  one[pick] = 1;
+  const PoreGraph g = network(s);
+  REQUIRE(g.pores.size() == 27);
+  const TransportResult r = transport_fines(g, s.p.pos, s.p.radius, one, {});
+  REQUIRE(r.fates.size() == 1);
+  const ParticleFate& f = r.fates[0];
+  CHECK(f.fate == blocked);
+  CHECK(f.moves == 2);
+  std::vector<Vec3> np;
+  const auto place = place_blocked(g, s.p.pos, s.p.radius, r, s.p.lo, s.p.hi, np);
+  // the other fines are still in place: the final pore (cube (0,1,1)) holds one at its
+  // centre region, so the moved particle does not fit and is flagged
+  CHECK(place[0] == flagged);
+  // with the other fines gone it fits
+  Scene alone = s;
+  std::vector<Vec3> pos2;
+  std::vector<double> rad2;
+  for (std::size_t i = 0; i < s.p.pos.size(); ++i)
+    if (s.skeleton[i] || int(i) == pick) {
+      pos2.push_back(s.p.pos[i]);
+      rad2.push_back(s.p.radius[i]);
+    }
+  TransportResult r2 = r;
+  r2.fates[0].particle = static_cast<int>(pos2.size()) - 1;
+  const auto place2 = place_blocked(g, pos2, rad2, r2, s.p.lo, s.p.hi, np);
+  CHECK(place2[0] == moved);
+  CHECK((np.back() - g.pores[f.final_pore].centre).norm() == 0.0);
+  for (std::size_t i = 0; i + 1 < pos2.size(); ++i)
+    CHECK((np.back() - pos2[i]).norm() >= rad2[i] + rad2.back());
+}
+
+TEST_CASE("transport: clogging closes the outlet to followers", "[transport]") {
+  // one outlet-layer cube with a large and a small fine; the large one is blocked and
+  // plugs the outlet constriction, so a small one processed after it is blocked too
+  Scene s = lattice_with_fines(2, 0.1 * R);
+  std::vector<std::uint8_t> det(s.p.pos.size(), 0);
+  const int base = static_cast<int>(s.skeleton.size());
+  s.p.pos.push_back(Vec3(R, R, R + 0.2 * R));
+  s.p.radius.push_back(0.5 * 1.05 * d_con);
+  s.p.pos.push_back(Vec3(R, R, R - 0.2 * R));
+  s.p.radius.push_back(0.5 * 0.5 * d_con);
+  s.skeleton.push_back(0);
+  s.skeleton.push_back(0);
+  det.resize(s.p.pos.size(), 0);
+  det[base] = det[base + 1] = 1;
+  const PoreGraph g = network(s);
+  int big_first = 0, small_first = 0;
+  for (std::uint64_t seed = 1; seed <= 16; ++seed) {
+    TransportOptions o;
+    o.seed = seed;
+    o.clogging = true;
+    const TransportResult r = transport_fines(g, s.p.pos, s.p.radius, det, o);
+    REQUIRE(r.fates.size() == 2);
+    const bool bf = r.fates[0].particle == base;
+    (bf ? big_first : small_first)++;
+    const ParticleFate& small = bf ? r.fates[1] : r.fates[0];
+    CHECK(small.fate == (bf ? blocked : eroded));
+    CHECK(r.plugged_constrictions == 1);
+    o.clogging = false;
+    const TransportResult r0 = transport_fines(g, s.p.pos, s.p.radius, det, o);
+    CHECK(r0.n_eroded == 1);
+  }
+  CHECK(big_first > 0);
+  CHECK(small_first > 0);
+}
+
+namespace {
+int run(const std::string& args) {
+  const std::string cmd =
+      std::string(ERODEM_BIN_DIR) + "/transport-fines " + args + " >/dev/null 2>&1";
+  const int st = std::system(cmd.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+fs::path tmpdir() {
+  fs::path d = fs::temp_directory_path() / ("erodem_test_transport_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  return d;
+}
+// a state: the lattice as skeleton (strong contacts), the fines loose (one weak contact each)
+io::StateFile state_of(const Scene& s) {
+  io::StateFile sf;
+  sf.kind = "compacted";
+  State& st = sf.state;
+  st.resize(s.p.pos.size());
+  for (std::size_t i = 0; i < s.p.pos.size(); ++i) {
+    st.id[i] = static_cast<std::int64_t>(100 + i);
+    st.pos[i] = s.p.pos[i];
+    st.radius[i] = s.p.radius[i];
+    st.fraction[i] = s.skeleton[i] ? coarse : fine;
+  }
+  for (std::size_t a = 0; a < s.skeleton.size(); ++a)
+    for (std::size_t b = a + 1; b < s.skeleton.size(); ++b)
+      if (s.skeleton[a] && s.skeleton[b] &&
+          std::abs((s.p.pos[a] - s.p.pos[b]).norm() - 2 * R) < 1e-9)
+        st.contacts.push_back({std::int64_t(a), std::int64_t(b), 2.0, Vec3::Zero()});
+  for (std::size_t a = 0; a < s.skeleton.size(); ++a)
+    if (!s.skeleton[a])
+      st.contacts.push_back({std::int64_t(a), 0, 0.1, Vec3::Zero()});
+  st.box.lo = s.p.lo;
+  st.box.hi = s.p.hi;
+  st.box.reference_size = s.p.hi - s.p.lo;
+  sf.provenance.tool = "test";
+  return sf;
+}
+} // namespace
+
+TEST_CASE("transport-fines tool: eroded state and fates", "[transport-fines]") {
+  const int n = 3;
+  Scene s = lattice_with_fines(n, 0.95 * d_con);
+  // every other fine is too large to pass a constriction
+  const int base = (n + 1) * (n + 1) * (n + 1);
+  double small_volume = 0, solid = 0;
+  int n_small = 0;
+  for (std::size_t i = base; i < s.p.pos.size(); ++i)
+    if ((i - base) % 2)
+      s.p.radius[i] = 0.5 * 1.05 * d_con;
+    else {
+      ++n_small;
+      small_volume += 4.0 / 3.0 * M_PI * std::pow(s.p.radius[i], 3);
+    }
+  for (double r : s.p.radius)
+    solid += 4.0 / 3.0 * M_PI * r * r * r;
+  const fs::path d = tmpdir();
+  const std::string in = (d / "in.h5").string(), out = (d / "eroded.h5").string(),
+                    fa = (d / "fates.h5").string(), net = (d / "net.h5").string();
+  io::write_state_file(in, state_of(s));
+  SECTION("network built by the tool") {
+    REQUIRE(run("-i " + in + " -o " + out + " --fates " + fa + " --seed 5") == 0);
+  }
+  SECTION("network from build-porenet --skeleton-only") {
+    const std::string b = std::string(ERODEM_BIN_DIR) + "/build-porenet -i " + in + " -o " + net +
+                          " --skeleton-only >/dev/null 2>&1";
+    REQUIRE(std::system(b.c_str()) == 0);
+    REQUIRE(run("-i " + in + " -o " + out + " --fates " + fa + " --network " + net) == 0);
+  }
+  const io::StateFile e = io::read_state_file(out);
+  CHECK(e.kind == "eroded");
+  CHECK(e.state.size() == s.p.pos.size() - n_small);
+  CHECK(e.removed_id.size() == static_cast<std::size_t>(n_small));
+  CHECK(e.summary.get("mu_e") == Approx(small_volume / solid).epsilon(1e-12));
+  CHECK(e.summary.get("n_blocked_first_pore") == n * n * n - n_small);
+  CHECK(e.state.original_solid_mass == Approx(2600.0 * solid).epsilon(1e-12));
+  for (const char* f : {out.c_str(), fa.c_str()}) {
+    const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
+                          "/data-schema/validate.py " + f + " >/dev/null 2>&1";
+    CHECK(std::system(v.c_str()) == 0);
+  }
+  fs::remove_all(d);
+}
+
+TEST_CASE("transport-fines tool: bad input", "[transport-fines]") {
+  const fs::path d = tmpdir();
+  const std::string in = (d / "in.h5").string(), out = (d / "eroded.h5").string(),
+                    fa = (d / "fates.h5").string();
+  Scene s = lattice_with_fines(2, 0.5 * d_con);
+  io::StateFile sf = state_of(s);
+  SECTION("no contacts") {
+    sf.state.contacts.clear();
+    io::write_state_file(in, sf);
+    CHECK(run("-i " + in + " -o " + out + " --fates " + fa) == 3);
+  }
+  SECTION("a network of another state") {
+    io::write_state_file(in, sf);
+    const std::string other = (d / "other.h5").string(), net = (d / "net.h5").string();
+    io::StateFile o2 = state_of(lattice_with_fines(3, 0.5 * d_con));
+    io::write_state_file(other, o2);
+    const std::string b = std::string(ERODEM_BIN_DIR) + "/build-porenet -i " + other + " -o " +
+                          net + " --skeleton-only >/dev/null 2>&1";
+    REQUIRE(std::system(b.c_str()) == 0);
+    CHECK(run("-i " + in + " -o " + out + " --fates " + fa + " --network " + net) == 3);
+  }
+  SECTION("bad axis") {
+    io::write_state_file(in, sf);
+    CHECK(run("-i " + in + " -o " + out + " --fates " + fa + " --axis 4") == 2);
+  }
+  CHECK_FALSE(fs::exists(out));
+  CHECK_FALSE(fs::exists(fa));
+  fs::remove_all(d);
+}

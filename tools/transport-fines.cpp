@@ -1,0 +1,226 @@
+// transport-fines: level-3 erosion (METHODS 6.5): the loose fines travel through
+// the pore network of the skeleton; eroded ones leave, blocked ones stay. Writes the
+// eroded state (kind "eroded") and the per-particle fates (erodem.transport).
+#include "common.hpp"
+#include "erosion/select.hpp"
+#include "io/h5.hpp"
+#include "io/porenet_io.hpp"
+#include "io/state_io.hpp"
+#include "measure/skeleton.hpp"
+#include "porenet/transport.hpp"
+#include <cmath>
+#include <cstdio>
+
+using namespace erodem;
+
+int main(int argc, char** argv) {
+  return tool_main("transport-fines", argc, argv, [&](CLI::App& app) {
+    app.description(
+        "Level-3 erosion (METHODS 6.5). Detachable particles = fines of the loose fraction\n"
+        "(< 2 strong contacts, METHODS 4); the pore network is that of the skeleton (read\n"
+        "with --network, built by build-porenet --skeleton-only from the same state, or built\n"
+        "here). Each detachable fine starts in the pore containing its centre and, one\n"
+        "particle at a time in a seeded random order, moves through a downstream\n"
+        "constriction (next pore centre further along the flow, or an outlet-wall boundary\n"
+        "constriction) whose diameter exceeds its own, chosen with probability proportional\n"
+        "to --weight; none: blocked; through the outlet: eroded. Writes the eroded state\n"
+        "(eroded particles removed; blocked particles that travelled moved to their final\n"
+        "pore's inscribed centre if they fit there without overlap, else left in place and\n"
+        "flagged) and the fates file (data-schema/transport.md).");
+    app.footer(
+        "mu_e = eroded mass / original_solid_mass of the state (the current solid mass when\n"
+        "that is 0). Outlet: the boundary constrictions (convex-hull faces) assigned to the\n"
+        "outlet wall (see build-porenet --help for the boundary handling).\n"
+        "Clogging (--clogging): a blocked particle plugs one downstream constriction of its\n"
+        "pore (drawn by weight among those it could not pass), closed to every follower,\n"
+        "and adds its volume to the pore; a pore refuses a particle that would make its\n"
+        "filled volume exceed its void volume.");
+    auto in = std::make_shared<std::string>();
+    auto out = std::make_shared<std::string>();
+    auto fates = std::make_shared<std::string>();
+    auto netf = std::make_shared<std::string>();
+    auto crit = std::make_shared<std::string>("new");
+    auto gamma = std::make_shared<double>(0.0);
+    auto axis = std::make_shared<int>(1);
+    auto dir = std::make_shared<int>(-1);
+    auto weight = std::make_shared<std::string>("area");
+    auto clog = std::make_shared<bool>(false);
+    auto seed = std::make_shared<std::uint64_t>(1);
+    app.add_option("-i,--input", *in, "input state file (erodem.state, with contacts)")->required();
+    app.add_option("-o,--output", *out, "output eroded state file (kind 'eroded')")->required();
+    app.add_option("--fates", *fates, "output fates file (erodem.transport)")->required();
+    app.add_option("--network", *netf,
+                   "pore-network file of this state built with --skeleton-only (default: build "
+                   "the skeleton network here)");
+    app.add_option("--criterion", *crit, "without --network: merging criterion new|shire|l1")
+        ->capture_default_str();
+    app.add_option("--gamma-th", *gamma, "without --network: gamma_th (-)")->capture_default_str();
+    app.add_option("--axis", *axis, "flow axis 1..3 (1 = x, the axial direction)")
+        ->capture_default_str();
+    app.add_option("--direction", *dir,
+                   "flow sense along the axis: -1 towards the lower wall (outlet = lower wall), "
+                   "+1 towards the upper wall")
+        ->capture_default_str();
+    app.add_option("--weight", *weight,
+                   "random-walk weight of a constriction: area (void area of its faces, m2) or "
+                   "size2 (diameter squared)")
+        ->capture_default_str();
+    app.add_flag("--clogging", *clog, "enable clogging (see below)");
+    app.add_option("--seed", *seed, "RNG seed (GSL mt19937)")->capture_default_str();
+    return [=, &app]() -> int {
+      WallTimer timer;
+      if (*axis < 1 || *axis > 3)
+        throw UsageError("--axis must be 1, 2 or 3");
+      if (*dir != -1 && *dir != 1)
+        throw UsageError("--direction must be -1 or +1");
+      if (*weight != "area" && *weight != "size2")
+        throw UsageError("--weight must be area or size2");
+      h5::check_writable(*out, "--output");
+      h5::check_writable(*fates, "--fates");
+      io::ReadOptions ro;
+      ro.snapshots = false;
+      const io::StateFile sf = io::read_state_file(*in, ro);
+      const State& s = sf.state;
+      if (s.contacts.empty())
+        throw InputError(*in + ": no contacts: the skeleton and loose fraction (METHODS 4) "
+                               "cannot be identified (run compact first)");
+      const auto cls = measure::classify_skeleton(s);
+      std::vector<std::uint8_t> detach(s.size(), 0);
+      long nd = 0, nskel = 0;
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        detach[i] = s.fraction[i] == fine && cls.loose[i];
+        nd += detach[i];
+        nskel += cls.in_skeleton[i];
+      }
+      if (nskel < 4)
+        throw InputError(*in + ": the skeleton has " + std::to_string(nskel) +
+                         " particles; a pore network needs at least 4");
+      porenet::PoreGraph g;
+      io::TransportMeta meta;
+      WallTimer tnet;
+      if (!netf->empty()) {
+        io::PorenetFile pf = io::read_porenet_file(*netf);
+        if (!pf.meta.skeleton_only)
+          throw InputError(*netf + ": not a skeleton network (build it with --skeleton-only)");
+        if (pf.meta.particle_id != s.id)
+          throw InputError(*netf + ": built from another state (particle ids differ from " + *in +
+                           ")");
+        for (std::size_t i = 0; i < s.size(); ++i)
+          if (pf.meta.used[i] && !cls.in_skeleton[i])
+            throw InputError(*netf + ": its particles are not this state's skeleton");
+        g = std::move(pf.graph);
+        meta.network = *netf;
+        meta.provenance.inputs.push_back(io::input_ref(*netf));
+      } else {
+        porenet::Options o;
+        o.criterion = porenet::parse_criterion(*crit);
+        o.gamma_th = *gamma;
+        o.wall_lo = s.box.lo;
+        o.wall_hi = s.box.hi;
+        g = porenet::graph_of(porenet::build_network(s.pos, s.radius, cls.in_skeleton, o));
+      }
+      const double t_network = tnet.seconds();
+
+      porenet::TransportOptions to;
+      to.axis = *axis - 1;
+      to.direction = *dir;
+      to.weight = *weight == "area" ? porenet::Weight::area : porenet::Weight::size2;
+      to.clogging = *clog;
+      to.seed = *seed;
+      WallTimer twalk;
+      const porenet::TransportResult res = porenet::transport_fines(g, s.pos, s.radius, detach, to);
+      std::vector<Vec3> new_pos;
+      const auto place =
+          porenet::place_blocked(g, s.pos, s.radius, res, s.box.lo, s.box.hi, new_pos);
+      const double t_walk = twalk.seconds();
+
+      // the eroded state
+      io::StateFile ef;
+      ef.kind = "eroded";
+      ef.state = s;
+      State& e = ef.state;
+      double solid = 0;
+      for (double r : s.radius)
+        solid += s.material.density * 4.0 / 3.0 * M_PI * r * r * r;
+      const double ref = s.original_solid_mass > 0 ? s.original_solid_mass : solid;
+      if (!(s.original_solid_mass > 0))
+        e.original_solid_mass = solid;
+      std::vector<std::size_t> gone;
+      long n_moved = 0, n_flagged = 0;
+      std::vector<std::uint8_t> drop_contacts(s.size(), 0);
+      for (std::size_t k = 0; k < res.fates.size(); ++k) {
+        const int i = res.fates[k].particle;
+        if (place[k] == porenet::gone) {
+          gone.push_back(static_cast<std::size_t>(i));
+          ef.removed_id.push_back(s.id[i]);
+          ef.removed_step.push_back(1);
+        } else if (place[k] == porenet::moved) {
+          e.pos[i] = new_pos[i];
+          e.vel[i] = Vec3::Zero();
+          e.angvel[i] = Vec3::Zero();
+          drop_contacts[i] = 1;
+          ++n_moved;
+        } else if (place[k] == porenet::flagged) {
+          ++n_flagged;
+        }
+      }
+      // a moved particle has no contact history at its new place
+      std::vector<Contact> kept;
+      for (const Contact& c : e.contacts)
+        if (!drop_contacts[c.a] && !(c.b >= 0 && drop_contacts[c.b]))
+          kept.push_back(c);
+      e.contacts.swap(kept);
+      std::sort(gone.begin(), gone.end());
+      erosion::remove_particles(e, gone);
+      const double m_er = s.material.density * res.eroded_mass;
+      const double mu_e = m_er / ref;
+
+      io::Summary sm;
+      sm.set("mu_e", mu_e);
+      sm.set("eroded_mass", m_er);
+      sm.set("reference_mass", ref);
+      sm.set("n_detachable", double(nd));
+      sm.set("n_skeleton", double(nskel));
+      sm.set("n_eroded", double(res.n_eroded));
+      sm.set("n_blocked", double(res.n_blocked));
+      sm.set("n_blocked_first_pore", double(res.n_blocked_first_pore));
+      sm.set("n_moved", double(n_moved));
+      sm.set("n_flagged", double(n_flagged));
+      sm.set("plugged_constrictions", double(res.plugged_constrictions));
+      sm.set("filled_pores", double(res.filled_pores));
+      sm.set("n_pores", double(g.pores.size()));
+      sm.set("time_network_s", t_network);
+      sm.set("time_transport_s", t_walk);
+      sm.set("level", 3.0);
+      meta.axis = *axis;
+      meta.direction = *dir;
+      meta.weight = *weight;
+      meta.clogging = *clog;
+      meta.seed = *seed;
+      for (io::Provenance* pv : {&meta.provenance, &ef.provenance}) {
+        pv->tool = "transport-fines";
+        pv->command_line = io::join_argv(argc, argv);
+        pv->parameters_json = params_json(app);
+        pv->seed = *seed;
+      }
+      meta.provenance.inputs.insert(meta.provenance.inputs.begin(), io::input_ref(*in));
+      ef.provenance.inputs = meta.provenance.inputs;
+      ef.summary = sm;
+      meta.provenance.wall_time_s = ef.provenance.wall_time_s = timer.seconds();
+      io::write_transport_file(*fates, res, place, s, sm, meta);
+      io::write_state_file(*out, ef);
+      std::printf("skeleton %ld particles, %zu pores; detachable loose fines %ld\n", nskel,
+                  g.pores.size(), nd);
+      std::printf("eroded %ld, blocked %ld (%ld in their first pore; moved %ld, flagged %ld); "
+                  "mu_e = %.6f (eroded %.6g kg of %.6g kg)\n",
+                  res.n_eroded, res.n_blocked, res.n_blocked_first_pore, n_moved, n_flagged, mu_e,
+                  m_er, ref);
+      if (*clog)
+        std::printf("clogging: %ld constrictions plugged, %ld pores filled\n",
+                    res.plugged_constrictions, res.filled_pores);
+      std::printf("timings (s): network %.3f, transport %.3f; wrote %s and %s in %.3f s\n",
+                  t_network, t_walk, out->c_str(), fates->c_str(), timer.seconds());
+      return 0;
+    };
+  });
+}
