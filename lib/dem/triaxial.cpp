@@ -1,0 +1,158 @@
+#include "dem/triaxial.hpp"
+#include "core/error.hpp"
+#include "measure/contact_geometry.hpp"
+#include "measure/coordination.hpp"
+#include "measure/void_ratio.hpp"
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace erodem::dem {
+
+double axial_stress_for_eta(double eta, double s_lat) {
+  if (!(eta < 3))
+    throw UsageError("eta = q/p must be < 3 in triaxial compression");
+  return s_lat * (3 + 2 * eta) / (3 - eta); // METHODS 2.3: q = s1 - s3, p = (s1 + 2 s3)/3
+}
+
+void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& eps0,
+                double strain_rate) {
+  const Vec3 eps = sim.strain() - eps0;
+  const Vec3 sig = sim.wall_stress();
+  const double p = measure::mean_stress(sig), q = measure::deviator_stress(sig);
+  const measure::VoidRatios vr = measure::void_ratios(st);
+  const measure::Coordination z = measure::coordination(st);
+  const Mat3 hom = sim.contact_stress();
+  s.push("step", double(sim.steps_done()));
+  s.push("time", sim.time());
+  s.push("eps_1", eps[0]);
+  s.push("eps_2", eps[1]);
+  s.push("eps_3", eps[2]);
+  s.push("eps_v", eps.sum());
+  s.push("s1", sig[0]);
+  s.push("s2", sig[1]);
+  s.push("s3", sig[2]);
+  s.push("p", p);
+  s.push("q", q);
+  s.push("q_over_p", p != 0 ? q / p : 0.0);
+  s.push("p_homogenised", hom.trace() / 3);
+  s.push("e", vr.e);
+  s.push("e_c", vr.e_c);
+  s.push("e_f", vr.e_f);
+  s.push("fc", vr.fc);
+  s.push("N_C_CC", z.N_C_CC);
+  s.push("N_C_CF_study", z.N_C_CF_study);
+  s.push("N_F_FF", z.N_F_FF);
+  s.push("Z", z.Z);
+  s.push("unbalanced", sim.unbalanced_force_ratio());
+  s.push("inertia_number", inertia_number(sim, std::abs(strain_rate), std::max(p, 1e-30)));
+  s.push("kinetic_energy", sim.kinetic_energy());
+  s.push("dt", sim.dt());
+}
+
+namespace {
+std::string strain_label(double e) {
+  char b[32];
+  std::snprintf(b, sizeof b, "eps_%.4f", e);
+  return b;
+}
+const std::vector<double>& col(const Series& s, const char* n) {
+  for (std::size_t i = 0; i < s.names.size(); ++i)
+    if (s.names[i] == n)
+      return s.columns[i];
+  throw Error(Exit::internal, std::string("series has no column ") + n);
+}
+} // namespace
+
+TriaxialResult run_triaxial(Simulation& sim, const TriaxialParams& p,
+                            const std::function<void(const Simulation&, double)>& progress) {
+  if (!(p.strain_rate > 0))
+    throw UsageError("--strain-rate must be > 0");
+  if (!(p.final_strain > 0 && p.final_strain < 0.9))
+    throw UsageError("--final-strain must be in (0, 0.9)");
+  if (!(p.record_every > 0))
+    throw UsageError("--record-every must be > 0");
+  TriaxialResult res;
+  sim.set_strain_rate(0, p.strain_rate);
+  sim.set_stress_target(1, p.confining);
+  sim.set_stress_target(2, p.confining);
+  const Vec3 eps0 = sim.strain();
+  const std::int64_t step0 = sim.steps_done();
+  std::vector<double> snaps = p.snapshot_strains;
+  std::sort(snaps.begin(), snaps.end());
+  std::size_t next_snap = 0;
+  double next_record = 0;
+  State best;
+  double best_qp = -INFINITY;
+  const double lat_target = p.confining;
+  auto take_record = [&](double eps1) {
+    State st = sim.state();
+    record_row(res.series, sim, st, eps0, p.strain_rate);
+    const Vec3 sig = sim.wall_stress();
+    const double pw = measure::mean_stress(sig), qp = measure::deviator_stress(sig) / pw;
+    res.max_lateral_error =
+        std::max({res.max_lateral_error, std::abs(sig[1] - lat_target) / lat_target,
+                  std::abs(sig[2] - lat_target) / lat_target});
+    res.max_hom_mismatch =
+        std::max(res.max_hom_mismatch, std::abs(sim.contact_stress().trace() / 3 - pw) / pw);
+    if (qp > best_qp) {
+      best_qp = qp;
+      best = st;
+    }
+    while (next_snap < snaps.size() && eps1 >= snaps[next_snap] - 1e-12)
+      res.snapshots.push_back({strain_label(snaps[next_snap++]), st});
+    if (progress)
+      progress(sim, eps1);
+    return qp;
+  };
+  take_record(0.0);
+  next_record = p.record_every;
+  // Step in chunks small enough to hit each record strain within one chunk's strain.
+  const std::int64_t chunk = 10;
+  while (true) {
+    sim.step(chunk);
+    const double eps1 = sim.strain()[0] - eps0[0];
+    if (eps1 + 1e-12 >= next_record || eps1 >= p.final_strain) {
+      const double qp = take_record(eps1);
+      next_record += p.record_every;
+      if (p.target_eta && qp >= *p.target_eta) {
+        // hold: servo the axial wall to the stress that gives eta with the lateral stress
+        sim.set_stress_target(0, axial_stress_for_eta(*p.target_eta, p.confining));
+        EquilibriumReport er = run_until_equilibrium(sim, p.hold, p.hold_max_steps);
+        res.reached_eta = er.converged;
+        take_record(sim.strain()[0] - eps0[0]);
+        break;
+      }
+      if (eps1 >= p.final_strain)
+        break;
+    }
+  }
+  res.steps = sim.steps_done() - step0;
+  // summary (METHODS 3.3)
+  const auto& e1 = col(res.series, "eps_1");
+  const auto& qp = col(res.series, "q_over_p");
+  const auto& ev = col(res.series, "eps_v");
+  std::size_t ip = std::distance(qp.begin(), std::max_element(qp.begin(), qp.end()));
+  res.qp_max = qp[ip];
+  res.eps_at_peak = e1[ip];
+  const double e_end = e1.back();
+  double sum = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < e1.size(); ++i)
+    if (e1[i] >= e_end - p.residual_window) {
+      sum += qp[i];
+      ++n;
+    }
+  res.qp_residual = n ? sum / n : qp.back();
+  // max dilatancy: max of -d eps_v / d eps_1 (dilation positive), central differences
+  for (std::size_t i = 1; i + 1 < e1.size(); ++i) {
+    const double de = e1[i + 1] - e1[i - 1];
+    if (de > 0)
+      res.max_dilatancy = std::max(res.max_dilatancy, -(ev[i + 1] - ev[i - 1]) / de);
+  }
+  res.snapshots.push_back({"peak", best});
+  res.snapshots.push_back({"end", sim.state()});
+  return res;
+}
+
+} // namespace erodem::dem

@@ -1,0 +1,54 @@
+#pragma once
+// Drained triaxial compression (METHODS 3.3): axial strain rate on axis 1 (x), lateral
+// stresses held by the servo, up to a final strain or a target stress ratio eta = q/p.
+#include "core/state.hpp"
+#include "dem/simulation.hpp"
+#include "dem/stage.hpp"
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace erodem::dem {
+
+struct TriaxialParams {
+  double strain_rate = 0.01;  ///< axial eps_dot_1 (1/s, compression positive)
+  double confining = 100e3;   ///< lateral stress s2 = s3 (Pa)
+  double final_strain = 0.15; ///< stop at this axial strain (counted from the start state)
+  double record_every = 1e-3; ///< axial-strain increment between series rows
+  std::vector<double> snapshot_strains; ///< full snapshots at these axial strains
+  std::optional<double> target_eta;     ///< stop when q/p reaches this and hold it
+  EquilibriumCriteria hold;             ///< equilibrium while holding eta
+  std::int64_t hold_max_steps = 2000000;
+  double residual_window = 0.02; ///< (q/p)_residual = mean over the last 2 % of strain
+};
+
+struct TriaxialSnapshot {
+  std::string label;
+  State state;
+};
+
+struct TriaxialResult {
+  Series series;                           ///< METHODS 3.3 columns, one row per record
+  std::vector<TriaxialSnapshot> snapshots; ///< chosen strains, "peak", "end"
+  double qp_max = 0, eps_at_peak = 0, qp_residual = 0, max_dilatancy = 0;
+  double max_lateral_error = 0; ///< worst |s_lat - target|/target over the records
+  double max_hom_mismatch = 0;  ///< worst |p_hom - p_wall|/p_wall over the records
+  bool reached_eta = false;
+  std::int64_t steps = 0;
+};
+
+/// Lateral servo + axial strain control are set on `sim`; the start state's axial strain
+/// is the origin. `progress(sim, eps1)` is called at every record.
+TriaxialResult run_triaxial(Simulation& sim, const TriaxialParams& p,
+                            const std::function<void(const Simulation&, double)>& progress = {});
+
+/// One series row of METHODS 3.3 from a state (also used by erosion to log steps).
+/// eps0 = strains of the stage origin (subtracted), so eps are stage strains.
+void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& eps0,
+                double strain_rate);
+
+/// Axial stress s1 that gives q/p = eta with s2 = s3 = s_lat: s1 = s_lat (3 + 2 eta)/(3 - eta).
+double axial_stress_for_eta(double eta, double s_lat);
+
+} // namespace erodem::dem

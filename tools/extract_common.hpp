@@ -1,0 +1,129 @@
+#pragma once
+// The body shared by extract-random and extract-forcechain (METHODS 5).
+#include "common.hpp"
+#include "erosion/extract.hpp"
+#include "io/h5.hpp"
+#include "io/state_io.hpp"
+#include <cstdio>
+
+namespace erodem {
+
+/// `choose`: the tool offers --criterion forcechain|moment (else the criterion is `fixed`).
+inline int extract_main(const char* name, erosion::Criterion fixed, bool choose, int argc,
+                        char** argv) {
+  return tool_main(name, argc, argv, [&](CLI::App& app) {
+    app.description(
+        choose
+            ? "Erosion by removal of fines chosen from the force network (METHODS 5): "
+              "--criterion forcechain (loose-fraction fines,\nfewest contacts first, skeleton "
+              "re-identified every step, skeleton fines only when the loose fraction runs out)\n"
+              "or --criterion moment (smallest mean internal moment first, Scholtes et al. 2010)."
+            : "Erosion by random removal of fines (METHODS 5), seeded and reproducible.");
+    app.footer("Each step removes delta-mu-e of the ORIGINAL solid mass (the last particle may "
+               "overshoot by one\n"
+               "particle) and re-stabilises at the held stress state (servo on all walls) until "
+               "equilibrium.\n"
+               "Output: state file of kind 'eroded', per-step series under /observables, removed "
+               "ids under /removed.");
+    auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>();
+    auto p = std::make_shared<erosion::ExtractParams>();
+    p->criterion = fixed;
+    auto crit = std::make_shared<std::string>("forcechain");
+    auto threads = std::make_shared<int>(0);
+    auto hold = std::make_shared<std::vector<double>>();
+    app.add_option("-i,--input", *in,
+                   "input state (kind compacted, sheared or eroded; equilibrated)")
+        ->required();
+    app.add_option("-o,--output", *out, "output state file (kind eroded)")->required();
+    app.add_option("--mu-e", p->mu_target, "total removed mass / original solid mass (-)")
+        ->required();
+    app.add_option("--delta-mu-e", p->dmu, "removal per step, fraction of the original mass (-)")
+        ->capture_default_str();
+    app.add_option("--seed", p->seed, "RNG seed (random order; tie breaks)")->capture_default_str();
+    if (choose)
+      app.add_option("--criterion", *crit, "forcechain | moment")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"forcechain", "moment"}));
+    app.add_option("--unbalanced-tol", p->criteria.unbalanced_tol,
+                   "equilibrium: unbalanced force ratio below this")
+        ->capture_default_str();
+    app.add_option("--stress-tol", p->criteria.stress_tol,
+                   "equilibrium: servo stresses within this relative error")
+        ->capture_default_str();
+    app.add_option("--max-steps-per-step", p->max_steps_per_step,
+                   "DEM steps allowed to re-stabilise after one removal")
+        ->capture_default_str();
+    app.add_option("--hold-stress", *hold,
+                   "stresses s1 s2 s3 held during erosion (Pa); default: the input's servo targets")
+        ->expected(3);
+    app.add_flag("--allow-unequilibrated", p->allow_unequilibrated,
+                 "accept an input that is not in equilibrium");
+    app.add_option("--threads", *threads, "OpenMP threads (0: default)")->capture_default_str();
+    return [=, &app]() -> int {
+      WallTimer timer;
+      h5::check_writable(*out, "--output");
+      if (choose)
+        p->criterion =
+            *crit == "moment" ? erosion::Criterion::moment : erosion::Criterion::forcechain;
+      if (!hold->empty())
+        p->hold_stress = Vec3((*hold)[0], (*hold)[1], (*hold)[2]);
+      io::ReadOptions ro;
+      ro.snapshots = false;
+      ro.accept_kinds = {"compacted", "sheared", "eroded"};
+      io::StateFile src = io::read_state_file(*in, ro);
+      dem::Options dopt;
+      dopt.threads = *threads;
+      auto progress = [&](int k, double mu, const dem::EquilibriumReport& er) {
+        std::fprintf(stderr,
+                     "%s: step %d mu_e = %.4f, re-stabilised in %lld steps (unbalanced %.3g)%s\n",
+                     app.get_name().c_str(), k, mu, (long long)er.steps, er.unbalanced,
+                     er.converged ? "" : " NOT CONVERGED");
+      };
+      erosion::ExtractResult r = erosion::run_extraction(src.state, *p, dopt, progress);
+      if (!r.all_converged)
+        throw NumericalError(
+            "a removal step did not reach equilibrium within --max-steps-per-step " +
+            std::to_string(p->max_steps_per_step) + " DEM steps; nothing written");
+      io::StateFile sf;
+      sf.kind = "eroded";
+      sf.state = r.state;
+      sf.series = r.series;
+      sf.removed_id = r.removed_id;
+      sf.removed_step = r.removed_step;
+      const auto& last = [&](const char* c) { return r.series.columns[r.series.column(c)].back(); };
+      sf.summary.set("criterion", std::string(erosion::criterion_name(p->criterion)));
+      sf.summary.set("mu_e", r.mu_e);
+      sf.summary.set("mu_e_target", p->mu_target);
+      sf.summary.set("delta_mu_e", p->dmu);
+      sf.summary.set("n_removed", double(r.removed_id.size()));
+      sf.summary.set("mass_from_skeleton_fraction",
+                     r.mu_e > 0 ? r.mass_from_skeleton / (r.mu_e * r.state.original_solid_mass)
+                                : 0.0);
+      sf.summary.set("e", last("e"));
+      sf.summary.set("e_c", last("e_c"));
+      sf.summary.set("e_f", last("e_f"));
+      sf.summary.set("fc", last("fc"));
+      sf.summary.set("eps_v", last("eps_v"));
+      sf.summary.set("unbalanced", last("unbalanced"));
+      sf.summary.set("max_stress_error", last("max_stress_error"));
+      sf.summary.set("all_converged", r.all_converged ? 1.0 : 0.0);
+      sf.summary.set("hold_s1", r.hold[0]);
+      sf.summary.set("hold_s2", r.hold[1]);
+      sf.summary.set("hold_s3", r.hold[2]);
+      sf.provenance.tool = app.get_name();
+      sf.provenance.seed = p->seed;
+      sf.provenance.command_line = io::join_argv(argc, argv);
+      sf.provenance.parameters_json = params_json(app);
+      sf.provenance.inputs.push_back(io::input_ref(*in));
+      sf.provenance.wall_time_s = timer.seconds();
+      io::write_state_file(*out, sf);
+      std::printf(
+          "removed %zu fines, mu_e = %.5f (target %.5f), e = %.4f, e_c = %.4f, eps_v = %.3g\n",
+          r.removed_id.size(), r.mu_e, p->mu_target, last("e"), last("e_c"), last("eps_v"));
+      std::printf("wrote %s in %.1f s\n", out->c_str(), timer.seconds());
+      return 0;
+    };
+  });
+}
+
+} // namespace erodem

@@ -1,0 +1,132 @@
+// shear: drained triaxial compression (METHODS 3.3) of a compacted or eroded state.
+#include "common.hpp"
+#include "dem/simulation.hpp"
+#include "dem/stage.hpp"
+#include "dem/triaxial.hpp"
+#include "io/h5.hpp"
+#include "io/state_io.hpp"
+#include <cstdio>
+
+using namespace erodem;
+
+int main(int argc, char** argv) {
+  return tool_main("shear", argc, argv, [&](CLI::App& app) {
+    app.description(
+        "Drained triaxial compression along axis 1 (x): imposed axial strain rate, lateral\n"
+        "stresses held by the servo, up to --final-strain or until q/p reaches --target-eta\n"
+        "(then held: used to erode at a sheared state). Writes a state file of kind 'sheared'\n"
+        "with the METHODS 3.3 time series under /observables, snapshots at --snapshot-at strains,\n"
+        "at the peak of q/p and at the end, and the summary ((q/p)_max, its strain, residual,\n"
+        "maximum dilatancy). Strains in the series are counted from the input state.");
+    auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>();
+    auto p = std::make_shared<dem::TriaxialParams>();
+    auto threads = std::make_shared<int>(0);
+    auto force = std::make_shared<bool>(false);
+    auto eta = std::make_shared<double>(0.0);
+    auto friction = std::make_shared<double>(-1.0);
+    app.add_option("-i,--input", *in, "input state file (kind compacted or eroded)")->required();
+    app.add_option("-o,--output", *out, "output state file (kind sheared)")->required();
+    app.add_option("--strain-rate", p->strain_rate, "axial strain rate eps_dot_1 (1/s)")
+        ->capture_default_str();
+    app.add_option("--confining", p->confining, "lateral stress s2 = s3 held by the servo (Pa)")
+        ->capture_default_str();
+    app.add_option("--final-strain", p->final_strain, "final axial strain (-)")
+        ->capture_default_str();
+    app.add_option("--record-every", p->record_every, "axial strain between time-series rows (-)")
+        ->capture_default_str();
+    app.add_option("--snapshot-at", p->snapshot_strains,
+                   "axial strains of full snapshots (-), e.g. 0.02 0.05");
+    auto oeta = app.add_option("--target-eta", *eta,
+                               "stop when q/p reaches this value and hold it (servo on s1)");
+    app.add_option("--friction", *friction,
+                   "inter-particle friction during shear (deg; default: the input's)");
+    app.add_option("--threads", *threads, "OpenMP threads (0: OMP_NUM_THREADS or all cores)")
+        ->capture_default_str();
+    app.add_flag("--force", *force,
+                 "run even when the inertia number exceeds the quasi-static limit 1e-2");
+    return [=, &app]() -> int {
+      WallTimer timer;
+      h5::check_writable(*out, "--output");
+      if (oeta->count()) {
+        if (!(*eta > 0 && *eta < 3))
+          throw UsageError("--target-eta must be in (0, 3)");
+        p->target_eta = *eta;
+      }
+      if (!(p->confining > 0))
+        throw UsageError("--confining must be > 0");
+      io::ReadOptions ro;
+      ro.snapshots = false;
+      ro.accept_kinds = {"compacted", "eroded"};
+      io::StateFile src = io::read_state_file(*in, ro);
+      if (src.state.contacts.empty())
+        throw InputError(*in + ": the state has no contacts: compact it first");
+      dem::Options dopt;
+      dopt.threads = *threads;
+      dem::Simulation sim(src.state, dopt);
+      if (*friction >= 0) {
+        if (!(*friction < 90))
+          throw UsageError("--friction must be in [0, 90)");
+        sim.set_friction(*friction);
+      }
+      // METHODS 2.4: quasi-static when I < 1e-3; warn above, refuse above 1e-2 unless forced
+      const double I = dem::inertia_number(sim, p->strain_rate, p->confining);
+      if (I > 1e-2 && !*force)
+        throw UsageError("--strain-rate " + std::to_string(p->strain_rate) +
+                         " gives inertia number I = " + std::to_string(I) +
+                         " > 1e-2 (not quasi-static); lower it or pass --force");
+      if (I > 1e-3)
+        std::fprintf(stderr,
+                     "shear: warning: inertia number I = %.3g > 1e-3 (quasi-static limit)\n", I);
+      const bool tty = stderr_is_tty();
+      double last_print = -1;
+      auto progress = [&](const dem::Simulation& s, double eps1) {
+        if (eps1 - last_print < 0.01 && eps1 < p->final_strain)
+          return;
+        last_print = eps1;
+        const Vec3 sig = s.wall_stress();
+        const double pm = (sig[0] + sig[1] + sig[2]) / 3, q = sig[0] - 0.5 * (sig[1] + sig[2]);
+        std::fprintf(stderr,
+                     tty ? "\rshear: eps_1 = %6.4f  q/p = %6.4f  steps %lld  %.0f s   "
+                         : "shear: eps_1 = %.4f q/p = %.4f steps %lld %.0f s\n",
+                     eps1, q / pm, (long long)s.steps_done(), timer.seconds());
+      };
+      dem::TriaxialResult r = dem::run_triaxial(sim, *p, progress);
+      if (tty)
+        std::fprintf(stderr, "\n");
+      io::StateFile sf;
+      sf.kind = "sheared";
+      sf.state = r.snapshots.back().state;
+      sf.series = r.series;
+      for (auto& sn : r.snapshots)
+        sf.snapshots.push_back({sn.label, sn.state});
+      sf.summary.set("qp_max", r.qp_max);
+      sf.summary.set("eps_at_peak", r.eps_at_peak);
+      sf.summary.set("qp_residual", r.qp_residual);
+      sf.summary.set("max_dilatancy", r.max_dilatancy);
+      sf.summary.set("max_lateral_stress_error", r.max_lateral_error);
+      sf.summary.set("max_homogenised_mismatch", r.max_hom_mismatch);
+      sf.summary.set("inertia_number", I);
+      sf.summary.set("steps", double(r.steps));
+      sf.summary.set("dt", sim.dt());
+      sf.summary.set("dt_rule", std::string(dem::dt_rule_name(sim.dt_rule())));
+      sf.summary.set("strain_rate", p->strain_rate);
+      sf.summary.set("confining", p->confining);
+      if (p->target_eta)
+        sf.summary.set("reached_target_eta", r.reached_eta ? 1.0 : 0.0);
+      sf.provenance.tool = "shear";
+      sf.provenance.command_line = io::join_argv(argc, argv);
+      sf.provenance.parameters_json = params_json(app);
+      sf.provenance.inputs.push_back(io::input_ref(*in));
+      sf.provenance.wall_time_s = timer.seconds();
+      io::write_state_file(*out, sf);
+      std::printf("(q/p)_max = %.4f at eps_1 = %.4f; residual %.4f; max dilatancy %.3f\n", r.qp_max,
+                  r.eps_at_peak, r.qp_residual, r.max_dilatancy);
+      std::printf("indicators: lateral stress error max %.2g, homogenised vs wall p mismatch max "
+                  "%.2g, I = %.2g\n",
+                  r.max_lateral_error, r.max_hom_mismatch, I);
+      std::printf("wrote %s: %lld steps, %zu rows, %zu snapshots, %.1f s\n", out->c_str(),
+                  (long long)r.steps, r.series.rows(), r.snapshots.size(), timer.seconds());
+      return 0;
+    };
+  });
+}
