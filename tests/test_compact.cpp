@@ -1,0 +1,112 @@
+// The compact tool: bad inputs are refused (exit code, nothing written); a small
+// sample compacts to equilibrium at 100 kPa; an interrupted run resumes exactly.
+#include "io/state_io.hpp"
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+using namespace erodem;
+namespace fs = std::filesystem;
+
+namespace {
+const std::string bin = ERODEM_BIN_DIR;
+
+int run(const std::string& args) {
+  const std::string cmd = bin + "/compact " + args + " >/dev/null 2>&1";
+  const int st = std::system(cmd.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+struct Dir {
+  fs::path p = fs::temp_directory_path() / ("erodem_test_compact_" + std::to_string(::getpid()));
+  Dir() { fs::create_directories(p); }
+  ~Dir() { fs::remove_all(p); }
+  std::string operator/(const std::string& f) const { return (p / f).string(); }
+};
+
+/// a generated sample (150 coarse spheres, 6-12 mm)
+std::string sample(const Dir& d) {
+  const std::string path = d / "sample.h5";
+  const std::string cmd =
+      bin + "/generate -o " + path + " --fc 0 --coarse 150 --seed 2 >/dev/null 2>&1";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  return path;
+}
+} // namespace
+
+TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[compact]") {
+  Dir d;
+  const std::string s = sample(d), out = d / "out.h5";
+  CHECK(run(s + " -o " + out) == 2);                               // no mode
+  CHECK(run(s + " -o " + out + " --phi 10 --target-ec 0.8") == 2); // two modes
+  CHECK(run(s + " -o " + out + " --phi 10 --bogus 1") == 2);       // unknown option
+  CHECK(run(s + " -o " + out + " --phi 95") == 2);                 // out of range
+  CHECK(run(s + " -o " + out + " --relative-density 0.5") == 2);   // needs the e files
+  CHECK(run(s + " -o " + out + " --phi 10 --stress -5") == 2);
+  CHECK(run(s + " -o " + (d / "missing_dir/out.h5") + " --phi 10") == 2);
+  CHECK(run((d / "nothing.h5") + " -o " + out + " --phi 10") == 4); // missing input
+  {
+    std::ofstream(d / "text.h5") << "not an HDF5 file\n";
+    CHECK(run((d / "text.h5") + " -o " + out + " --phi 10") == 3);
+  }
+  io::StateFile f = io::read_state_file(s);
+  {
+    io::StateFile g = f;
+    g.kind = "sheared"; // not a generated or compacted sample
+    io::write_state_file(d / "sheared.h5", g);
+    CHECK(run((d / "sheared.h5") + " -o " + out + " --phi 10") == 3);
+  }
+  {
+    io::StateFile g = f;
+    g.state.material.kn_over_d = 1e35; // dt far below 1e-12 s
+    io::write_state_file(d / "stiff.h5", g);
+    CHECK(run((d / "stiff.h5") + " -o " + out + " --phi 10") == 3);
+  }
+  CHECK_FALSE(fs::exists(out));
+  CHECK(io::read_state_file(s).state.pos == f.state.pos); // input untouched
+}
+
+TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 %; resume is exact",
+          "[compact]") {
+  Dir d;
+  const std::string s = sample(d), a = d / "a.h5", b = d / "b.h5";
+  REQUIRE(run(s + " -o " + a + " --phi 20 --threads 2") == 0);
+  io::ReadOptions ro;
+  ro.accept_kinds = {"compacted"};
+  const io::StateFile fa = io::read_state_file(a, ro);
+  for (const char* k : {"sigma_1", "sigma_2", "sigma_3"})
+    CHECK(fa.summary.get(k) == Approx(100e3).epsilon(0.01));
+  CHECK(fa.summary.get("unbalanced") < 0.01);
+  CHECK(fa.summary.get("homogenised_vs_wall") < 0.01);
+  CHECK(fa.summary.get("phi_c") == 20.0);
+  CHECK(fa.state.material.friction_deg == 35.0);
+  const double e = fa.summary.get("e"), n = fa.summary.get("n");
+  CHECK(n == Approx(e / (1 + e)).epsilon(1e-12));           // METHODS 3.4 identity
+  CHECK(fa.summary.get("e_c") == Approx(e).epsilon(1e-12)); // fc = 0
+  CHECK(fa.provenance.inputs.size() == 1);
+  CHECK(fa.provenance.inputs[0].sha256.size() == 64);
+  // interrupted (equilibrium budget too small: error, checkpoint kept), then resumed
+  CHECK(run(s + " -o " + b + " --phi 20 --threads 2 --max-steps 500 --checkpoint-every 1000") == 5);
+  CHECK_FALSE(fs::exists(b));
+  CHECK(fs::exists(b + ".checkpoint"));
+  CHECK(run(s + " -o " + b + " --phi 20 --threads 1 --resume") == 2); // other options
+  REQUIRE(run(s + " -o " + b + " --phi 20 --threads 2 --resume --checkpoint-every 1000") == 0);
+  CHECK_FALSE(fs::exists(b + ".checkpoint"));
+  const io::StateFile fb = io::read_state_file(b, ro);
+  CHECK(fb.state.pos == fa.state.pos);
+  CHECK(fb.state.vel == fa.state.vel);
+  CHECK(fb.state.box.lo == fa.state.box.lo);
+  CHECK(fb.summary.get("steps") == fa.summary.get("steps"));
+  REQUIRE(fb.state.contacts.size() == fa.state.contacts.size());
+  bool same = true;
+  for (std::size_t c = 0; c < fa.state.contacts.size(); ++c)
+    same = same && fa.state.contacts[c].ft == fb.state.contacts[c].ft;
+  CHECK(same);
+  // the file passes the schema validator
+  const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
+                        "/data-schema/validate.py " + a + " >/dev/null 2>&1";
+  CHECK(std::system(v.c_str()) == 0);
+}

@@ -1,0 +1,493 @@
+// compact: isotropic compaction of a generated sample (METHODS 3.2): grow the radii
+// back to full size with the compaction friction phi_c (walls fixed), servo the six
+// walls to the isotropic target, reset the friction to the shear value and
+// re-stabilise. phi_c is given (--phi) or searched (--relative-density, --target-ec).
+// Output: state file kind "compacted" (summary keys: data-schema/compact.md).
+#include "common.hpp"
+#include "dem/density_search.hpp"
+#include "dem/simulation.hpp"
+#include "dem/stage.hpp"
+#include "io/h5.hpp"
+#include "io/state_io.hpp"
+#include "measure/coordination.hpp"
+#include "measure/stress.hpp"
+#include "measure/void_ratio.hpp"
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+using namespace erodem;
+
+namespace {
+
+struct Config {
+  std::string input, output;
+  double phi = -1.0, dr = -1.0, target_ec = -1.0, tol = 0.005;
+  std::string emax_file, emin_file;
+  double phi_shear = 35.0, stress = 100e3;
+  int threads = 0;
+  std::int64_t max_steps = 2000000, growth_steps = 0;
+  double growth_rate = 1e-4;
+  double unbalanced_tol = 0.01, stress_tol = 0.01;
+  std::int64_t checkpoint_every = 0;
+  bool resume = false;
+  int max_evaluations = 12;
+};
+
+std::string checkpoint_path(const std::string& out) {
+  return out + ".checkpoint";
+}
+
+/// progress: a rewritten line on a terminal, plain log lines (every ~10 s) otherwise
+struct Progress {
+  bool tty = stderr_is_tty();
+  WallTimer t;
+  double last = -1e9;
+  void report(const dem::Simulation& s, const dem::CompactionProgress& p, double phi, bool force) {
+    const double now = t.seconds();
+    if (!force && now - last < (tty ? 0.5 : 10.0))
+      return;
+    last = now;
+    static const char* names[] = {"growth", "servo", "re-stabilise", "done"};
+    const Vec3 sg = s.wall_stress();
+    std::fprintf(stderr,
+                 "%sphi_c %.3f  %-12s step %9lld  p %.4g kPa  unbalanced %.3g  dt %.3g s  %.0f s%s",
+                 tty ? "\r" : "", phi, names[std::min(p.phase, 3)], (long long)p.total_steps,
+                 (sg.sum() / 3) / 1e3, s.unbalanced_force_ratio(), s.dt(), now, tty ? "   " : "\n");
+    std::fflush(stderr);
+  }
+  void end_line() {
+    if (tty)
+      std::fprintf(stderr, "\n");
+  }
+};
+
+/// the whole resumable run: every evaluation of phi_c and the step where it stands
+struct RunState {
+  std::vector<dem::SearchPoint> points; // finished evaluations
+  double current_phi = -1.0;            // evaluation in progress (-1: none)
+  dem::CompactionProgress prog;
+  Series series;
+};
+
+void write_checkpoint(const Config& c, const std::string& params, const std::string& sha,
+                      const dem::Simulation& sim, const RunState& rs) {
+  io::StateFile f;
+  f.kind = "checkpoint";
+  f.state = sim.state();
+  f.series = rs.series;
+  f.summary.set("checkpoint_phase", double(rs.prog.phase));
+  f.summary.set("checkpoint_phase_steps", double(rs.prog.phase_steps));
+  f.summary.set("checkpoint_total_steps", double(rs.prog.total_steps));
+  f.summary.set("checkpoint_current_phi", rs.current_phi);
+  f.summary.set("checkpoint_points", double(rs.points.size()));
+  for (std::size_t i = 0; i < rs.points.size(); ++i) {
+    f.summary.set("checkpoint_phi_" + std::to_string(i), rs.points[i].phi);
+    f.summary.set("checkpoint_value_" + std::to_string(i), rs.points[i].value);
+  }
+  f.summary.set("checkpoint_params", params);
+  f.summary.set("checkpoint_input_sha256", sha);
+  f.provenance.tool = "compact";
+  f.provenance.parameters_json = params;
+  f.provenance.inputs.push_back({c.input, sha});
+  io::write_state_file(checkpoint_path(c.output), f); // atomic (temporary + rename)
+}
+
+double value_of(const Config& c, const measure::VoidRatios& v) {
+  return c.target_ec >= 0 ? v.e_c : v.e;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  return tool_main("compact", argc, argv, [&](CLI::App& app) {
+    app.description(
+        "Isotropic compaction of a generated sample (METHODS 3.2): radius expansion with the\n"
+        "compaction friction phi_c (walls fixed), six-wall servo to --stress until equilibrium,\n"
+        "friction reset to --phi-shear and re-stabilisation. Writes kind 'compacted'.\n"
+        "Exactly one mode: --phi, --relative-density (with --emax-file/--emin-file) or "
+        "--target-ec.");
+    auto c = std::make_shared<Config>();
+    app.add_option("input", c->input, "input state file (kind sample or compacted)")->required();
+    app.add_option("-o,--output", c->output, "output state file (HDF5)")->required();
+    auto o_phi = app.add_option("--phi", c->phi, "compaction friction phi_c (deg), in [0, 90)");
+    auto o_dr = app.add_option("--relative-density", c->dr,
+                               "target relative density Dr = (e_max - e)/(e_max - e_min), [0, 1]");
+    auto o_ec = app.add_option("--target-ec", c->target_ec,
+                               "target intergranular void ratio e_c (-): search on phi_c");
+    auto o_emax = app.add_option("--emax-file", c->emax_file,
+                                 "loosest compacted state of the same sample (summary e = e_max)");
+    auto o_emin = app.add_option("--emin-file", c->emin_file,
+                                 "densest compacted state of the same sample (summary e = e_min)");
+    app.add_option("--tol", c->tol, "search tolerance on e (or e_c), absolute (-)")
+        ->capture_default_str();
+    app.add_option("--max-evaluations", c->max_evaluations,
+                   "search: at most this many compactions (including the bracket ends)")
+        ->capture_default_str();
+    app.add_option("--phi-shear", c->phi_shear, "friction after compaction (deg)")
+        ->capture_default_str();
+    app.add_option("--stress", c->stress, "isotropic target stress (Pa)")->capture_default_str();
+    app.add_option("--threads", c->threads, "OpenMP threads (0: OpenMP default)")
+        ->capture_default_str();
+    app.add_option("--growth-steps", c->growth_steps,
+                   "radius expansion duration (DEM steps); 0: from --growth-rate")
+        ->capture_default_str();
+    app.add_option("--growth-rate", c->growth_rate,
+                   "with --growth-steps 0: largest radius increase per step, as a fraction of "
+                   "the smallest full radius (-)")
+        ->capture_default_str();
+    app.add_option("--max-steps", c->max_steps,
+                   "at most this many DEM steps per equilibrium phase (servo, re-stabilise)")
+        ->capture_default_str();
+    app.add_option("--unbalanced-tol", c->unbalanced_tol,
+                   "equilibrium: unbalanced force ratio below this (-)")
+        ->capture_default_str();
+    app.add_option("--stress-tol", c->stress_tol,
+                   "equilibrium: servo stresses within this relative error of the target (-)")
+        ->capture_default_str();
+    app.add_option("--checkpoint-every", c->checkpoint_every,
+                   "write <output>.checkpoint every this many DEM steps (0: never)")
+        ->capture_default_str();
+    app.add_flag("--resume", c->resume,
+                 "continue from <output>.checkpoint when present (same input and options)");
+    o_phi->excludes(o_dr)->excludes(o_ec);
+    o_dr->excludes(o_ec);
+    o_emax->needs(o_dr);
+    o_emin->needs(o_dr);
+    o_dr->needs(o_emax)->needs(o_emin);
+
+    return [=, &app]() -> int {
+      WallTimer timer;
+      const Config& cf = *c;
+      if (cf.phi < 0 && cf.dr < 0 && cf.target_ec < 0)
+        throw UsageError("one of --phi, --relative-density, --target-ec is required");
+      if (o_phi->count() && !(cf.phi >= 0 && cf.phi < 90))
+        throw UsageError("--phi must be in [0, 90) deg");
+      if (o_dr->count() && !(cf.dr >= 0 && cf.dr <= 1))
+        throw UsageError("--relative-density must be in [0, 1]");
+      if (o_ec->count() && !(cf.target_ec > 0))
+        throw UsageError("--target-ec must be > 0");
+      if (!(cf.tol > 0))
+        throw UsageError("--tol must be > 0");
+      if (!(cf.phi_shear >= 0 && cf.phi_shear < 90))
+        throw UsageError("--phi-shear must be in [0, 90)");
+      if (!(cf.stress > 0))
+        throw UsageError("--stress must be > 0 Pa");
+      if (cf.threads < 0)
+        throw UsageError("--threads must be >= 0");
+      if (cf.growth_steps < 0 || cf.max_steps <= 0)
+        throw UsageError("--growth-steps >= 0, --max-steps > 0");
+      if (!(cf.growth_rate > 0 && cf.growth_rate < 0.1))
+        throw UsageError("--growth-rate must be in (0, 0.1)");
+      if (!(cf.unbalanced_tol > 0) || !(cf.stress_tol > 0))
+        throw UsageError("--unbalanced-tol and --stress-tol must be > 0");
+      if (cf.checkpoint_every < 0)
+        throw UsageError("--checkpoint-every must be >= 0");
+      if (cf.max_evaluations < 3)
+        throw UsageError("--max-evaluations must be >= 3");
+      if (std::filesystem::weakly_canonical(cf.input) ==
+          std::filesystem::weakly_canonical(cf.output))
+        throw UsageError("--output must differ from the input file");
+      h5::check_writable(cf.output, "--output");
+
+      io::ReadOptions ro;
+      ro.snapshots = false;
+      ro.accept_kinds = {"sample", "compacted"};
+      const io::StateFile in = io::read_state_file(cf.input, ro);
+      const std::string sha = h5::sha256_file(cf.input);
+      const std::size_t n = in.state.size();
+      if (n == 0)
+        throw InputError(cf.input + ": the sample has no particle");
+      double rf = 1.0;
+      if (in.kind == "sample") {
+        if (!in.summary.has("radius_factor"))
+          throw InputError(cf.input + ": /summary@radius_factor missing (not a generated sample)");
+        rf = in.summary.get("radius_factor");
+      }
+      if (!(rf > 0 && rf <= 1))
+        throw InputError(cf.input + ": radius_factor must be in (0, 1]");
+      std::vector<double> r_target = in.state.radius;
+      for (double& r : r_target)
+        r /= rf;
+      std::int64_t growth_steps = cf.growth_steps;
+      if (growth_steps == 0) {
+        double grow = 0.0, rmin_t = r_target[0];
+        for (std::size_t i = 0; i < n; ++i) {
+          grow = std::max(grow, r_target[i] - in.state.radius[i]);
+          rmin_t = std::min(rmin_t, r_target[i]);
+        }
+        growth_steps = std::int64_t(std::ceil(grow / (cf.growth_rate * rmin_t)));
+      }
+      // refuse a time step below 1e-12 s (P-wave estimate at full size, METHODS 2.2)
+      const Material& m = in.state.material;
+      double rmin = r_target[0];
+      for (double r : r_target)
+        rmin = std::min(rmin, r);
+      const double dt_est = m.dt_safety * std::sqrt(m.density * 4.0 / 3.0 * 3.14159265358979 *
+                                                    rmin * rmin * rmin / (m.kn_over_d * 2 * rmin));
+      if (!(dt_est >= 1e-12))
+        throw InputError(cf.input + ": radii and stiffness give a time step of " +
+                         std::to_string(dt_est) + " s (< 1e-12 s)");
+      // refuse what would not fit in memory (particles, Verlet pairs, grids: ~2.5 kB each)
+      const double need = 2500.0 * double(n);
+      const double have = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
+      if (have > 0 && need > 0.8 * have)
+        throw InputError(cf.input + ": " + std::to_string(n) + " particles need about " +
+                         std::to_string(need / 1e9) + " GB, more than this machine has");
+
+      // search setup
+      dem::SearchSetup ss;
+      ss.tol = cf.tol;
+      ss.max_evaluations = cf.max_evaluations;
+      std::vector<dem::SearchPoint> known;
+      io::Provenance prov;
+      prov.inputs.push_back({cf.input, sha});
+      if (cf.dr >= 0) {
+        io::ReadOptions rc;
+        rc.snapshots = false;
+        rc.accept_kinds = {"compacted"};
+        const io::StateFile fmax = io::read_state_file(cf.emax_file, rc);
+        const io::StateFile fmin = io::read_state_file(cf.emin_file, rc);
+        for (const io::StateFile* f : {&fmax, &fmin})
+          if (f->state.size() != n)
+            throw InputError("--emax-file/--emin-file: not the same sample (particle count)");
+        const double emax = fmax.summary.get("e"), emin = fmin.summary.get("e");
+        if (!(emax > emin))
+          throw InputError("--emax-file e must exceed --emin-file e");
+        ss.target = dem::void_ratio_for_relative_density(cf.dr, emax, emin);
+        ss.phi_lo = fmin.summary.has("phi_c") ? fmin.summary.get("phi_c") : 0.0;
+        ss.phi_hi = fmax.summary.has("phi_c") ? fmax.summary.get("phi_c") : 35.0;
+        known = {{ss.phi_lo, emin}, {ss.phi_hi, emax}};
+        prov.inputs.push_back(io::input_ref(cf.emax_file));
+        prov.inputs.push_back(io::input_ref(cf.emin_file));
+      } else if (cf.target_ec >= 0) {
+        ss.target = cf.target_ec;
+      }
+      const bool searching = cf.phi < 0;
+
+      // parameters that must match to resume (not the step budgets or checkpoint interval)
+      std::string params = "{\"phi\": " + std::to_string(cf.phi) +
+                           ", \"dr\": " + std::to_string(cf.dr) +
+                           ", \"target_ec\": " + std::to_string(cf.target_ec) +
+                           ", \"tol\": " + std::to_string(cf.tol) +
+                           ", \"phi_shear\": " + std::to_string(cf.phi_shear) +
+                           ", \"stress\": " + std::to_string(cf.stress) +
+                           ", \"threads\": " + std::to_string(cf.threads) +
+                           ", \"growth_steps\": " + std::to_string(growth_steps) +
+                           ", \"unbalanced_tol\": " + std::to_string(cf.unbalanced_tol) +
+                           ", \"stress_tol\": " + std::to_string(cf.stress_tol) + "}";
+
+      dem::Options dopt;
+      dopt.threads = cf.threads;
+      dem::CompactionParams cp;
+      cp.phi_shear_deg = cf.phi_shear;
+      cp.stress = cf.stress;
+      cp.growth_steps = growth_steps;
+      cp.max_steps = cf.max_steps;
+      cp.criteria.unbalanced_tol = cf.unbalanced_tol;
+      cp.criteria.stress_tol = cf.stress_tol;
+      const std::int64_t ck_every =
+          cf.checkpoint_every > 0
+              ? ((cf.checkpoint_every + cp.criteria.check_every - 1) / cp.criteria.check_every) *
+                    cp.criteria.check_every
+              : 0;
+
+      RunState rs;
+      std::unique_ptr<dem::Simulation> sim;
+      const std::string ckp = checkpoint_path(cf.output);
+      if (cf.resume && std::filesystem::exists(ckp)) {
+        io::ReadOptions rc;
+        rc.snapshots = false;
+        rc.accept_kinds = {"checkpoint"};
+        io::StateFile ck = io::read_state_file(ckp, rc);
+        if (ck.summary.text.count("checkpoint_params") == 0 ||
+            ck.summary.text.at("checkpoint_params") != params ||
+            ck.summary.text.count("checkpoint_input_sha256") == 0 ||
+            ck.summary.text.at("checkpoint_input_sha256") != sha)
+          throw UsageError("--resume: " + ckp + " was written for another input or other options");
+        rs.prog.phase = int(ck.summary.get("checkpoint_phase"));
+        rs.prog.phase_steps = std::int64_t(ck.summary.get("checkpoint_phase_steps"));
+        rs.prog.total_steps = std::int64_t(ck.summary.get("checkpoint_total_steps"));
+        rs.current_phi = ck.summary.get("checkpoint_current_phi");
+        const auto np = std::size_t(ck.summary.get("checkpoint_points"));
+        for (std::size_t i = 0; i < np; ++i)
+          rs.points.push_back({ck.summary.get("checkpoint_phi_" + std::to_string(i)),
+                               ck.summary.get("checkpoint_value_" + std::to_string(i))});
+        rs.series = ck.series;
+        if (rs.current_phi >= 0)
+          sim = std::make_unique<dem::Simulation>(ck.state, dopt);
+        std::fprintf(stderr, "compact: resuming from %s (step %lld)\n", ckp.c_str(),
+                     (long long)rs.prog.total_steps);
+      } else if (cf.resume) {
+        std::fprintf(stderr, "compact: no checkpoint %s, starting from the input\n", ckp.c_str());
+      } else if (cf.checkpoint_every > 0) {
+        h5::check_writable(ckp, "--checkpoint-every");
+      }
+      if (rs.points.empty() && !known.empty())
+        rs.points = known;
+
+      Progress progress;
+      std::int64_t last_ck = rs.prog.total_steps;
+      dem::CompactionReport rep;
+      State final_state;
+      bool have_final = false;
+      dem::SearchStep sstep;
+      auto col = [&](const std::string& name, double v) { rs.series.push(name, v); };
+      for (;;) {
+        double phi = cf.phi;
+        const bool fresh = rs.current_phi < 0; // a new evaluation (not a resumed one)
+        if (searching) {
+          if (rs.current_phi >= 0) {
+            phi = rs.current_phi;
+          } else {
+            sstep = dem::search_next(ss, rs.points);
+            if (sstep.done)
+              break;
+            phi = sstep.next_phi;
+          }
+        }
+        if (fresh || !sim) {
+          sim = std::make_unique<dem::Simulation>(in.state, dopt);
+          rs.prog = {};
+        }
+        rs.current_phi = phi;
+        cp.phi_c_deg = phi;
+        auto hook = [&](const dem::Simulation& s, const dem::CompactionProgress& p) {
+          rs.prog = p;
+          const measure::VoidRatios v = measure::void_ratios(s.state());
+          const Vec3 sg = s.wall_stress();
+          col("step", double(s.steps_done()));
+          col("time", s.time());
+          col("phi_c", phi);
+          col("phase", p.phase);
+          col("e", v.e);
+          col("p", sg.sum() / 3);
+          col("unbalanced", s.unbalanced_force_ratio());
+          progress.report(s, p, phi, false);
+          if (ck_every > 0 && p.total_steps - last_ck >= ck_every) {
+            write_checkpoint(cf, params, sha, s, rs);
+            last_ck = p.total_steps;
+          }
+        };
+        rep = dem::compact_isotropic(*sim, in.state.radius, r_target, cp, rs.prog, hook);
+        progress.report(*sim, rs.prog, phi, true);
+        if (!rep.converged)
+          throw NumericalError("compaction at phi_c = " + std::to_string(phi) +
+                               " did not reach equilibrium within --max-steps " +
+                               std::to_string(cf.max_steps) + " (unbalanced " +
+                               std::to_string(sim->unbalanced_force_ratio()) + ")");
+        final_state = sim->state();
+        have_final = true;
+        const double val = value_of(cf, measure::void_ratios(final_state));
+        rs.points.push_back({phi, val});
+        rs.current_phi = -1.0;
+        if (!searching)
+          break;
+        std::fprintf(stderr, "compact: phi_c %.4f deg -> %s = %.5f (target %.5f)\n", phi,
+                     cf.target_ec >= 0 ? "e_c" : "e", val, ss.target);
+        // the final state must be the answer: if the search ends on an earlier point,
+        // that one is recomputed below (deterministic)
+      }
+      progress.end_line();
+      bool search_converged = true;
+      if (searching) {
+        if (sstep.unreachable)
+          throw UsageError("target " + std::to_string(ss.target) +
+                           " is outside the reachable range [" +
+                           std::to_string(rs.points[0].value) + ", " +
+                           std::to_string(rs.points[1].value) + "] of phi_c in [" +
+                           std::to_string(ss.phi_lo) + ", " + std::to_string(ss.phi_hi) + "]");
+        search_converged = sstep.converged;
+        if (!search_converged)
+          std::fprintf(stderr, "compact: warning: search stopped after %d evaluations\n",
+                       cf.max_evaluations);
+        const double best_phi = rs.points[sstep.best].phi;
+        if (!have_final || rs.points.back().phi != best_phi || sstep.best != rs.points.size() - 1) {
+          // answer is a bracket end read from a file, or an earlier point: recompute it
+          sim = std::make_unique<dem::Simulation>(in.state, dopt);
+          dem::CompactionProgress pr;
+          cp.phi_c_deg = best_phi;
+          rep = dem::compact_isotropic(*sim, in.state.radius, r_target, cp, pr);
+          if (!rep.converged)
+            throw NumericalError("compaction did not reach equilibrium");
+          final_state = sim->state();
+          rs.prog = pr;
+        }
+        cp.phi_c_deg = best_phi;
+      }
+
+      // ---- report ----
+      io::StateFile out;
+      out.kind = "compacted";
+      out.state = final_state;
+      if (!(out.state.original_solid_mass > 0)) {
+        double ms = 0.0;
+        for (double r : out.state.radius)
+          ms += m.density * measure::sphere_volume(r);
+        out.state.original_solid_mass = ms;
+      }
+      out.series = rs.series;
+      const measure::VoidRatios v = measure::void_ratios(out.state);
+      const measure::Coordination co = measure::coordination(out.state);
+      const measure::HomogenisedStress hs = measure::homogenised_stress(out.state);
+      const Vec3 sw = sim->wall_stress();
+      io::Summary& S = out.summary;
+      S.set("phi_c", cp.phi_c_deg);
+      S.set("phi_shear", cf.phi_shear);
+      S.set("stress_target", cf.stress);
+      S.set("e", v.e);
+      S.set("n", v.n);
+      S.set("e_c", v.e_c);
+      S.set("e_f", v.e_f);
+      S.set("fc", v.fc);
+      S.set("N_C_CC", co.N_C_CC);
+      S.set("N_C_CF", co.N_C_CF);
+      S.set("N_C_CF_study", co.N_C_CF_study);
+      S.set("N_F_FF", co.N_F_FF);
+      S.set("Z", co.Z);
+      S.set("Z_mech", co.Z_mech);
+      for (int k = 0; k < 3; ++k) {
+        S.set("sigma_" + std::to_string(k + 1), sw[k]);
+        S.set("sigma_h_" + std::to_string(k + 1), hs.total(k, k));
+      }
+      S.set("p", sw.sum() / 3);
+      S.set("q", sw[0] - 0.5 * (sw[1] + sw[2]));
+      double mism = 0.0;
+      for (int k = 0; k < 3; ++k)
+        mism = std::max(mism, std::abs(hs.total(k, k) - sw[k]) / (sw.sum() / 3));
+      S.set("homogenised_vs_wall", mism);
+      S.set("unbalanced", sim->unbalanced_force_ratio());
+      S.set("stress_error", std::max(rep.restabilise.max_stress_error, 0.0));
+      S.set("steps", double(rs.prog.total_steps));
+      S.set("growth_steps", double(growth_steps));
+      S.set("servo_steps", double(rep.servo.steps));
+      S.set("restabilise_steps", double(rep.restabilise.steps));
+      S.set("dt", sim->dt());
+      S.set("dt_rule", std::string(dem::dt_rule_name(sim->dt_rule())));
+      S.set("kinetic_energy", sim->kinetic_energy());
+      if (searching) {
+        S.set("search_target", ss.target);
+        S.set("search_evaluations", double(rs.points.size()));
+        S.set("search_converged", search_converged ? 1.0 : 0.0);
+      }
+      S.set("wall_time_s", timer.seconds());
+      out.provenance = prov;
+      out.provenance.tool = "compact";
+      out.provenance.command_line = io::join_argv(argc, argv);
+      out.provenance.parameters_json = params_json(app);
+      out.provenance.wall_time_s = timer.seconds();
+      io::write_state_file(cf.output, out);
+      std::error_code ec;
+      std::filesystem::remove(ckp, ec);
+      std::printf("compact: phi_c %.4f deg: e %.5f n %.5f e_c %.5f e_f %.5f  N_C^CC %.3f Z %.3f\n",
+                  cp.phi_c_deg, v.e, v.n, v.e_c, v.e_f, co.N_C_CC, co.Z);
+      std::printf("compact: sigma %.5g %.5g %.5g Pa (homogenised vs wall %.3g)  unbalanced %.3g  "
+                  "steps %lld  dt %.4g s (%s)\n",
+                  sw[0], sw[1], sw[2], mism, sim->unbalanced_force_ratio(),
+                  (long long)rs.prog.total_steps, sim->dt(), dem::dt_rule_name(sim->dt_rule()));
+      std::printf("compact: wrote %s in %.2f s\n", cf.output.c_str(), timer.seconds());
+      return 0;
+    };
+  });
+}
