@@ -139,16 +139,15 @@ TEST_CASE("analyze-micro of a shear file analyses every snapshot and the final s
           "[analyze-micro]") {
   const auto d = test::temp_dir("am2");
   State peak = lattice(0.004, Vec3(6, 3, 3)), end = lattice(0.004, Vec3(5, 3, 3));
+  peak.step = 1000;
+  end.step = 2000;
   write(d + "/s.h5", "sheared", lattice(0.004, Vec3(5, 3, 3)),
         {io::Snapshot{"peak", peak}, io::Snapshot{"end", end}});
   REQUIRE(run_tool("analyze-micro", d + "/s.h5 -o " + d + "/a.h5") == 0);
   CHECK(validate(d + "/a.h5") == 0);
   auto r = io::read_analysis_scalars(d + "/a.h5");
-  // snapshots in the order read_state_file gives them, then the final state
-  REQUIRE(r.labels.size() == 3);
-  CHECK(r.labels.back() == "final");
-  CHECK(std::is_permutation(r.labels.begin(), r.labels.end(),
-                            std::vector<std::string>{"peak", "end", "final"}.begin()));
+  // snapshots in chronological order (by step), then the final state
+  CHECK(r.labels == std::vector<std::string>{"peak", "end", "final"});
   CHECK(r.source_kind == "sheared");
   // q/p of the peak snapshot: sigma = f/(4R^2) per axis -> q/p = 3 (6 - 3)/(6 + 3 + 3)
   CHECK_THAT(r.values.at("peak").at("q_over_p"), WithinRel(0.75, 1e-12));

@@ -113,6 +113,11 @@ int main(int argc, char** argv) {
       } else {
         for (const io::Snapshot& s : sf.snapshots)
           todo.emplace_back(s.label, &s.state);
+        // chronological order (the order of a shear run), whatever order the file lists them
+        std::stable_sort(todo.begin(), todo.end(), [](const auto& x, const auto& y) {
+          return x.second->step < y.second->step ||
+                 (x.second->step == y.second->step && x.second->time < y.second->time);
+        });
       }
       std::string final_label = "final";
       for (const auto& t : todo)
