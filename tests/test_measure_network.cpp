@@ -241,3 +241,39 @@ TEST_CASE("REV statistics: C_v, the study's relations, minimum L/D and refit", "
   CHECK_THAT(measure::fit_cv_relation(one, false).relation.c_LD, WithinAbs(-2.11, 0.1));
   CHECK_THROWS_AS(measure::fit_cv_relation({pts[0], pts[1]}, false), InputError);
 }
+
+TEST_CASE("REV rows: replicate statistics, C_v choice, study minimum L/D", "[measure]") {
+  std::vector<measure::Replicate> reps(3);
+  const double por[3] = {0.38, 0.40, 0.42}, ncc[3] = {4.0, 4.0, 4.0}, qp[3] = {0.6, 0.7, 0.8};
+  for (int i = 0; i < 3; ++i) {
+    reps[i].porosity = por[i];
+    reps[i].N_C_CC = ncc[i];
+    reps[i].qp_max = qp[i];
+    reps[i].L_over_D = 6.0 + 0.1 * (i - 1);
+    reps[i].fc_percent = 20.0;
+    reps[i].Gr = 3.0;
+    reps[i].n_particles = 1000.0;
+  }
+  const auto st = measure::replicate_set_stats(reps);
+  CHECK(st.n == 3);
+  CHECK_THAT(st.porosity, WithinRel(0.40, 1e-14));
+  CHECK_THAT(st.cv_porosity, WithinRel(100 * 0.02 / 0.40, 1e-12));
+  CHECK(st.cv_N_C_CC == 0.0);
+  CHECK_THAT(st.cv_qp_max, WithinRel(100 * 0.1 / 0.7, 1e-12));
+  CHECK_THAT(st.particles_at(12.0), WithinRel(8000.0, 1e-12)); // (12/6)^3 x 1000
+  CHECK(measure::cv_of(st, measure::CvQuantity::max) == st.cv_qp_max);
+  CHECK(measure::cv_of(st, measure::CvQuantity::porosity) == st.cv_porosity);
+  const auto row = measure::rev_row(st, measure::CvQuantity::qp_max, 2.0);
+  CHECK(row.cv == st.cv_qp_max);
+  CHECK_THAT(row.cv_study_gr3, WithinRel(-12.0 - 3.92 + 21.8, 1e-13));
+  CHECK_THAT(row.min_L_over_D_study, WithinRel((2.0 - 21.8 + 3.92) / -2.0, 1e-13));
+  CHECK_THAT(row.min_particles_study, WithinRel(1000.0 * std::pow(7.94 / 6.0, 3), 1e-12));
+  // Gr = 4: the general relation
+  auto st4 = st;
+  st4.Gr = 4.0;
+  CHECK_THAT(measure::rev_row(st4, measure::CvQuantity::max, 2.0).min_L_over_D_study,
+             WithinRel((2.0 - 17.96 + 0.15 * 20.0 - 1.41 * 4.0) / -2.11, 1e-13));
+  CHECK(!measure::spans_gap_ratios(measure::cv_points({row, row})));
+  CHECK(measure::spans_gap_ratios(
+      measure::cv_points({row, measure::rev_row(st4, measure::CvQuantity::max, 2.0)})));
+}

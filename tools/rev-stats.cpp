@@ -16,12 +16,6 @@
 using namespace erodem;
 
 namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-double get(const std::map<std::string, double>& m, const std::string& k) {
-  auto it = m.find(k);
-  return it == m.end() ? kNaN : it->second;
-}
 
 std::string num(double v) {
   if (!std::isfinite(v))
@@ -74,41 +68,17 @@ int main(int argc, char** argv) {
       if (!out->empty())
         h5::check_writable(*out, "--output");
 
-      std::vector<measure::ReplicateSetStats> stats;
+      const measure::CvQuantity q = *quantity == "porosity" ? measure::CvQuantity::porosity
+                                    : *quantity == "N_C_CC" ? measure::CvQuantity::N_C_CC
+                                    : *quantity == "qp_max" ? measure::CvQuantity::qp_max
+                                                            : measure::CvQuantity::max;
+      std::vector<measure::RevRow> rows;
       for (const auto& files : *sets) {
         std::vector<measure::Replicate> reps;
-        for (const std::string& path : files) {
-          const io::AnalysisScalars a = io::read_analysis_scalars(path);
-          auto it = a.values.find(*label);
-          if (it == a.values.end())
-            throw InputError(path + ": no analysis '" + *label + "'");
-          const auto& v = it->second;
-          measure::Replicate r;
-          r.porosity = get(v, "porosity");
-          r.N_C_CC = get(v, "N_C_CC");
-          r.qp_max = get(a.source_summary, *qp_key);
-          r.L_over_D = get(v, "L_over_D_max");
-          r.fc_percent = 100.0 * get(v, "fc");
-          r.Gr = get(v, "Gr");
-          r.n_particles = get(v, "N");
-          reps.push_back(r);
-        }
-        stats.push_back(measure::replicate_set_stats(reps));
+        for (const std::string& path : files)
+          reps.push_back(io::read_replicate(path, *label, *qp_key));
+        rows.push_back(measure::rev_row(measure::replicate_set_stats(reps), q, *cv_adm));
       }
-      auto cv_of = [&](const measure::ReplicateSetStats& s) {
-        if (*quantity == "porosity")
-          return s.cv_porosity;
-        if (*quantity == "N_C_CC")
-          return s.cv_N_C_CC;
-        if (*quantity == "qp_max")
-          return s.cv_qp_max;
-        double m = kNaN; // the largest finite C_v
-        for (double c : {s.cv_porosity, s.cv_N_C_CC, s.cv_qp_max})
-          if (std::isfinite(c) && (std::isnan(m) || c > m))
-            m = c;
-        return m;
-      };
-      const auto gr3 = measure::study_cv_gr3(), all = measure::study_cv_all_gr();
 
       std::ostringstream csv;
       csv << "set,n,L_over_D_max,fc_percent,Gr,particles,porosity,cv_porosity,N_C_CC,"
@@ -117,26 +87,18 @@ int main(int argc, char** argv) {
       std::printf("%-4s %3s %8s %7s %5s %9s %8s %8s %8s %8s %8s %8s %9s %9s %9s %10s\n", "set", "n",
                   "L/D", "fc%", "Gr", "N", "n_por", "Cv_n%", "NcCC", "Cv_Nc%", "qpmax", "Cv_qp%",
                   "Cv_gr3%", "Cv_all%", "minL/D", "minN");
-      std::vector<measure::CvPoint> pts;
-      for (std::size_t i = 0; i < stats.size(); ++i) {
-        const auto& s = stats[i];
-        const double c_gr3 = gr3.eval(s.L_over_D, s.fc_percent, s.Gr);
-        const double c_all = all.eval(s.L_over_D, s.fc_percent, s.Gr);
-        // the study's relation for this set: the Gr = 3 one when Gr is 3, else the general one
-        const bool is3 = std::abs(s.Gr - 3.0) < 0.25;
-        const double ld = (is3 ? gr3 : all).min_L_over_D(*cv_adm, s.fc_percent, s.Gr);
-        const double np = s.particles_at(ld);
-        const double cv = cv_of(s);
-        if (std::isfinite(cv) && std::isfinite(s.L_over_D) && std::isfinite(s.fc_percent))
-          pts.push_back({s.L_over_D, s.fc_percent, s.Gr, cv});
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        const auto& r = rows[i];
+        const auto& s = r.stats;
         std::printf("%-4zu %3d %8.3f %7.2f %5.2f %9.0f %8.5f %8.4f %8.4f %8.4f %8.4f %8.4f %9.4f "
                     "%9.4f %9.3f %10.0f\n",
                     i + 1, s.n, s.L_over_D, s.fc_percent, s.Gr, s.n_particles, s.porosity,
-                    s.cv_porosity, s.N_C_CC, s.cv_N_C_CC, s.qp_max, s.cv_qp_max, c_gr3, c_all, ld,
-                    np);
+                    s.cv_porosity, s.N_C_CC, s.cv_N_C_CC, s.qp_max, s.cv_qp_max, r.cv_study_gr3,
+                    r.cv_study_all_gr, r.min_L_over_D_study, r.min_particles_study);
         csv << i + 1 << "," << s.n;
         for (double v : {s.L_over_D, s.fc_percent, s.Gr, s.n_particles, s.porosity, s.cv_porosity,
-                         s.N_C_CC, s.cv_N_C_CC, s.qp_max, s.cv_qp_max, cv, c_gr3, c_all, ld, np})
+                         s.N_C_CC, s.cv_N_C_CC, s.qp_max, s.cv_qp_max, r.cv, r.cv_study_gr3,
+                         r.cv_study_all_gr, r.min_L_over_D_study, r.min_particles_study})
           csv << "," << num(v);
         csv << "\n";
       }
@@ -145,9 +107,8 @@ int main(int argc, char** argv) {
                   *cv_adm);
 
       // refit: with Gr when the sets span several gap ratios
-      bool several_gr = false;
-      for (const auto& p : pts)
-        several_gr |= std::abs(p.Gr - pts.front().Gr) > 0.25;
+      const std::vector<measure::CvPoint> pts = measure::cv_points(rows);
+      const bool several_gr = measure::spans_gap_ratios(pts);
       const std::size_t need = several_gr ? 4 : 3;
       if (pts.size() >= need) {
         try {
@@ -159,10 +120,10 @@ int main(int argc, char** argv) {
           if (!(c.c_LD < 0))
             std::printf("  the refit C_v does not decrease with L/D_max: no minimum L/D_max\n");
           else
-            for (std::size_t i = 0; i < stats.size(); ++i) {
-              const double ld = c.min_L_over_D(*cv_adm, stats[i].fc_percent, stats[i].Gr);
+            for (std::size_t i = 0; i < rows.size(); ++i) {
+              const double ld = c.min_L_over_D(*cv_adm, rows[i].stats.fc_percent, rows[i].stats.Gr);
               std::printf("  set %zu: refit minimum L/D_max %.3f (%.0f particles)\n", i + 1, ld,
-                          stats[i].particles_at(ld));
+                          rows[i].stats.particles_at(ld));
             }
         } catch (const InputError& e) {
           std::printf("no refit: %s\n", e.what());

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace erodem::io {
@@ -350,6 +351,28 @@ AnalysisScalars read_analysis_scalars(const std::string& path) {
         m[k] = f.attr_double(g, k);
     m["step"] = double(f.attr_int(g, "step"));
   }
+  return r;
+}
+
+measure::Replicate read_replicate(const std::string& path, const std::string& label,
+                                  const std::string& qp_key) {
+  const AnalysisScalars a = read_analysis_scalars(path);
+  auto it = a.values.find(label);
+  if (it == a.values.end())
+    throw InputError(path + ": no analysis '" + label + "'");
+  const auto& v = it->second;
+  auto get = [](const std::map<std::string, double>& m, const std::string& k) {
+    auto i = m.find(k);
+    return i == m.end() ? std::numeric_limits<double>::quiet_NaN() : i->second;
+  };
+  measure::Replicate r;
+  r.porosity = get(v, "porosity");
+  r.N_C_CC = get(v, "N_C_CC");
+  r.qp_max = get(a.source_summary, qp_key);
+  r.L_over_D = get(v, "L_over_D_max");
+  r.fc_percent = 100.0 * get(v, "fc");
+  r.Gr = get(v, "Gr");
+  r.n_particles = get(v, "N");
   return r;
 }
 

@@ -4,6 +4,7 @@
 // and a small JSON summary beside it.
 #include "io/state_io.hpp"
 #include "measure/micro.hpp"
+#include "measure/rev.hpp"
 #include <map>
 #include <string>
 #include <vector>
@@ -57,5 +58,10 @@ struct AnalysisScalars {
   std::map<std::string, double> source_summary;
 };
 AnalysisScalars read_analysis_scalars(const std::string& path);
+
+/// The REV values of one replicate: analysis `label` of the file, (q/p)_max from
+/// its /source_summary value `qp_key` (NaN when absent). InputError without `label`.
+measure::Replicate read_replicate(const std::string& path, const std::string& label,
+                                  const std::string& qp_key);
 
 } // namespace erodem::io

@@ -67,6 +67,52 @@ double CvRelation::min_L_over_D(double cv_admissible, double fc_percent, double 
   return (cv_admissible - c0 - c_fc * fc_percent - (c_Gr != 0.0 ? c_Gr * Gr : 0.0)) / c_LD;
 }
 
+double cv_of(const ReplicateSetStats& s, CvQuantity q) {
+  switch (q) {
+  case CvQuantity::porosity:
+    return s.cv_porosity;
+  case CvQuantity::N_C_CC:
+    return s.cv_N_C_CC;
+  case CvQuantity::qp_max:
+    return s.cv_qp_max;
+  default:
+    break;
+  }
+  double m = nan; // the largest finite C_v
+  for (double c : {s.cv_porosity, s.cv_N_C_CC, s.cv_qp_max})
+    if (std::isfinite(c) && (std::isnan(m) || c > m))
+      m = c;
+  return m;
+}
+
+RevRow rev_row(const ReplicateSetStats& s, CvQuantity q, double cv_admissible) {
+  RevRow r;
+  r.stats = s;
+  r.cv = cv_of(s, q);
+  const CvRelation gr3 = study_cv_gr3(), all = study_cv_all_gr();
+  r.cv_study_gr3 = gr3.eval(s.L_over_D, s.fc_percent, s.Gr);
+  r.cv_study_all_gr = all.eval(s.L_over_D, s.fc_percent, s.Gr);
+  const bool is3 = std::abs(s.Gr - 3.0) < 0.25;
+  r.min_L_over_D_study = (is3 ? gr3 : all).min_L_over_D(cv_admissible, s.fc_percent, s.Gr);
+  r.min_particles_study = s.particles_at(r.min_L_over_D_study);
+  return r;
+}
+
+std::vector<CvPoint> cv_points(const std::vector<RevRow>& rows) {
+  std::vector<CvPoint> pts;
+  for (const RevRow& r : rows)
+    if (std::isfinite(r.cv) && std::isfinite(r.stats.L_over_D) && std::isfinite(r.stats.fc_percent))
+      pts.push_back({r.stats.L_over_D, r.stats.fc_percent, r.stats.Gr, r.cv});
+  return pts;
+}
+
+bool spans_gap_ratios(const std::vector<CvPoint>& pts) {
+  for (const CvPoint& p : pts)
+    if (std::abs(p.Gr - pts.front().Gr) > 0.25)
+      return true;
+  return false;
+}
+
 CvRelation study_cv_gr3() {
   return {21.8, -2.0, -0.196, 0.0};
 }

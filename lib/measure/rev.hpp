@@ -47,6 +47,23 @@ struct ReplicateSetStats {
 };
 ReplicateSetStats replicate_set_stats(const std::vector<Replicate>& reps);
 
+/// Which C_v a REV criterion uses: one quantity, or the largest finite of the three.
+enum class CvQuantity { porosity, N_C_CC, qp_max, max };
+double cv_of(const ReplicateSetStats& s, CvQuantity q);
+
+/// One row of the REV report: a set's statistics, the study's relations at its
+/// L/D_max and fc, and the minimum L/D_max (and particles) for an admissible C_v
+/// from the study's relation (the Gr = 3 fit when |Gr - 3| < 0.25, else the general one).
+struct RevRow {
+  ReplicateSetStats stats;
+  double cv = 0.0;              ///< C_v of the chosen quantity (%)
+  double cv_study_gr3 = 0.0;    ///< study_cv_gr3() at the set (%)
+  double cv_study_all_gr = 0.0; ///< study_cv_all_gr() at the set (%)
+  double min_L_over_D_study = 0.0;
+  double min_particles_study = 0.0;
+};
+RevRow rev_row(const ReplicateSetStats& s, CvQuantity q, double cv_admissible);
+
 /// One replicate set: its mean L/D_max, fc (%), Gr and the measured C_v (%).
 struct CvPoint {
   double L_over_D = 0.0, fc_percent = 0.0, Gr = 0.0, cv_percent = 0.0;
@@ -64,5 +81,10 @@ struct CvFit {
 /// Throws InputError when there are fewer points than coefficients or the design is
 /// singular (e.g. one fc only); a single L/D value cannot fit c_LD either.
 CvFit fit_cv_relation(const std::vector<CvPoint>& pts, bool with_gr);
+
+/// The refit points of the rows with a finite C_v, L/D and fc.
+std::vector<CvPoint> cv_points(const std::vector<RevRow>& rows);
+/// Whether the points span several gap ratios (|Gr - Gr_0| > 0.25): fit c_Gr too.
+bool spans_gap_ratios(const std::vector<CvPoint>& pts);
 
 } // namespace erodem::measure
