@@ -158,6 +158,8 @@ Ball max_ball(const BallProblem& p, const Ball& seed, Optimizer which, double to
       ++st.failures; // roundoff-limited etc.: v holds the last point, made feasible below
     }
     st.evaluations += evals;
+    st.max_constraints = std::max<long>(st.max_constraints, static_cast<long>(p.size()));
+    st.max_evaluations = std::max(st.max_evaluations, evals);
     Ball out{Vec3(v[0], v[1], v[2]), 0.0};
     out.r = free_radius(p, out.c);
     if (out.r < r0)
@@ -288,6 +290,8 @@ Ball max_plane_ball(const PlaneProblem& p, const Ball& seed, double tol, SolveSt
     ++st.failures;
   }
   st.evaluations += d.evals;
+  st.max_constraints = std::max<long>(st.max_constraints, static_cast<long>(p.r.size()));
+  st.max_evaluations = std::max(st.max_evaluations, d.evals);
   double rr = clear(v[0], v[1]);
   if (rr < r0) {
     v[0] = s0;

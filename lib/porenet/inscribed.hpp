@@ -41,6 +41,7 @@ bool locked(const BallProblem& p, const Ball& b, double act_tol);
 
 struct SolveStats {
   long calls = 0, evaluations = 0, failures = 0;
+  long max_constraints = 0, max_evaluations = 0; ///< largest problem, most evaluations of one solve
 };
 
 /// Maximal ball of METHODS 6.2 from a seed, with the chosen optimizer; tol is the

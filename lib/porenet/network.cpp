@@ -182,6 +182,21 @@ public:
   }
   const Vec3& centre(int i) const { return pos_[i]; }
   double radius(int i) const { return rad_[i]; }
+  /// the (at most) k spheres b cuts deepest, deepest first (ties by index)
+  std::vector<int> deepest(const Ball& b, double tol, std::size_t k) const {
+    std::vector<int> c = cutting(b, tol);
+    auto depth = [&](int i) { return (b.c - pos_[i]).norm() - rad_[i]; };
+    std::stable_sort(c.begin(), c.end(), [&](int x, int y) { return depth(x) < depth(y); });
+    if (c.size() > k)
+      c.resize(k);
+    return c;
+  }
+  /// the ball shrunk (centre kept) until it cuts no sphere
+  Ball shrink(Ball b) const {
+    for (int i : cutting(b, 0.0))
+      b.r = std::max(0.0, std::min(b.r, (b.c - pos_[i]).norm() - rad_[i]));
+    return b;
+  }
 
 private:
   struct Level {
@@ -210,15 +225,17 @@ Ball feasible_max_ball(BallProblem& p, const Ball& seed, const SphereGrid& g, co
   Ball b = max_ball(p, seed, opt.optimizer, opt.tol, st);
   if (opt.optimizer == Optimizer::study)
     return b; // the study's ball is taken as found
-  for (int it = 0; it < 8; ++it) {
-    const std::vector<int> cut = g.cutting(b, opt.tol * b.r);
+  // add the deepest cutters a few at a time (a first ball bounded by few spheres may
+  // cut thousands that a handful of them would exclude)
+  for (int it = 0; it < 40; ++it) {
+    const std::vector<int> cut = g.deepest(b, opt.tol * b.r, 12);
     if (cut.empty())
-      break;
+      return b;
     for (int q : cut)
       p.add(g.centre(q), g.radius(q));
     b = max_ball(p, b, opt.optimizer, opt.tol, st);
   }
-  return b;
+  return g.shrink(b);
 }
 
 } // namespace
@@ -246,10 +263,17 @@ Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos
     r[k] = radius[v[k]];
   }
   // closed-form tangency, accepted when it cuts no other sphere and no wall
-  const TangentBall tb = tangent_ball_4(c, r);
+  TangentBall tb = tangent_ball_4(c, r);
+  // a root larger than the longest edge is a far-away solution (sliver at the hull)
+  double edge = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      edge = std::max(edge, (c[i] - c[j]).norm());
+  if (tb.found && tb.ball.r > edge)
+    tb.found = false;
   std::vector<int> cut;
   if (tb.found) {
-    cut = grid.cutting(tb.ball, opt.tol * tb.ball.r);
+    cut = grid.deepest(tb.ball, opt.tol * tb.ball.r, 12);
     if (cut.empty() && inside_walls(tb.ball, opt)) {
       ++st.closed_form;
       return tb.ball;
@@ -559,7 +583,11 @@ struct FaceSizer {
         v[n++] = tri.vert[t][j];
     std::array<Vec3, 3> c{pos[v[0]], pos[v[1]], pos[v[2]]};
     std::array<double, 3> r{rad[v[0]], rad[v[1]], rad[v[2]]};
-    const TangentBall tb = tangent_disk_3(c, r);
+    TangentBall tb = tangent_disk_3(c, r);
+    const double edge =
+        std::max({(c[0] - c[1]).norm(), (c[1] - c[2]).norm(), (c[2] - c[0]).norm()});
+    if (tb.found && tb.ball.r > edge)
+      tb.found = false;
     PlaneProblem ps, pd;
     ps.origin = c[0];
     ps.e1 = (c[1] - c[0]).normalized();
@@ -609,32 +637,45 @@ struct FaceSizer {
     };
     const Ball seed = tb.found ? tb.ball : Ball{(c[0] + c[1] + c[2]) / 3.0, 0.0};
     bool ok_s = tb.found && tb.inside, ok_d = ok_s;
-    if (tb.found)
-      for (int j : grid.cutting(tb.ball, opt.tol * tb.ball.r)) {
-        if (add_s(j))
-          ok_s = false;
-        if (add_d(j, tb.ball))
+    if (tb.found) {
+      int ns = 0, nd = 0; // at most 12 of each are added here (more later if needed)
+      for (int j : grid.deepest(tb.ball, opt.tol * tb.ball.r, 1u << 30)) {
+        ok_s = false;
+        if (ns < 12 && add_s(j))
+          ++ns;
+        if (nd < 12 && add_d(j, tb.ball)) {
+          ++nd;
           ok_d = false;
+        }
+        if (ns >= 12 && nd >= 12)
+          break;
       }
+    }
     Ball bs = tb.ball;
     if (!ok_s) {
       bs = max_plane_ball(ps, seed, opt.tol, st.plane_solver);
-      for (int it = 0; it < 8; ++it) {
+      for (int it = 0; it < 40; ++it) {
         bool added = false;
-        for (int j : grid.cutting(bs, opt.tol * bs.r))
+        for (int j : grid.deepest(bs, opt.tol * bs.r, 12))
           added = add_s(j) || added;
         if (!added)
           break;
         bs = max_plane_ball(ps, bs, opt.tol, st.plane_solver);
       }
+      bs = grid.shrink(bs);
     }
     double rd = tb.ball.r;
     if (!ok_d) {
       Ball bd = max_plane_ball(pd, seed, opt.tol, st.plane_solver);
-      for (int it = 0; it < 8; ++it) {
+      for (int it = 0; it < 40; ++it) {
         bool added = false;
-        for (int j : grid.cutting(bd, 0.0))
-          added = add_d(j, bd) || added;
+        int tries = 0;
+        for (int j : grid.deepest(bd, 0.0, 1u << 30)) {
+          if (add_d(j, bd))
+            added = true;
+          if (added && ++tries >= 12)
+            break;
+        }
         if (!added)
           break;
         bd = max_plane_ball(pd, bd, opt.tol, st.plane_solver);

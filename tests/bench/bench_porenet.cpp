@@ -74,6 +74,11 @@ int main(int argc, char** argv) {
               st.closed_form, st.closed_form_rejected, st.merges_primary, st.merges_gamma,
               st.merge_rounds, st.fast_path, st.solver.calls, st.solver.evaluations,
               st.solver.failures, st.plane_solver.calls, st.centre_outside, st.overlap_tets);
+  std::printf("solver max constraints %ld max evals %ld; plane solver calls %ld evals %ld max "
+              "constraints %ld max evals %ld\n",
+              st.solver.max_constraints, st.solver.max_evaluations, st.plane_solver.calls,
+              st.plane_solver.evaluations, st.plane_solver.max_constraints,
+              st.plane_solver.max_evaluations);
   std::printf("PSD(number) D50 %.3f mm; CSD D_c35 %.3f mm D_c50 %.3f mm\n",
               1e3 * net.psd_number.quantile(0.5), 1e3 * net.csd_number.quantile(0.35),
               1e3 * net.csd_number.quantile(0.5));
