@@ -703,7 +703,7 @@ struct FaceSizer {
 void l1_merge(Network& net, FaceSizer& fs) {
   const int nt = static_cast<int>(net.tri.n_tets());
   // L'0 pre-pass: coincident spheres (overlap > 99.9999 %) or a shared constriction
-  // larger than either pore
+  // larger than either pore (than both spheres: a degenerate, flat pair)
   UnionFind uf(nt);
   for (int t = 0; t < nt; ++t)
     for (int k = 0; k < 4; ++k) {
@@ -712,7 +712,7 @@ void l1_merge(Network& net, FaceSizer& fs) {
         continue;
       const Ball &a = net.tet_ball[t], &b = net.tet_ball[u];
       const bool same = gamma_overlap(a, b) > 0.999999;
-      if (same || fs.size(t, k) > std::min(a.r, b.r))
+      if (same || fs.size(t, k) > std::max(a.r, b.r))
         if (uf.unite(t, u))
           ++net.stats.merges_l0;
     }
