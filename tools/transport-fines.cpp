@@ -2,7 +2,6 @@
 // the pore network of the skeleton; eroded ones leave, blocked ones stay. Writes the
 // eroded state (kind "eroded") and the per-particle fates (erodem.transport).
 #include "common.hpp"
-#include "erosion/select.hpp"
 #include "io/h5.hpp"
 #include "io/porenet_io.hpp"
 #include "io/state_io.hpp"
@@ -85,10 +84,9 @@ int main(int argc, char** argv) {
         throw InputError(*in + ": no contacts: the skeleton and loose fraction (METHODS 4) "
                                "cannot be identified (run compact first)");
       const auto cls = measure::classify_skeleton(s);
-      std::vector<std::uint8_t> detach(s.size(), 0);
+      const std::vector<std::uint8_t> detach = porenet::detachable_fines(s, cls.loose);
       long nd = 0, nskel = 0;
       for (std::size_t i = 0; i < s.size(); ++i) {
-        detach[i] = s.fraction[i] == fine && cls.loose[i];
         nd += detach[i];
         nskel += cls.in_skeleton[i];
       }
@@ -129,51 +127,16 @@ int main(int argc, char** argv) {
       to.seed = *seed;
       WallTimer twalk;
       const porenet::TransportResult res = porenet::transport_fines(g, s.pos, s.radius, detach, to);
-      std::vector<Vec3> new_pos;
-      const auto place =
-          porenet::place_blocked(g, s.pos, s.radius, res, s.box.lo, s.box.hi, new_pos);
+      const porenet::ErodedSample es = porenet::erode(s, g, res);
       const double t_walk = twalk.seconds();
-
-      // the eroded state
       io::StateFile ef;
       ef.kind = "eroded";
-      ef.state = s;
-      State& e = ef.state;
-      double solid = 0;
-      for (double r : s.radius)
-        solid += s.material.density * 4.0 / 3.0 * M_PI * r * r * r;
-      const double ref = s.original_solid_mass > 0 ? s.original_solid_mass : solid;
-      if (!(s.original_solid_mass > 0))
-        e.original_solid_mass = solid;
-      std::vector<std::size_t> gone;
-      long n_moved = 0, n_flagged = 0;
-      std::vector<std::uint8_t> drop_contacts(s.size(), 0);
-      for (std::size_t k = 0; k < res.fates.size(); ++k) {
-        const int i = res.fates[k].particle;
-        if (place[k] == porenet::gone) {
-          gone.push_back(static_cast<std::size_t>(i));
-          ef.removed_id.push_back(s.id[i]);
-          ef.removed_step.push_back(1);
-        } else if (place[k] == porenet::moved) {
-          e.pos[i] = new_pos[i];
-          e.vel[i] = Vec3::Zero();
-          e.angvel[i] = Vec3::Zero();
-          drop_contacts[i] = 1;
-          ++n_moved;
-        } else if (place[k] == porenet::flagged) {
-          ++n_flagged;
-        }
-      }
-      // a moved particle has no contact history at its new place
-      std::vector<Contact> kept;
-      for (const Contact& c : e.contacts)
-        if (!drop_contacts[c.a] && !(c.b >= 0 && drop_contacts[c.b]))
-          kept.push_back(c);
-      e.contacts.swap(kept);
-      std::sort(gone.begin(), gone.end());
-      erosion::remove_particles(e, gone);
-      const double m_er = s.material.density * res.eroded_mass;
-      const double mu_e = m_er / ref;
+      ef.state = es.state;
+      ef.removed_id = es.removed_id;
+      ef.removed_step.assign(es.removed_id.size(), 1);
+      const double mu_e = es.mu_e, m_er = es.eroded_mass, ref = es.reference_mass;
+      const long n_moved = es.n_moved, n_flagged = es.n_flagged;
+      const auto& place = es.placement;
 
       io::Summary sm;
       sm.set("mu_e", mu_e);

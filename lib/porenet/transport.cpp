@@ -1,5 +1,6 @@
 #include "porenet/transport.hpp"
 #include "core/rng.hpp"
+#include "erosion/select.hpp"
 #include <algorithm>
 #include <cmath>
 
@@ -262,6 +263,54 @@ std::vector<std::uint8_t> place_blocked(const PoreGraph& g, const std::vector<Ve
     }
   }
   return place;
+}
+
+std::vector<std::uint8_t> detachable_fines(const State& s, const std::vector<std::uint8_t>& loose) {
+  std::vector<std::uint8_t> d(s.size(), 0);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    d[i] = s.fraction[i] == fine && loose[i];
+  return d;
+}
+
+ErodedSample erode(const State& s, const PoreGraph& g, const TransportResult& res) {
+  ErodedSample e;
+  std::vector<Vec3> new_pos;
+  e.placement = place_blocked(g, s.pos, s.radius, res, s.box.lo, s.box.hi, new_pos);
+  e.state = s;
+  State& st = e.state;
+  double solid = 0;
+  for (double r : s.radius)
+    solid += s.material.density * 4.0 / 3.0 * M_PI * r * r * r;
+  e.reference_mass = s.original_solid_mass > 0 ? s.original_solid_mass : solid;
+  if (!(s.original_solid_mass > 0))
+    st.original_solid_mass = solid;
+  std::vector<std::size_t> gone;
+  std::vector<std::uint8_t> drop(s.size(), 0);
+  for (std::size_t k = 0; k < res.fates.size(); ++k) {
+    const int i = res.fates[k].particle;
+    if (e.placement[k] == porenet::gone) {
+      gone.push_back(static_cast<std::size_t>(i));
+      e.removed_id.push_back(s.id[i]);
+      e.eroded_mass += s.material.density * 4.0 / 3.0 * M_PI * std::pow(s.radius[i], 3);
+    } else if (e.placement[k] == moved) {
+      st.pos[i] = new_pos[i];
+      st.vel[i] = Vec3::Zero();
+      st.angvel[i] = Vec3::Zero();
+      drop[i] = 1; // a moved particle has no contact history at its new place
+      ++e.n_moved;
+    } else if (e.placement[k] == flagged) {
+      ++e.n_flagged;
+    }
+  }
+  std::vector<Contact> kept;
+  for (const Contact& c : st.contacts)
+    if (!drop[c.a] && !(c.b >= 0 && drop[c.b]))
+      kept.push_back(c);
+  st.contacts.swap(kept);
+  std::sort(gone.begin(), gone.end());
+  erosion::remove_particles(st, gone);
+  e.mu_e = e.eroded_mass / e.reference_mass;
+  return e;
 }
 
 } // namespace erodem::porenet

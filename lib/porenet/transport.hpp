@@ -89,4 +89,24 @@ std::vector<std::uint8_t> place_blocked(const PoreGraph& g, const std::vector<Ve
                                         const TransportResult& res, const Vec3& wall_lo,
                                         const Vec3& wall_hi, std::vector<Vec3>& new_pos);
 
+/// METHODS 6.5 level-3 erosion of a state: the eroded sample and its indicators.
+struct ErodedSample {
+  State state; ///< eroded particles removed; moved ones at their new place (no contacts)
+  std::vector<std::int64_t> removed_id; ///< ids of the eroded particles, in fate order
+  std::vector<std::uint8_t> placement;  ///< Placement of each fate
+  double eroded_mass = 0;               ///< kg
+  double reference_mass = 0; ///< original_solid_mass of the input (current solid mass if 0) (kg)
+  double mu_e = 0;           ///< eroded_mass / reference_mass
+  long n_moved = 0, n_flagged = 0;
+};
+
+/// Applies a transport result to the state it was computed on: removes the eroded
+/// particles (and their contacts), moves or flags the blocked ones (place_blocked),
+/// dropping the contacts of moved ones and zeroing their velocities. Sets
+/// original_solid_mass to the current solid mass if it was 0.
+ErodedSample erode(const State& s, const PoreGraph& g, const TransportResult& res);
+
+/// Detachable particles of METHODS 6.5: fines of the loose fraction (loose[i] != 0).
+std::vector<std::uint8_t> detachable_fines(const State& s, const std::vector<std::uint8_t>& loose);
+
 } // namespace erodem::porenet
