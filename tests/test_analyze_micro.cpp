@@ -58,7 +58,7 @@ void write(const std::string& path, const std::string& kind, const State& s,
   sf.kind = kind;
   sf.state = s;
   sf.snapshots = std::move(snaps);
-  sf.summary.set("q_p_max", qp_max);
+  sf.summary.set("qp_max", qp_max);
   sf.provenance.tool = "test";
   io::write_state_file(path, sf);
 }
@@ -104,7 +104,7 @@ TEST_CASE("analyze-micro of a state file: values, summary, schema", "[analyze-mi
   CHECK(v.at("step") == 42);
   CHECK(v.at("time") == 1.5);
   CHECK(v.at("stress_mismatch") < 1e-12);
-  CHECK(r.source_summary.at("q_p_max") == 0.75);
+  CHECK(r.source_summary.at("qp_max") == 0.75);
   const std::string js = test::slurp(d + "/a.summary.json");
   CHECK(js.find("\"final\"") != std::string::npos);
   CHECK(js.find("\"N_C_CC\"") != std::string::npos);

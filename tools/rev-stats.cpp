@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
         "for --cv-admissible, and refits the relation on the sets (GSL linear least squares).");
     auto sets = std::make_shared<std::vector<std::vector<std::string>>>();
     auto label = std::make_shared<std::string>("final");
-    auto qp_key = std::make_shared<std::string>("q_p_max");
+    auto qp_key = std::make_shared<std::string>("qp_max");
     auto quantity = std::make_shared<std::string>("max");
     auto cv_adm = std::make_shared<double>(2.0);
     auto out = std::make_shared<std::string>();
