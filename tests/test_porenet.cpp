@@ -236,6 +236,16 @@ TEST_CASE("random packing: criteria invariants", "[porenet]") {
     }
     CHECK(absorbed > 0); // the test exercises absorption
   }
+  SECTION("reproducible: the same input gives the same network") {
+    const Network again = build(p, opts(p));
+    REQUIRE(again.pores.size() == nn.pores.size());
+    for (std::size_t i = 0; i < nn.pores.size(); ++i) {
+      CHECK(again.pores[i].centre == nn.pores[i].centre);
+      CHECK(again.pores[i].radius == nn.pores[i].radius);
+      CHECK(again.pores[i].n_tets == nn.pores[i].n_tets);
+    }
+    CHECK(again.tet_pore == nn.tet_pore);
+  }
   SECTION("the study's optimizer gives the same octahedral pores on FCC") {
     const Packing f = fcc(2, R);
     Options o = opts(f);

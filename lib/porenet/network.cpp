@@ -223,8 +223,13 @@ private:
 Ball feasible_max_ball(BallProblem& p, const Ball& seed, const SphereGrid& g, const Options& opt,
                        SolveStats& st) {
   Ball b = max_ball(p, seed, opt.optimizer, opt.tol, st);
-  if (opt.optimizer == Optimizer::study)
-    return b; // the study's ball is taken as found
+  if (opt.optimizer == Optimizer::study) {
+    // the study's best-fit sphere gives the centre; its radius is limited to the
+    // clearance (walls and every particle), else it cuts solids and rule 1 merges
+    // without end
+    b.r = std::max(0.0, std::min(b.r, free_radius(p, b.c)));
+    return g.shrink(b);
+  }
   // add the deepest cutters a few at a time (a first ball bounded by few spheres may
   // cut thousands that a handful of them would exclude)
   for (int it = 0; it < 40; ++it) {
@@ -513,7 +518,8 @@ private:
     }
     if (!done) {
       best = feasible_max_ball(p, seeds[0], grid_, opt_, net_.stats.solver);
-      if (seeds[1].r > 0 && (seeds[1].c - seeds[0].c).norm() > opt_.tol * seeds[0].r) {
+      if (opt_.optimizer == Optimizer::constrained && seeds[1].r > 0 &&
+          (seeds[1].c - seeds[0].c).norm() > opt_.tol * seeds[0].r) {
         const Ball b2 = feasible_max_ball(p, seeds[1], grid_, opt_, net_.stats.solver);
         if (b2.r > best.r)
           best = b2;

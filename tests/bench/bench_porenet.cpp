@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   app.add_flag("--compare-optimizers", compare, "also run --optimizer study and compare");
   CLI11_PARSE(app, argc, argv);
   omp_set_num_threads(1);
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
 
   auto t0 = std::chrono::steady_clock::now();
   const sample::Psd psd = sample::read_psd_table(psd_path, 2e-3);
