@@ -1,0 +1,237 @@
+#!/usr/bin/python3
+"""The campaign's static HTML report: runs/<campaign>/index.html (issue 7).
+
+    /usr/bin/python3 pipeline/report/make_report.py --dir runs/demo [--campaign demo]
+
+Figures (pipeline/plots/make_plots.py, PNG shown, SVG linked), tables (void ratios,
+(q/p)_max and residual, loss of strength by method and mu_e, pore-network quantiles, the
+cost of every stage) and the provenance of every number: each table row links the file
+it was read from; the file table gives each file's tool, version, creation time and wall
+time. Kinds that are absent are said so. The page is written to a temporary name and
+renamed, so a failed run leaves the previous page.
+"""
+import argparse
+import collections
+import html
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "plots"))
+import campaign_data as cd  # noqa: E402
+import make_plots as mp  # noqa: E402
+
+CSS = """
+body { font-family: sans-serif; margin: 1.5em auto; max-width: 1200px; color: #222; }
+h1 { font-size: 1.5em; } h2 { font-size: 1.2em; border-bottom: 1px solid #ccc; margin-top: 2em; }
+table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0; }
+td, th { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
+th { background: #f0f0f0; } td.l, th.l { text-align: left; }
+figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
+figcaption { font-size: 0.85em; color: #444; } .skip { color: #a40; } .src { font-size: 0.8em; }
+"""
+
+
+def esc(s):
+    return html.escape(str(s))
+
+
+def fmt(v, nd=4):
+    if v is None:
+        return "–"
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return esc(v)
+    if x != x:
+        return "NaN"
+    return f"{x:.{nd}g}"
+
+
+def link(c, path, text=None):
+    if not path:
+        return "–"
+    r = c.rel(path)
+    return f'<a class="src" href="{esc(r)}">{esc(text or r)}</a>'
+
+
+def table(head, rows, left=()):
+    out = ["<table><tr>" + "".join(f'<th class="{"l" if i in left else ""}">{esc(h)}</th>'
+                                   for i, h in enumerate(head)) + "</tr>"]
+    for r in rows:
+        out.append("<tr>" + "".join(f'<td class="{"l" if i in left else ""}">{v}</td>'
+                                    for i, v in enumerate(r)) + "</tr>")
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def section_voids(c):
+    if not c.compacted:
+        return '<p class="skip">No compacted state (kind compacted) yet.</p>'
+    rows = []
+    for x in c.compacted:
+        init = {}
+        if x.analysis:
+            lab = "final" if "final" in x.analysis else sorted(x.analysis)[-1]
+            init = x.analysis[lab]
+        rows.append([f"{x.fc:g}", esc(cd.density_label(x.density)), fmt(x.voids["fc"]), fmt(x.voids["e"]),
+                     fmt(x.voids["e_c"]), fmt(x.voids["e_f"]), fmt(x.voids["porosity"]), str(x.voids["N"]),
+                     fmt(init.get("N_C_CC")), fmt(init.get("Z_mech")), link(c, x.path),
+                     link(c, x.analysis_path) if x.analysis_path else "–"])
+    return ("<p>e, e_c, e_f and n from each compacted state's particles and walls (METHODS 3.4); "
+            "coordination from its analysis.</p>" +
+            table(["fc (name)", "density", "fc (sample)", "e", "e_c", "e_f", "n", "N", "N_C^CC", "Z_mech",
+                   "state file", "analysis file"], rows, left=(1, 10, 11)))
+
+
+def section_shear(c):
+    bs = [b for b in c.branches if b.shear]
+    if not bs:
+        return '<p class="skip">No shear file (kind sheared) yet.</p>'
+    rows = []
+    for b in bs:
+        s = b.shear_summary
+        loss = mp.strength_loss(c, b) if b.method != "intact" else None
+        rows.append([f"{b.fc:g}", esc(cd.density_label(b.density)), esc(cd.METHOD_LABEL[b.method]),
+                     fmt(b.mu) if b.mu is not None else "–",
+                     fmt(b.mu_actual) if b.method != "intact" else "–",
+                     fmt(s.get("qp_max")), fmt(s.get("eps_at_peak")), fmt(s.get("qp_residual")),
+                     fmt(s.get("max_dilatancy")), fmt(s.get("inertia_number"), 2),
+                     fmt(100 * loss[0], 3) if loss else "–", link(c, b.shear), link(c, b.state)])
+    return ("<p>(q/p)_max, the axial strain at the peak, (q/p)_residual (mean over the last 2 % of strain) "
+            "and the maximum dilatancy from each shear file's /summary (METHODS 3.3); loss = 1 - (q/p)_max / "
+            "(q/p)_max of the intact sample of the same fc and density; mu_e (exact) is the eroded file's "
+            "/summary@mu_e (level 1: the nominal value).</p>" +
+            table(["fc", "density", "branch", "mu_e", "mu_e (exact)", "(q/p)_max", "eps_1 at peak",
+                   "(q/p)_res", "max dilatancy", "I", "loss (%)", "shear file", "input state"], rows,
+                  left=(1, 2, 11, 12)))
+
+
+def section_loss(c):
+    eroded = [b for b in c.branches if b.method != "intact" and mp.strength_loss(c, b) is not None]
+    if not eroded:
+        return '<p class="skip">No sheared eroded sample with a sheared intact reference yet.</p>'
+    methods = [m for m in cd.METHOD_ORDER[1:] if any(b.method == m for b in eroded)]
+    keys = sorted({(b.fc, b.density, b.mu_tok) for b in eroded},
+                  key=lambda k: (k[0], cd.density_key(k[1]), float(k[2]) if k[2] else 9))
+    rows = []
+    for fc, d, mu in keys:
+        row = [f"{fc:g}", esc(cd.density_label(d)), esc(mu or "(transport)")]
+        for m in methods:
+            hit = [b for b in eroded if (b.fc, b.density, b.mu_tok, b.method) == (fc, d, mu, m)]
+            if hit:
+                loss, ref, src = mp.strength_loss(c, hit[0])
+                row.append(f'{fmt(100 * loss, 3)} <a class="src" href="{esc(c.rel(src))}">[file]</a>')
+            else:
+                row.append("–")
+        rows.append(row)
+    return ("<p>Loss of (q/p)_max in %, by removal method (columns) and mu_e (rows); [file] is the eroded "
+            "shear file, the reference the intact one of the same row's fc and density.</p>" +
+            table(["fc", "density", "mu_e"] + [cd.METHOD_LABEL[m] for m in methods], rows, left=(1, 2)))
+
+
+def section_porenet(c):
+    if not c.porenets:
+        return '<p class="skip">No pore-network file (kind erodem.porenet): build-porenet not run.</p>'
+    rows = []
+    for fc_tok, fc, d, crit, path, data in c.porenets:
+        q, s = data["quantiles"], data["summary"]
+        rows.append([f"{fc:g}", esc(cd.density_label(d)), esc(crit), fmt(s.get("n_pores")),
+                     fmt(s.get("n_constrictions")),
+                     fmt(1e3 * q["psd_number_D50"]) if "psd_number_D50" in q else "–",
+                     fmt(1e3 * q["psd_volume_D50"]) if "psd_volume_D50" in q else "–",
+                     fmt(1e3 * q["csd_Dc35"]) if "csd_Dc35" in q else "–",
+                     fmt(1e3 * q["csd_Dc50"]) if "csd_Dc50" in q else "–", link(c, path)])
+    return table(["fc", "density", "criterion", "pores", "constrictions", "pore D50 number (mm)",
+                  "pore D50 volume (mm)", "Dc35 (mm)", "Dc50 (mm)", "file"], rows, left=(1, 2, 9))
+
+
+def section_files(c):
+    rows, cost = [], collections.OrderedDict()
+    for p in c.files:
+        try:
+            pv = cd.read_provenance(p)
+        except OSError as e:  # noqa: F841
+            rows.append([link(c, p), "unreadable", "", "", "", ""])
+            continue
+        tool = pv.get("tool", "?")
+        wt = pv.get("wall_time_s")
+        st = cost.setdefault(tool, [0, 0.0])
+        st[0] += 1
+        st[1] += float(wt or 0)
+        rows.append([link(c, p), esc(pv.get("kind", "")), esc(tool), esc(pv.get("project_version", "")),
+                     esc(pv.get("created", "")), fmt(wt, 3), f'<span class="src">{esc(pv.get("command_line", ""))}</span>'])
+    crow = [[esc(t), str(n), fmt(s, 4), fmt(s / n if n else 0, 3)] for t, (n, s) in cost.items()]
+    tot = sum(s for _, s in cost.values())
+    crow.append(["<b>all</b>", str(sum(n for n, _ in cost.values())), fmt(tot, 4), ""])
+    return ("<h3>Cost of the stages (wall time in /provenance, one process each)</h3>" +
+            table(["tool", "files", "total wall time (s)", "mean (s)"], crow, left=(0,)) +
+            "<h3>Every file</h3>" +
+            table(["file", "kind", "tool", "version", "created", "wall time (s)", "command line"], rows,
+                  left=(0, 1, 2, 3, 4, 6)))
+
+
+def section_missing(c):
+    if not c.stages:
+        return ""
+    missing = [s for s in c.stages if not os.path.exists(s)]
+    if not missing:
+        return f"<p>All {len(c.stages)} stage files of the matrix are present.</p>"
+    items = "".join(f"<li>{esc(c.rel(s))}</li>"
+                    for s in missing[:200])
+    more = f"<li>... and {len(missing) - 200} more</li>" if len(missing) > 200 else ""
+    return (f'<p class="skip">{len(missing)} of {len(c.stages)} stage files of the matrix are missing '
+            f"(not run yet, or failed: see the .log beside each):</p><ul>{items}{more}</ul>")
+
+
+def build(root, campaign):
+    c = cd.load(root, campaign)
+    figdir = os.path.join(root, "fig")
+    items = mp.make_all(c, figdir)
+    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>erodem campaign {esc(c.name)}</title>"
+             f"<style>{CSS}</style></head><body>",
+             f"<h1>erodem campaign <code>{esc(c.name)}</code></h1>",
+             f"<p>{len(c.compacted)} compacted states, {len(c.branches)} branches "
+             f"({sum(1 for b in c.branches if b.shear)} sheared), {len(c.porenets)} pore networks. "
+             "Every number below links the file it was read from; the last section gives each file's "
+             "provenance.</p>", section_missing(c), "<h2>Figures</h2>"]
+    skipped = [i for i in items if isinstance(i, mp.Skipped)]
+    if skipped:
+        parts.append("<ul>" + "".join(f'<li class="skip">{esc(s.title)}: not drawn — {esc(s.reason)}.</li>'
+                                      for s in skipped) + "</ul>")
+    for it in items:
+        if isinstance(it, mp.Figure):
+            srcs = ", ".join(link(c, s) for s in it.sources[:12])
+            if len(it.sources) > 12:
+                srcs += f" and {len(it.sources) - 12} more"
+            parts.append(f"<figure id='{esc(it.name)}'><h3>{esc(it.title)}</h3>"
+                         f"<img src='{esc(c.rel(it.png))}' alt='{esc(it.title)}'>"
+                         f"<figcaption>{esc(it.caption)} <a href='{esc(c.rel(it.svg))}'>SVG</a>. "
+                         f"Data: {srcs}</figcaption></figure>")
+    parts += ["<h2>Void ratios</h2>", section_voids(c), "<h2>Shear: (q/p)_max and residual</h2>",
+              section_shear(c), "<h2>Loss of strength by method and mu_e</h2>", section_loss(c),
+              "<h2>Pore networks</h2>", section_porenet(c), "<h2>Provenance</h2>", section_files(c),
+              "</body></html>"]
+    out = os.path.join(root, "index.html")
+    tmp = out + ".tmp"
+    with open(tmp, "w") as fh:
+        fh.write("\n".join(parts))
+    os.replace(tmp, out)
+    return out, items
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dir", required=True, help="campaign folder, e.g. runs/demo")
+    ap.add_argument("--campaign", default=None)
+    a = ap.parse_args()
+    if not os.path.isdir(a.dir):
+        print(f"make_report: error: no folder {a.dir}", file=sys.stderr)
+        return 4
+    out, items = build(a.dir, a.campaign)
+    nf = sum(isinstance(i, mp.Figure) for i in items)
+    print(f"wrote {out}: {nf} figures, {len(items) - nf} skipped")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
