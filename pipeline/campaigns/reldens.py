@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Relative density of a compacted state: Dr = (e_max - e)/(e_max - e_min) (METHODS 3.2),
-with e, e_max, e_min the void ratios (METHODS 3.4) of STATE, LOOSE and DENSE.
+with e, e_max, e_min the void ratios (METHODS 3.4) of STATE, LOOSE and DENSE
+(their /summary@e, as compact reads them).
 Usage: reldens.py STATE LOOSE DENSE  -> prints Dr clipped to [0, 1] (a warning on stderr
 when clipped). Used by Makefile.runs for the level-1 branch of a target-e_c state."""
 import sys
@@ -10,8 +11,11 @@ import numpy as np
 
 
 def void_ratio(path):
-    """e = (V - V_s)/V_s, V between the inner wall faces (METHODS 3.4)."""
+    """The state's /summary@e (what compact reads from --emax-file/--emin-file), else
+    e = (V - V_s)/V_s with V between the inner wall faces (METHODS 3.4)."""
     with h5py.File(path, "r") as f:
+        if "summary" in f and "e" in f["summary"].attrs:
+            return float(f["summary"].attrs["e"])
         lo, hi = f["walls/lo"][()], f["walls/hi"][()]
         r = f["particles/all/radius"][()]
     v = float(np.prod(hi - lo))

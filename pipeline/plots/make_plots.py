@@ -8,7 +8,6 @@ data) or a Skipped record saying which input kind is absent. make_report.py call
 `make_all` and puts both on the page.
 """
 import argparse
-import math
 import os
 import sys
 from dataclasses import dataclass, field
@@ -22,7 +21,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import campaign_data as cd  # noqa: E402
 
-plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 110, "font.size": 9,
+plt.rcParams.update({"figure.constrained_layout.use": True, "figure.dpi": 100, "savefig.dpi": 110, "font.size": 9,
                      "axes.grid": True, "grid.alpha": 0.3, "svg.hashsalt": "erodem"})
 METHOD_COLOR = {"intact": "black", "level1": "tab:purple", "random": "tab:blue",
                 "forcechain": "tab:red", "moment": "tab:green", "level3": "tab:orange"}
@@ -57,11 +56,6 @@ def _save(fig, out, name):
 
 def _num(v):
     return float(v) if isinstance(v, (int, float)) and v is not None else float("nan")
-
-
-def _labels(analysis):
-    """The analysis labels for initial (final of a pre-shear analysis), peak and end."""
-    return analysis
 
 
 def state_values(b, key):

@@ -26,9 +26,23 @@ h1 { font-size: 1.5em; } h2 { font-size: 1.2em; border-bottom: 1px solid #ccc; m
 table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0; }
 td, th { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
 th { background: #f0f0f0; } td.l, th.l { text-align: left; }
-figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
+.figs { display: flex; flex-wrap: wrap; gap: 1em; }
+figure { margin: 0.5em 0; flex: 1 1 540px; max-width: 100%; } figure img { max-width: 100%; border: 1px solid #eee; }
 figcaption { font-size: 0.85em; color: #444; } .skip { color: #a40; } .src { font-size: 0.8em; }
 """
+
+
+# After load, the page marks on <body> how many images it has and how many failed to load
+# (tests/py/test_campaign_report.py reads these from headless Chromium's DOM).
+SELF_CHECK = """<script>
+window.addEventListener('load', function () {
+  var imgs = Array.prototype.slice.call(document.images);
+  var bad = imgs.filter(function (i) { return !i.complete || i.naturalWidth === 0; });
+  document.body.setAttribute('data-images', String(imgs.length));
+  document.body.setAttribute('data-images-broken', String(bad.length));
+  document.body.setAttribute('data-broken-list', bad.map(function (i) { return i.getAttribute('src'); }).join(' '));
+});
+</script>"""
 
 
 def esc(s):
@@ -198,6 +212,7 @@ def build(root, campaign):
     if skipped:
         parts.append("<ul>" + "".join(f'<li class="skip">{esc(s.title)}: not drawn — {esc(s.reason)}.</li>'
                                       for s in skipped) + "</ul>")
+    parts.append("<div class='figs'>")
     for it in items:
         if isinstance(it, mp.Figure):
             srcs = ", ".join(link(c, s) for s in it.sources[:12])
@@ -207,10 +222,11 @@ def build(root, campaign):
                          f"<img src='{esc(c.rel(it.png))}' alt='{esc(it.title)}'>"
                          f"<figcaption>{esc(it.caption)} <a href='{esc(c.rel(it.svg))}'>SVG</a>. "
                          f"Data: {srcs}</figcaption></figure>")
+    parts.append("</div>")
     parts += ["<h2>Void ratios</h2>", section_voids(c), "<h2>Shear: (q/p)_max and residual</h2>",
               section_shear(c), "<h2>Loss of strength by method and mu_e</h2>", section_loss(c),
               "<h2>Pore networks</h2>", section_porenet(c), "<h2>Provenance</h2>", section_files(c),
-              "</body></html>"]
+              SELF_CHECK, "</body></html>"]
     out = os.path.join(root, "index.html")
     tmp = out + ".tmp"
     with open(tmp, "w") as fh:

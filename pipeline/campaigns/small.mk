@@ -1,0 +1,14 @@
+# Campaign "small": the whole matrix (every fine content, density, removal method and
+# amount) at reduced sample size, on this machine (hours: see README "Campaigns" for the
+# estimate). Below the REV: trends, not the study's numbers.
+FCS ?= 0 0.1 0.2 0.25 0.3 0.35
+MUS ?= 0.02 0.05 0.1
+DENSITIES ?= loose dense dr0.5 ec0.7
+METHODS ?= level1 random forcechain moment level3
+SEED ?= 1
+GENERATE_OPTS ?= --coarse 40
+COMPACT_OPTS ?=
+SHEAR_OPTS ?= --strain-rate 0.5 --final-strain 0.15 --record-every 2e-3
+PORENET_CRITERIA ?= new shire l1
+JOBS ?= 2
+THREADS ?= 1
