@@ -162,21 +162,21 @@ def _vs_fc(c, out, name, title, caption, keys, ylabels, absent):
     if not intact:
         return [Skipped(title, absent)]
     dens = [d for d in densities(c) if any(b.density == d for b in intact)]
-    fig, axes = plt.subplots(len(dens), len(keys), figsize=(3.2 * len(keys), 2.8 * len(dens)), squeeze=False)
+    fig, axes = plt.subplots(len(keys), len(dens), figsize=(3.2 * len(dens), 2.6 * len(keys)), squeeze=False)
     sources = set()
     for i, d in enumerate(dens):
         bs = sorted([b for b in intact if b.density == d], key=lambda b: b.fc)
         for j, key in enumerate(keys):
-            ax = axes[i][j]
+            ax = axes[j][i]
             for st, (mk, ls) in STATE_STYLE.items():
                 pts = [(b.fc, state_values(b, key).get(st)) for b in bs]
                 pts = [(x, v) for x, v in pts if v is not None]
                 if pts:
                     ax.plot([p[0] for p in pts], [p[1][0] for p in pts], marker=mk, ls=ls, label=st)
                     sources.update(p[1][1] for p in pts)
-            ax.set(xlabel="fc (-)", ylabel=ylabels[j])
+            ax.set(xlabel="fc (-)", ylabel=ylabels[j] if i == 0 else None)
             if j == 0:
-                ax.set_title(cd.density_label(d), loc="left", fontsize=9)
+                ax.set_title(cd.density_label(d), fontsize=9)
             if i == 0 and j == 0:
                 ax.legend(fontsize=7)
     png, svg = _save(fig, out, name)
@@ -203,14 +203,14 @@ def _bars(c, out, name, title, caption, groups, absent, state="peak"):
     if not intact:
         return [Skipped(title, absent)]
     dens = [d for d in densities(c) if any(b.density == d for b in intact)]
-    fig, axes = plt.subplots(len(dens), len(groups), figsize=(3.8 * len(groups), 2.8 * len(dens)), squeeze=False)
+    fig, axes = plt.subplots(len(groups), len(dens), figsize=(3.4 * len(dens), 2.8 * len(groups)), squeeze=False)
     sources = set()
     colors = ["tab:brown", "tab:olive", "tab:cyan"]
     for i, d in enumerate(dens):
         bs = sorted([b for b in intact if b.density == d], key=lambda b: b.fc)
         x = np.arange(len(bs))
         for j, (gtitle, keys, labels) in enumerate(groups):
-            ax = axes[i][j]
+            ax = axes[j][i]
             bottom = np.zeros(len(bs))
             for k, (key, lab) in enumerate(zip(keys, labels)):
                 vals = np.array([state_values(b, key).get(state, (np.nan, None))[0] for b in bs])
@@ -223,7 +223,7 @@ def _bars(c, out, name, title, caption, groups, absent, state="peak"):
             ax.set_xticks(x, [f"{b.fc:g}" for b in bs])
             ax.set(xlabel="fc (-)", ylabel="share (-)")
             ax.set_title(f"{gtitle} — {cd.density_label(d)}", fontsize=8)
-            if i == 0:
+            if i == 0 and j == 0:
                 ax.legend(fontsize=7)
     png, svg = _save(fig, out, name)
     return [Figure(name, title, caption, png, svg, sorted(sources))]
@@ -269,11 +269,11 @@ def fig_strength_loss(c, out):
         return [Skipped(title, "no sheared eroded sample with a sheared intact reference")]
     dens = [d for d in densities(c) if any(b.density == d for b in eroded)]
     fcs = sorted({b.fc for b in eroded})
-    fig, axes = plt.subplots(len(dens), len(fcs), figsize=(3.6 * len(fcs), 2.8 * len(dens)), squeeze=False)
+    fig, axes = plt.subplots(len(fcs), len(dens), figsize=(3.4 * len(dens), 2.6 * len(fcs)), squeeze=False)
     sources = set()
     for i, d in enumerate(dens):
         for j, fc in enumerate(fcs):
-            ax = axes[i][j]
+            ax = axes[j][i]
             for m in cd.METHOD_ORDER[1:]:
                 bs = sorted([b for b in eroded if b.density == d and b.fc == fc and b.method == m],
                             key=lambda b: b.mu_actual)
