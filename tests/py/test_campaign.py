@@ -54,7 +54,7 @@ class Campaign:
         os.chmod(self.wrapper, 0o755)
         self.n = 0
 
-    def make(self, *extra, fail=None, target="all"):
+    def make(self, *extra, fail=None, target="stages"):
         self.n += 1
         log = os.path.join(self.tmp, f"calls{self.n}.log")
         open(log, "w").close()
@@ -132,7 +132,7 @@ def main(bin_dir):
         rc, line = c.progress()
         check(rc == 0 and line.startswith(f"0 done, 0 running, {len(exp)} left"), f"progress before: {line}")
 
-        r, calls = c.make()
+        r, calls = c.make(target="all")
         outs = [o for _, o in calls]
         check(r.returncode == 0, "clean run succeeds")
         check(sorted(outs) == sorted(exp), f"clean run: one tool run per stage ({len(outs)} runs, {len(exp)} stages)")
@@ -146,8 +146,9 @@ def main(bin_dir):
         rc, line = c.progress()
         check(rc == 0 and line.startswith(f"{len(exp)} done, 0 running, 0 left"), f"progress after: {line}")
 
-        r, calls = c.make()
+        r, calls = c.make(target="all")
         check(r.returncode == 0 and calls == [], f"second run runs no tool ({len(calls)})")
+        check("==> report" not in r.stdout, "and does not redo the report")
 
         rc, line = c.progress("LOOSE_PHI=30")
         want = descendants_of_loose()
