@@ -1,0 +1,97 @@
+// Tests of the shear tool (METHODS 3.3): a short drained triaxial run of a small sample.
+#include "io/state_io.hpp"
+#include "measure/contact_geometry.hpp"
+#include "tool_runner.hpp"
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+
+using namespace erodem;
+using erodem::test::run_tool;
+namespace fs = std::filesystem;
+
+namespace {
+/// generate + compact a small sample once per test process
+const std::string& compacted() {
+  static std::string path = [] {
+    auto d = test::temp_dir("shear_fixture");
+    REQUIRE(run_tool("generate", "-o " + d + "/s.h5 --coarse 4 --fc 0.2 --seed 3") == 0);
+    REQUIRE(run_tool("compact", d + "/s.h5 -o " + d + "/c.h5 --phi 20", d + "/compact.log") == 0);
+    return d + "/c.h5";
+  }();
+  return path;
+}
+const std::vector<double>& col(const io::StateFile& f, const std::string& n) {
+  for (std::size_t i = 0; i < f.series.names.size(); ++i)
+    if (f.series.names[i] == n)
+      return f.series.columns[i];
+  FAIL("no column " << n);
+  throw;
+}
+} // namespace
+
+TEST_CASE("a short triaxial run holds the lateral stress and the strain rate", "[shear]") {
+  auto d = test::temp_dir("shear1");
+  const double rate = 0.5; // 1/s: inertia number ~ 1e-4 for mm grains at 100 kPa
+  REQUIRE(run_tool("shear",
+                   "-i " + compacted() + " -o " + d +
+                       "/sh.h5 --strain-rate 0.5 --final-strain 0.01 "
+                       "--record-every 0.0005 --snapshot-at 0.005",
+                   d + "/log") == 0);
+  auto f = io::read_state_file(d + "/sh.h5", {true, {"sheared"}});
+  const auto &e1 = col(f, "eps_1"), &t = col(f, "time"), &s2 = col(f, "s2"), &s3 = col(f, "s3");
+  const auto &qp = col(f, "q_over_p"), &ph = col(f, "p_homogenised"), &p = col(f, "p");
+  REQUIRE(e1.size() >= 15);
+  CHECK(e1.back() >= 0.01);
+  // strain rate: slope of eps_1(t), within 1 %
+  CHECK((e1.back() - e1.front()) / (t.back() - t.front()) == Approx(rate).epsilon(0.01));
+  // q/p at the start is about 0 (isotropic state): within the servo tolerance of 1 % + imbalance
+  CHECK(std::abs(qp.front()) < 0.03);
+  for (std::size_t i = 0; i < e1.size(); ++i) {
+    INFO("row " << i << " eps_1 = " << e1[i]);
+    CHECK(std::abs(s2[i] - 1e5) / 1e5 < 0.02); // lateral servo holds 100 kPa within 2 %
+    CHECK(std::abs(s3[i] - 1e5) / 1e5 < 0.02);
+    CHECK(std::abs(ph[i] - p[i]) / p[i] < 0.02); // homogenised vs wall stress within 2 %
+  }
+  // q/p rises under compression
+  CHECK(*std::max_element(qp.begin(), qp.end()) > 0.1);
+  CHECK(f.summary.get("qp_max") == Approx(*std::max_element(qp.begin(), qp.end())));
+  // snapshots: the chosen strain, the peak and the end
+  std::vector<std::string> labels;
+  for (auto& s : f.snapshots)
+    labels.push_back(s.label);
+  CHECK(std::find(labels.begin(), labels.end(), "peak") != labels.end());
+  CHECK(std::find(labels.begin(), labels.end(), "end") != labels.end());
+  CHECK(std::find(labels.begin(), labels.end(), "eps_0.0050") != labels.end());
+  CHECK(f.provenance.inputs.size() == 1);
+}
+
+TEST_CASE("shear stops at a target stress ratio and holds it", "[shear]") {
+  auto d = test::temp_dir("shear2");
+  REQUIRE(run_tool("shear",
+                   "-i " + compacted() + " -o " + d +
+                       "/eta.h5 --strain-rate 0.5 --final-strain 0.05 "
+                       "--target-eta 0.3",
+                   d + "/log") == 0);
+  auto f = io::read_state_file(d + "/eta.h5");
+  CHECK(f.summary.get("reached_target_eta") == 1.0);
+  const Vec3 s = measure::wall_stress(f.state);
+  CHECK(measure::deviator_stress(s) / measure::mean_stress(s) == Approx(0.3).margin(0.02));
+}
+
+TEST_CASE("shear refuses bad input with a clear error and writes nothing", "[shear]") {
+  auto d = test::temp_dir("shear3");
+  REQUIRE(run_tool("generate", "-o " + d + "/fresh.h5 --coarse 2 --fc 0.2") == 0);
+  CHECK(run_tool("shear", "-i " + d + "/fresh.h5 -o " + d + "/x.h5") == 3);   // a fresh sample
+  CHECK(run_tool("shear", "-i " + d + "/missing.h5 -o " + d + "/x.h5") == 4); // no such file
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --strain-rate 5000") ==
+        2); // I > 1e-2
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --target-eta 4") == 2);
+  CHECK_FALSE(fs::exists(d + "/x.h5"));
+  // a sheared file where a compacted state is expected
+  REQUIRE(run_tool("shear", "-i " + compacted() + " -o " + d +
+                                "/sh.h5 --strain-rate 0.5 --final-strain 0.002") == 0);
+  CHECK(run_tool("shear", "-i " + d + "/sh.h5 -o " + d + "/x.h5") == 3);
+  CHECK_FALSE(fs::exists(d + "/x.h5"));
+}
