@@ -1,9 +1,11 @@
 // Tests of the analyze-micro tool: outputs of a state and of a shear file with
 // snapshots, the schema validator, and bad inputs (no contacts, missing snapshot,
 // wrong file kind, bad options) that must leave no output.
+#include "dem/stage.hpp"
 #include "io/analysis_io.hpp"
 #include "io/h5.hpp"
 #include "io/state_io.hpp"
+#include "test_dem_util.hpp"
 #include "tool_runner.hpp"
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -274,5 +276,53 @@ TEST_CASE("rev-stats: C_v across replicate sets, study relation, refit", "[rev-s
     CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/nope.h5") == 4);
     CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/a1.h5 --fit-quantity e") == 2);
     CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/a1.h5 --cv-admissible 0") == 2);
+  }
+}
+
+TEST_CASE("analyze-micro of a real shear file (compacted by lib/dem, sheared by the shear tool)",
+          "[analyze-micro][shear]") {
+  const auto d = test::temp_dir("am4");
+  State s = test::random_cloud(5, 0.8e-3, 1.2e-3, 3.0e-3, 11, 0.3, 0.4e-3);
+  s.material.friction_deg = 20;
+  std::vector<double> r0 = s.radius, rt = s.radius;
+  for (double& r : rt)
+    r *= 1.2;
+  dem::Simulation sim(s);
+  dem::CompactionParams p;
+  p.phi_c_deg = 20;
+  p.growth_steps = 2000;
+  p.max_steps = 200000;
+  dem::CompactionProgress prog;
+  REQUIRE(dem::compact_isotropic(sim, r0, rt, p, prog).converged);
+  io::StateFile sf;
+  sf.kind = "compacted";
+  sf.state = sim.state();
+  sf.provenance.tool = "test";
+  io::write_state_file(d + "/c.h5", sf);
+  // a fast (not quasi-static: --force) short shear, only to get a real shear file
+  REQUIRE(run_tool("shear",
+                   "-i " + d + "/c.h5 -o " + d +
+                       "/sh.h5 --strain-rate 2 --force "
+                       "--final-strain 0.004 --record-every 0.001 --snapshot-at 0.002 "
+                       "--threads 1",
+                   d + "/shear.log") == 0);
+  const auto sh = io::read_state_file(d + "/sh.h5");
+  REQUIRE(sh.kind == "sheared");
+  REQUIRE(!sh.snapshots.empty());
+  REQUIRE(run_tool("analyze-micro", d + "/sh.h5 -o " + d + "/a.h5", d + "/log") == 0);
+  CHECK(validate(d + "/a.h5") == 0);
+  const auto r = io::read_analysis_scalars(d + "/a.h5");
+  CHECK(r.labels.size() == sh.snapshots.size() + 1);
+  CHECK(r.labels.back() == "final");
+  CHECK(r.source_summary.count("qp_max") == 1);
+  for (const auto& l : r.labels) {
+    INFO(l);
+    const auto& v = r.values.at(l);
+    CHECK(v.at("N") == double(sh.state.size()));
+    CHECK(v.at("p") > 0.0);
+    CHECK(std::isfinite(v.at("q_over_p")));
+    // partial stresses add up to the homogenised stress (exact identity)
+    CHECK_THAT(v.at("p_F_partial") + v.at("p_C_partial"), WithinRel(v.at("p"), 1e-10));
+    CHECK_THAT(v.at("p_strong") + v.at("p_weak"), WithinRel(v.at("p_interior"), 1e-10));
   }
 }
