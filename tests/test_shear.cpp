@@ -95,3 +95,36 @@ TEST_CASE("shear refuses bad input with a clear error and writes nothing", "[she
   CHECK(run_tool("shear", "-i " + d + "/sh.h5 -o " + d + "/x.h5") == 3);
   CHECK_FALSE(fs::exists(d + "/x.h5"));
 }
+
+TEST_CASE("an interrupted shear resumes from its checkpoint and ends in the same state",
+          "[shear]") {
+  auto d = test::temp_dir("shear4");
+  const std::string args =
+      "-i " + compacted() + " --strain-rate 0.5 --final-strain 0.02 --record-every 0.001 ";
+  REQUIRE(run_tool("shear", args + "-o " + d + "/full.h5") == 0);
+  // start, wait for the first checkpoint, kill the run
+  const std::string bin = std::string(ERODEM_BIN_DIR) + "/shear ";
+  const std::string script =
+      "(" + bin + args + "-o " + d +
+      "/res.h5 --checkpoint-every 2000 >/dev/null 2>&1 & pid=$!; "
+      "while [ ! -f " +
+      d +
+      "/res.h5.checkpoint ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done; "
+      "kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null; true)";
+  REQUIRE(std::system(("sh -c '" + script + "'").c_str()) == 0);
+  REQUIRE(fs::exists(d + "/res.h5.checkpoint"));
+  CHECK_FALSE(fs::exists(d + "/res.h5"));
+  // other options: refused
+  CHECK(run_tool("shear", "-i " + compacted() +
+                              " --strain-rate 0.4 --final-strain 0.02 --record-every 0.001 -o " +
+                              d + "/res.h5 --checkpoint-every 2000 --resume") == 2);
+  REQUIRE(run_tool("shear", args + "-o " + d + "/res.h5 --checkpoint-every 2000 --resume",
+                   d + "/resume.log") == 0);
+  CHECK(test::slurp(d + "/resume.log").find("resuming from") != std::string::npos);
+  CHECK_FALSE(fs::exists(d + "/res.h5.checkpoint"));
+  auto a = io::read_state_file(d + "/full.h5"), b = io::read_state_file(d + "/res.h5");
+  CHECK(a.state.pos == b.state.pos);
+  CHECK(a.state.vel == b.state.vel);
+  CHECK(col(a, "q_over_p") == col(b, "q_over_p"));
+  CHECK(a.summary.get("qp_max") == b.summary.get("qp_max"));
+}

@@ -6,6 +6,7 @@
 #include "io/h5.hpp"
 #include "io/state_io.hpp"
 #include <cstdio>
+#include <filesystem>
 
 using namespace erodem;
 
@@ -42,6 +43,14 @@ int main(int argc, char** argv) {
                    "inter-particle friction during shear (deg; default: the input's)");
     app.add_option("--threads", *threads, "OpenMP threads (0: OMP_NUM_THREADS or all cores)")
         ->capture_default_str();
+    auto ckpt_every = std::make_shared<std::int64_t>(0);
+    auto resume = std::make_shared<bool>(false);
+    app.add_option("--checkpoint-every", *ckpt_every,
+                   "write <output>.checkpoint every this many DEM steps (0: never)")
+        ->capture_default_str();
+    app.add_flag("--resume", *resume,
+                 "continue from <output>.checkpoint when present (same input and options); ends in "
+                 "the same state");
     app.add_flag("--force", *force,
                  "run even when the inertia number exceeds the quasi-static limit 1e-2");
     return [=, &app]() -> int {
@@ -62,7 +71,69 @@ int main(int argc, char** argv) {
         throw InputError(*in + ": the state has no contacts: compact it first");
       dem::Options dopt;
       dopt.threads = *threads;
-      dem::Simulation sim(src.state, dopt);
+      if (*ckpt_every < 0)
+        throw UsageError("--checkpoint-every must be >= 0");
+      // parameters that must match to resume: everything but the checkpoint/resume/threads options
+      std::string params;
+      for (const CLI::Option* o : app.get_options()) {
+        const std::string n = o->get_name(false, true);
+        if (n == "--checkpoint-every" || n == "--resume" || n == "--threads" || n == "--help")
+          continue;
+        params += n + "=" + (o->count() ? o->as<std::string>() : o->get_default_str()) + ";";
+      }
+      const std::string sha = io::input_ref(*in).sha256;
+      const std::string ckp = *out + ".checkpoint";
+      dem::TriaxialProgress prog;
+      State start = src.state;
+      if (*resume && std::filesystem::exists(ckp)) {
+        io::ReadOptions rc;
+        rc.accept_kinds = {"checkpoint"};
+        io::StateFile ck = io::read_state_file(ckp, rc);
+        if (ck.summary.text.count("checkpoint_params") == 0 ||
+            ck.summary.text.at("checkpoint_params") != params ||
+            ck.summary.text.count("checkpoint_input_sha256") == 0 ||
+            ck.summary.text.at("checkpoint_input_sha256") != sha)
+          throw UsageError("--resume: " + ckp + " was written for another input or other options");
+        start = ck.state;
+        prog.started = true;
+        prog.eps0 = Vec3(ck.summary.get("checkpoint_eps0_1"), ck.summary.get("checkpoint_eps0_2"),
+                         ck.summary.get("checkpoint_eps0_3"));
+        prog.step0 = std::int64_t(ck.summary.get("checkpoint_step0"));
+        prog.next_record = ck.summary.get("checkpoint_next_record");
+        prog.next_snap = std::size_t(ck.summary.get("checkpoint_next_snap"));
+        prog.best_qp = ck.summary.get("checkpoint_best_qp");
+        prog.series = ck.series;
+        for (auto& sn : ck.snapshots) {
+          if (sn.label == "checkpoint_best")
+            prog.best = sn.state;
+          else
+            prog.snapshots.push_back({sn.label, sn.state});
+        }
+        std::fprintf(stderr, "shear: resuming from %s at step %lld\n", ckp.c_str(),
+                     (long long)start.step);
+      }
+      auto write_ckpt = [&](const dem::Simulation& s, const dem::TriaxialProgress& pr) {
+        io::StateFile f;
+        f.kind = "checkpoint";
+        f.state = s.state();
+        f.series = pr.series;
+        for (auto& sn : pr.snapshots)
+          f.snapshots.push_back({sn.label, sn.state});
+        f.snapshots.push_back({"checkpoint_best", pr.best});
+        f.summary.set("checkpoint_params", params);
+        f.summary.set("checkpoint_input_sha256", sha);
+        for (int k = 0; k < 3; ++k)
+          f.summary.set("checkpoint_eps0_" + std::to_string(k + 1), pr.eps0[k]);
+        f.summary.set("checkpoint_step0", double(pr.step0));
+        f.summary.set("checkpoint_next_record", pr.next_record);
+        f.summary.set("checkpoint_next_snap", double(pr.next_snap));
+        f.summary.set("checkpoint_best_qp", pr.best_qp);
+        f.provenance.tool = "shear";
+        f.provenance.command_line = io::join_argv(argc, argv);
+        f.provenance.inputs.push_back({*in, sha});
+        io::write_state_file(ckp, f);
+      };
+      dem::Simulation sim(start, dopt);
       if (*friction >= 0) {
         if (!(*friction < 90))
           throw UsageError("--friction must be in [0, 90)");
@@ -90,7 +161,7 @@ int main(int argc, char** argv) {
                          : "shear: eps_1 = %.4f q/p = %.4f steps %lld %.0f s\n",
                      eps1, q / pm, (long long)s.steps_done(), timer.seconds());
       };
-      dem::TriaxialResult r = dem::run_triaxial(sim, *p, progress);
+      dem::TriaxialResult r = dem::run_triaxial(sim, *p, progress, prog, *ckpt_every, write_ckpt);
       if (tty)
         std::fprintf(stderr, "\n");
       io::StateFile sf;
@@ -116,9 +187,10 @@ int main(int argc, char** argv) {
       sf.provenance.tool = "shear";
       sf.provenance.command_line = io::join_argv(argc, argv);
       sf.provenance.parameters_json = params_json(app);
-      sf.provenance.inputs.push_back(io::input_ref(*in));
+      sf.provenance.inputs.push_back({*in, sha});
       sf.provenance.wall_time_s = timer.seconds();
       io::write_state_file(*out, sf);
+      std::filesystem::remove(ckp);
       std::printf("(q/p)_max = %.4f at eps_1 = %.4f; residual %.4f; max dilatancy %.3f\n", r.qp_max,
                   r.eps_at_peak, r.qp_residual, r.max_dilatancy);
       std::printf("indicators: lateral stress error max %.2g, homogenised vs wall p mismatch max "

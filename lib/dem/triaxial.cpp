@@ -64,8 +64,11 @@ const std::vector<double>& col(const Series& s, const char* n) {
 }
 } // namespace
 
-TriaxialResult run_triaxial(Simulation& sim, const TriaxialParams& p,
-                            const std::function<void(const Simulation&, double)>& progress) {
+TriaxialResult
+run_triaxial(Simulation& sim, const TriaxialParams& p,
+             const std::function<void(const Simulation&, double)>& progress, TriaxialProgress& prog,
+             std::int64_t checkpoint_every,
+             const std::function<void(const Simulation&, const TriaxialProgress&)>& checkpoint) {
   if (!(p.strain_rate > 0))
     throw UsageError("--strain-rate must be > 0");
   if (!(p.final_strain > 0 && p.final_strain < 0.9))
@@ -76,57 +79,71 @@ TriaxialResult run_triaxial(Simulation& sim, const TriaxialParams& p,
   sim.set_strain_rate(0, p.strain_rate);
   sim.set_stress_target(1, p.confining);
   sim.set_stress_target(2, p.confining);
-  const Vec3 eps0 = sim.strain();
-  const std::int64_t step0 = sim.steps_done();
   std::vector<double> snaps = p.snapshot_strains;
   std::sort(snaps.begin(), snaps.end());
-  std::size_t next_snap = 0;
-  double next_record = 0;
-  State best;
-  double best_qp = -INFINITY;
   const double lat_target = p.confining;
   auto take_record = [&](double eps1) {
     State st = sim.state();
-    record_row(res.series, sim, st, eps0, p.strain_rate);
+    record_row(prog.series, sim, st, prog.eps0, p.strain_rate);
     const Vec3 sig = sim.wall_stress();
     const double pw = measure::mean_stress(sig), qp = measure::deviator_stress(sig) / pw;
-    res.max_lateral_error =
-        std::max({res.max_lateral_error, std::abs(sig[1] - lat_target) / lat_target,
-                  std::abs(sig[2] - lat_target) / lat_target});
-    res.max_hom_mismatch =
-        std::max(res.max_hom_mismatch, std::abs(sim.contact_stress().trace() / 3 - pw) / pw);
-    if (qp > best_qp) {
-      best_qp = qp;
-      best = st;
+    if (qp > prog.best_qp) {
+      prog.best_qp = qp;
+      prog.best = st;
     }
-    while (next_snap < snaps.size() && eps1 >= snaps[next_snap] - 1e-12)
-      res.snapshots.push_back({strain_label(snaps[next_snap++]), st});
+    while (prog.next_snap < snaps.size() && eps1 >= snaps[prog.next_snap] - 1e-12)
+      prog.snapshots.push_back({strain_label(snaps[prog.next_snap++]), st});
     if (progress)
       progress(sim, eps1);
     return qp;
   };
-  take_record(0.0);
-  next_record = p.record_every;
+  if (!prog.started) {
+    prog.started = true;
+    prog.eps0 = sim.strain();
+    prog.step0 = sim.steps_done();
+    take_record(0.0);
+    prog.next_record = p.record_every;
+  }
   // Step in chunks small enough to hit each record strain within one chunk's strain.
   const std::int64_t chunk = 10;
+  std::int64_t since_checkpoint = 0;
   while (true) {
     sim.step(chunk);
-    const double eps1 = sim.strain()[0] - eps0[0];
-    if (eps1 + 1e-12 >= next_record || eps1 >= p.final_strain) {
+    since_checkpoint += chunk;
+    const double eps1 = sim.strain()[0] - prog.eps0[0];
+    if (eps1 + 1e-12 >= prog.next_record || eps1 >= p.final_strain) {
       const double qp = take_record(eps1);
-      next_record += p.record_every;
+      prog.next_record += p.record_every;
       if (p.target_eta && qp >= *p.target_eta) {
         // hold: servo the axial wall to the stress that gives eta with the lateral stress
         sim.set_stress_target(0, axial_stress_for_eta(*p.target_eta, p.confining));
         EquilibriumReport er = run_until_equilibrium(sim, p.hold, p.hold_max_steps);
         res.reached_eta = er.converged;
-        take_record(sim.strain()[0] - eps0[0]);
+        take_record(sim.strain()[0] - prog.eps0[0]);
         break;
       }
       if (eps1 >= p.final_strain)
         break;
     }
+    if (checkpoint && checkpoint_every > 0 && since_checkpoint >= checkpoint_every) {
+      checkpoint(sim, prog);
+      since_checkpoint = 0;
+    }
   }
+  // indicators over the whole run (also the rows before a resume)
+  const auto& s2c = col(prog.series, "s2");
+  const auto& s3c = col(prog.series, "s3");
+  const auto& pc = col(prog.series, "p");
+  const auto& phc = col(prog.series, "p_homogenised");
+  for (std::size_t i = 0; i < pc.size(); ++i) {
+    res.max_lateral_error =
+        std::max({res.max_lateral_error, std::abs(s2c[i] - lat_target) / lat_target,
+                  std::abs(s3c[i] - lat_target) / lat_target});
+    res.max_hom_mismatch = std::max(res.max_hom_mismatch, std::abs(phc[i] - pc[i]) / pc[i]);
+  }
+  res.series = prog.series;
+  res.snapshots = prog.snapshots;
+  const std::int64_t step0 = prog.step0;
   res.steps = sim.steps_done() - step0;
   // summary (METHODS 3.3)
   const auto& e1 = col(res.series, "eps_1");
@@ -150,7 +167,7 @@ TriaxialResult run_triaxial(Simulation& sim, const TriaxialParams& p,
     if (de > 0)
       res.max_dilatancy = std::max(res.max_dilatancy, -(ev[i + 1] - ev[i - 1]) / de);
   }
-  res.snapshots.push_back({"peak", best});
+  res.snapshots.push_back({"peak", prog.best});
   res.snapshots.push_back({"end", sim.state()});
   return res;
 }

@@ -38,10 +38,34 @@ struct TriaxialResult {
   std::int64_t steps = 0;
 };
 
+/// Where a triaxial run is: everything a checkpoint needs to resume it exactly.
+struct TriaxialProgress {
+  bool started = false;
+  Vec3 eps0 = Vec3::Zero();  ///< strains of the stage origin
+  std::int64_t step0 = 0;    ///< DEM step count at the origin
+  double next_record = 0;    ///< axial strain of the next series row
+  std::size_t next_snap = 0; ///< index of the next requested snapshot strain
+  double best_qp = -1e300;   ///< largest q/p recorded so far ...
+  State best;                ///< ... and the state where it was recorded
+  Series series;
+  std::vector<TriaxialSnapshot> snapshots;
+};
+
 /// Lateral servo + axial strain control are set on `sim`; the start state's axial strain
-/// is the origin. `progress(sim, eps1)` is called at every record.
-TriaxialResult run_triaxial(Simulation& sim, const TriaxialParams& p,
-                            const std::function<void(const Simulation&, double)>& progress = {});
+/// is the origin. `progress(sim, eps1)` is called at every record. With `prog` from a
+/// checkpoint (and `sim` built from the checkpoint's state) the run continues exactly;
+/// `checkpoint(sim, prog)` is called about every `checkpoint_every` DEM steps (0: never).
+TriaxialResult run_triaxial(
+    Simulation& sim, const TriaxialParams& p,
+    const std::function<void(const Simulation&, double)>& progress, TriaxialProgress& prog,
+    std::int64_t checkpoint_every = 0,
+    const std::function<void(const Simulation&, const TriaxialProgress&)>& checkpoint = {});
+inline TriaxialResult
+run_triaxial(Simulation& sim, const TriaxialParams& p,
+             const std::function<void(const Simulation&, double)>& progress = {}) {
+  TriaxialProgress prog;
+  return run_triaxial(sim, p, progress, prog);
+}
 
 /// One series row of METHODS 3.3 from a state (also used by erosion to log steps).
 /// eps0 = strains of the stage origin (subtracted), so eps are stage strains.
