@@ -49,6 +49,28 @@ TEST_CASE("closed-form tangency: four touching equal spheres", "[porenet]") {
     CHECK((tu.ball.c - c[i]).norm() == Approx(tu.ball.r + rr[i]).epsilon(1e-12));
 }
 
+TEST_CASE("sphere inside a tetrahedron: sector, cap correction, full cover", "[porenet]") {
+  // apex o at height h = 1 above a large equilateral face centred below it
+  const double side = 10.0, h = 1.0;
+  const Vec3 o(0, 0, h);
+  const Vec3 a(side / std::sqrt(3.0), 0, 0);
+  const Vec3 b(-side / (2 * std::sqrt(3.0)), side / 2, 0),
+      c(-side / (2 * std::sqrt(3.0)), -side / 2, 0);
+  const double omega = solid_angle(o, a, b, c);
+  // not reaching the face: Omega R^3 / 3 exactly
+  CHECK(sphere_in_tet(o, 0.9, a, b, c) == Approx(omega * 0.729 / 3).epsilon(1e-14));
+  // crossing it with the cap's base disk inside the face: sector minus the whole cap
+  const double R = 1.2, hc = R - h;
+  const double cap = M_PI * hc * hc * (3 * R - hc) / 3;
+  // (midpoint rule on the sub-triangles the sphere surface crosses: first order in
+  // their size; the face here is 15 disk radii wide, a severe case)
+  CHECK(sphere_in_tet(o, R, a, b, c) == Approx(omega * R * R * R / 3 - cap).epsilon(3e-4));
+  CHECK(sphere_in_tet(o, R, a, b, c, 10) == Approx(omega * R * R * R / 3 - cap).epsilon(4e-5));
+  // covering the whole tetrahedron: its volume
+  CHECK(sphere_in_tet(o, 20.0, a, b, c) ==
+        Approx(std::abs(tet_signed_volume(o, a, b, c))).epsilon(1e-12));
+}
+
 TEST_CASE("four touching spheres: one pore, four face constrictions", "[porenet]") {
   const Packing p = four_touching(R);
   for (Criterion c : {Criterion::new_technique, Criterion::shire, Criterion::l1}) {

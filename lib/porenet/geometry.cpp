@@ -22,6 +22,52 @@ double solid_angle(const Vec3& o, const Vec3& a, const Vec3& b, const Vec3& c) {
 }
 
 namespace {
+// closest distance from o to the triangle (a, b, c)
+double dist_to_triangle(const Vec3& o, const Vec3& a, const Vec3& b, const Vec3& c) {
+  // Ericson, Real-Time Collision Detection, 5.1.5 (closest point on triangle)
+  const Vec3 ab = b - a, ac = c - a, ap = o - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0)
+    return (o - a).norm();
+  const Vec3 bp = o - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3)
+    return (o - b).norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0)
+    return (o - (a + ab * (d1 / (d1 - d3)))).norm();
+  const Vec3 cp = o - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6)
+    return (o - c).norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0)
+    return (o - (a + ac * (d2 / (d2 - d6)))).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (o - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+  const double den = 1.0 / (va + vb + vc);
+  return (o - (a + ab * (vb * den) + ac * (vc * den))).norm();
+}
+
+// (1/3) \int_{abc} min(h, h R^3/rho^3) dA on one sub-triangle
+double cut_integral(const Vec3& o, double R, double h, const Vec3& a, const Vec3& b, const Vec3& c,
+                    int depth) {
+  const double ra = (a - o).norm(), rb = (b - o).norm(), rc = (c - o).norm();
+  const double area = 0.5 * (b - a).cross(c - a).norm();
+  if (std::max({ra, rb, rc}) <= R)
+    return h * area / 3.0; // inside the sphere: cone volume
+  if (dist_to_triangle(o, a, b, c) >= R)
+    return solid_angle(o, a, b, c) * R * R * R / 3.0;
+  if (depth == 0) {
+    const double rho = ((a + b + c) / 3.0 - o).norm();
+    return h * area / 3.0 * std::min(1.0, std::pow(R / rho, 3));
+  }
+  const Vec3 ab = 0.5 * (a + b), bc = 0.5 * (b + c), ca = 0.5 * (c + a);
+  return cut_integral(o, R, h, a, ab, ca, depth - 1) + cut_integral(o, R, h, ab, b, bc, depth - 1) +
+         cut_integral(o, R, h, ca, bc, c, depth - 1) + cut_integral(o, R, h, ab, bc, ca, depth - 1);
+}
+
 // Chooses among the roots of a R^2 + 2 b R + c0 = 0 (centre x = u + R v).
 template <int D, class InsideFn>
 TangentBall pick_root(double a, double b, double c0, const Eigen::Matrix<double, D, 1>& u,
@@ -134,6 +180,15 @@ TangentBall tangent_disk_3(const std::array<Vec3, 3>& c, const std::array<double
   };
   const std::array<Vec3, 2> basis{e1, e2};
   return pick_root<2>(qa, qb, qc, u, v, scale, inside, c[0], basis);
+}
+
+double sphere_in_tet(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c,
+                     int depth) {
+  const Vec3 n = (b - a).cross(c - a).normalized();
+  const double h = std::abs((o - a).dot(n));
+  if (h >= R)
+    return solid_angle(o, a, b, c) * R * R * R / 3.0; // Omega R^3 / 3
+  return cut_integral(o, R, h, a, b, c, depth);
 }
 
 double face_void_area(const std::array<Vec3, 3>& c, const std::array<double, 3>& r) {

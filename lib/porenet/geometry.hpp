@@ -27,6 +27,15 @@ std::array<double, 4> barycentric(const std::array<Vec3, 4>& v, const Vec3& p);
 /// Strackee 1983): tan(Omega/2) = |A.(B x C)| / (abc + (A.B)c + (A.C)b + (B.C)a).
 double solid_angle(const Vec3& o, const Vec3& a, const Vec3& b, const Vec3& c);
 
+/// Volume of the part of the sphere (o, R) inside the tetrahedron (o, a, b, c) (m3):
+/// METHODS 6.4's sector Omega R^3 / 3 when the sphere does not reach the opposite face;
+/// when it crosses that face, V = (h/3) \int_{abc} min(1, R^3/|x - o|^3) dA (h = height of o
+/// above the face), integrated exactly on sub-triangles wholly inside or outside the
+/// sphere (area, solid angle) and by the midpoint rule on the others after `depth`
+/// subdivisions into 4. Overlaps with the other vertex spheres are not handled here.
+double sphere_in_tet(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c,
+                     int depth = 7);
+
 /// Result of the tangency problem of METHODS 6.2 for one tetrahedron.
 struct TangentBall {
   Ball ball;

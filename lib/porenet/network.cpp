@@ -825,12 +825,10 @@ Network build_network(const std::vector<Vec3>& pos, const std::vector<double>& r
     for (int i = 0; i < 4; ++i) {
       const Vec3 &a = c[(i + 1) % 4], &b = c[(i + 2) % 4], &d = c[(i + 3) % 4];
       const double ri = radius[v[i]];
-      sectors += solid_angle(c[i], a, b, d) * ri * ri * ri / 3.0; // Omega_i R_i^3 / 3
-      const Vec3 n = (b - a).cross(d - a).normalized();
-      if (std::abs((c[i] - a).dot(n)) < ri)
-        overlap = true; // sphere crosses the opposite face
+      // Omega_i R_i^3 / 3, corrected where the sphere crosses the opposite face
+      sectors += sphere_in_tet(c[i], ri, a, b, d);
       for (int j = i + 1; j < 4; ++j)
-        if ((c[i] - c[j]).norm() < ri + radius[v[j]] * (1 - 1e-12))
+        if ((c[i] - c[j]).norm() < (ri + radius[v[j]]) * (1 - 1e-9))
           overlap = true;
     }
     if (overlap)
