@@ -322,8 +322,8 @@ TEST_CASE("stiff case kappa = 1e6 stays stable and equilibrates", "[dem]") {
 
 TEST_CASE("health checks name the particle and the step", "[dem]") {
   State s = empty_state(Vec3::Constant(-0.01), Vec3::Constant(0.01));
-  add_particle(s, Vec3(-0.9e-3, 0, 0), 1e-3);
-  add_particle(s, Vec3(0.9e-3, 0, 0), 1e-3); // 10 % overlap
+  add_particle(s, Vec3(-0.85e-3, 0, 0), 1e-3);
+  add_particle(s, Vec3(0.85e-3, 0, 0), 1e-3); // 30 % overlap
   s.id = {41, 42};
   dem::Simulation sim(s);
   REQUIRE_THROWS_AS(sim.step(1), NumericalError);

@@ -189,19 +189,22 @@ void Simulation::rebuild() {
   wfn_.assign(wp_.size(), 0.0);
   x_build_ = x_;
   r_build_ = r_;
+  dr_max_ = 0.0;
   box_build_ = box_;
   ++rebuilds_;
 }
 
-void Simulation::maybe_rebuild() {
+double Simulation::max_displacement2() const {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
-  double dmax2 = 0.0, drmax = 0.0;
-#pragma omp parallel for schedule(static) num_threads(nt_) reduction(max : dmax2, drmax)
-  for (std::int64_t i = 0; i < n; ++i) {
+  double dmax2 = 0.0;
+#pragma omp parallel for schedule(static) num_threads(nt_) reduction(max : dmax2)
+  for (std::int64_t i = 0; i < n; ++i)
     dmax2 = std::max(dmax2, (x_[i] - x_build_[i]).squaredNorm());
-    drmax = std::max(drmax, r_[i] - r_build_[i]);
-  }
-  const double d = std::sqrt(dmax2) + drmax;
+  return dmax2;
+}
+
+void Simulation::maybe_rebuild(double dmax2) {
+  const double d = std::sqrt(dmax2) + dr_max_;
   double inward = 0.0;
   for (int k = 0; k < 3; ++k) {
     inward = std::max(inward, box_.lo[k] - box_build_.lo[k]);
@@ -275,35 +278,10 @@ void Simulation::compute_forces_static() {
 }
 
 void Simulation::gather(bool friction) {
-  const std::int64_t n = static_cast<std::int64_t>(r_.size());
-#pragma omp parallel for schedule(static) num_threads(nt_)
-  for (std::int64_t i = 0; i < n; ++i) {
-    Vec3 f = Vec3::Zero();
-    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      f += pf_[c];
-    for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
-      f -= pf_[in_list_[q]];
-    for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
-      const int w = ww_[e];
-      f[w / 2] += (w % 2 == 0) ? wfn_[e] : -wfn_[e];
-    }
-    f_[i] = f;
-  }
-  if (friction) {
-#pragma omp parallel for schedule(static) num_threads(nt_)
-    for (std::int64_t i = 0; i < n; ++i) {
-      Vec3 t = Vec3::Zero();
-      for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-        t += pla_[c] * pnxt_[c];
-      for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q) {
-        const std::int32_t c = in_list_[q];
-        t += plb_[c] * pnxt_[c];
-      }
-      t_[i] = t;
-    }
-  } else {
-    std::fill(t_.begin(), t_.end(), Vec3::Zero());
-  }
+  if (friction)
+    gather_particles<true>();
+  else
+    gather_particles<false>();
   wall_force_.fill(0.0);
   wall_stiff_.fill(0.0);
   for (std::size_t e = 0; e < wp_.size(); ++e) {
@@ -311,6 +289,31 @@ void Simulation::gather(bool friction) {
       wall_force_[ww_[e]] += wfn_[e];
       wall_stiff_[ww_[e]] += 0.5 * kn_[wp_[e]];
     }
+  }
+}
+
+template <bool Friction> void Simulation::gather_particles() {
+  const std::int64_t n = static_cast<std::int64_t>(r_.size());
+#pragma omp parallel for schedule(static) num_threads(nt_)
+  for (std::int64_t i = 0; i < n; ++i) {
+    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c) {
+      f += pf_[c];
+      if constexpr (Friction)
+        t += pla_[c] * pnxt_[c];
+    }
+    for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q) {
+      const std::int32_t c = in_list_[q];
+      f -= pf_[c];
+      if constexpr (Friction)
+        t += plb_[c] * pnxt_[c];
+    }
+    for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
+      const int w = ww_[e];
+      f[w / 2] += (w % 2 == 0) ? wfn_[e] : -wfn_[e];
+    }
+    f_[i] = f;
+    t_[i] = t;
   }
 }
 
@@ -363,7 +366,10 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
       update_dt();
     const double dt = dt_, z = zeta_, lim = opt_.max_step_move;
     bool bad = false;
-#pragma omp parallel for schedule(static) num_threads(nt_) reduction(|| : bad)
+    double dmax2 = 0.0; // largest squared displacement since the last Verlet build
+#pragma omp parallel for schedule(static) num_threads(nt_) reduction(||                            \
+                                                                     : bad) reduction(max          \
+                                                                                      : dmax2)
     for (std::int64_t i = 0; i < n; ++i) {
       Vec3 a = f_[i] * inv_m_[i];
       Vec3 v = v_[i];
@@ -375,8 +381,10 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
       }
       v += dt * a;
       const Vec3 dx = dt * v;
-      x_[i] += dx;
+      const Vec3 x = x_[i] + dx;
+      x_[i] = x;
       v_[i] = v;
+      dmax2 = std::max(dmax2, (x - x_build_[i]).squaredNorm());
       const double l = lim * r_[i];
       bad = bad || !(dx.squaredNorm() <= l * l);
       if constexpr (Friction) {
@@ -402,7 +410,7 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
     update_walls();
     time_ += dt;
     ++step_;
-    maybe_rebuild();
+    maybe_rebuild(dmax2);
     compute_forces<Friction>();
   }
 }
@@ -748,7 +756,10 @@ void Simulation::set_radii(const std::vector<double>& r) {
       throw UsageError("dem: set_radii: radius must be > 0");
   r_ = r;
   update_particle_properties();
-  maybe_rebuild();
+  dr_max_ = 0.0;
+  for (std::size_t i = 0; i < r_.size(); ++i)
+    dr_max_ = std::max(dr_max_, r_[i] - r_build_[i]);
+  maybe_rebuild(max_displacement2());
 }
 
 void Simulation::scale_radii(double factor) {

@@ -137,7 +137,9 @@ private:
   void compute_forces_static();
   void gather(bool friction);
   void update_walls();
-  void maybe_rebuild();
+  void maybe_rebuild(double dmax2);
+  double max_displacement2() const;
+  template <bool Friction> void gather_particles();
   void rebuild();
   void update_particle_properties();
   void update_dt();
@@ -167,6 +169,7 @@ private:
   std::vector<double> r_build_;
   Box box_build_;
   double skin_ = 0.0;
+  double dr_max_ = 0.0; // largest radius increase since the last build
   std::int64_t rebuilds_ = 0;
   // walls
   Box box_;

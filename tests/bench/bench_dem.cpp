@@ -1,0 +1,151 @@
+// DEM benchmark (issue 3): a dense gap-graded fc = 30 % mixture of ~10,000 spheres in
+// the shear-stage step loop (friction 35 deg, axis 1 strain-controlled, axes 2 and 3
+// servo-controlled at 100 kPa, damping 0.3, fixed dt), cost in microseconds per
+// particle-step on 1 and 2 threads (median of repeats). Also writes the same packing
+// and scene for YADE (pipeline/bench/run_bench.sh runs it and prints the ratio).
+#include "dem/simulation.hpp"
+#include "dem/stage.hpp"
+#include "io/state_io.hpp"
+#include "sample/generate.hpp"
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+using namespace erodem;
+
+namespace {
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+State make_packing(std::int64_t n_total, std::uint64_t seed) {
+  sample::GenerateOptions go;
+  go.sizing.n_total = n_total;
+  go.seed = seed;
+  go.material.damping = 0.3;
+  go.radius_factor = 0.9; // a short radius expansion is enough for a benchmark packing
+  sample::GenerateReport rep;
+  const sample::Psd psd = sample::binary_psd(0.3, 3.0, 1e-3, 2.0, 2.0);
+  State s = sample::generate_cloud(psd, go, rep);
+  std::fprintf(stderr, "packing: N_c %lld N_f %lld, compacting (phi_c 0, then 35 deg)...\n",
+               (long long)rep.n_coarse, (long long)rep.n_fine);
+  std::vector<double> rt = s.radius;
+  for (double& r : rt)
+    r /= go.radius_factor;
+  dem::Simulation sim(s);
+  dem::CompactionParams p;
+  p.phi_c_deg = 0.0; // dense
+  p.growth_steps = 5000;
+  p.max_steps = 60000;
+  p.criteria.unbalanced_tol = 0.02;
+  p.criteria.stress_tol = 0.02;
+  dem::CompactionProgress prog;
+  const double t0 = now();
+  const auto r = dem::compact_isotropic(
+      sim, s.radius, rt, p, prog, [&](const dem::Simulation& q, const dem::CompactionProgress& pr) {
+        if (pr.total_steps % 5000 == 0)
+          std::fprintf(stderr, "  step %lld phase %d p %.4g unbalanced %.3g\n",
+                       (long long)pr.total_steps, pr.phase, q.wall_stress().sum() / 3,
+                       q.unbalanced_force_ratio());
+      });
+  std::fprintf(stderr, "packing: %lld steps, converged %d, %.1f s\n", (long long)r.steps,
+               int(r.converged), now() - t0);
+  return sim.state();
+}
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"DEM benchmark: shear-stage step loop on a dense gap-graded packing"};
+  std::int64_t n_total = 10000, steps = 400, warm = 200;
+  int repeats = 5;
+  std::vector<int> threads{1, 2};
+  std::string dir = "build/bench/dem";
+  std::uint64_t seed = 1;
+  app.add_option("--particles", n_total, "particle budget of the packing")->capture_default_str();
+  app.add_option("--steps", steps, "steps per timed repeat")->capture_default_str();
+  app.add_option("--warmup", warm, "untimed steps before timing")->capture_default_str();
+  app.add_option("--repeats", repeats, "timed repeats (median reported)")->capture_default_str();
+  app.add_option("--threads", threads, "thread counts to time")->capture_default_str();
+  app.add_option("--dir", dir, "directory for the cached packing and the YADE scene")
+      ->capture_default_str();
+  app.add_option("--seed", seed, "packing seed")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  std::filesystem::create_directories(dir);
+  const std::string cache =
+      dir + "/packing_" + std::to_string(n_total) + "_" + std::to_string(seed) + ".h5";
+  State s;
+  if (std::filesystem::exists(cache)) {
+    s = io::read_state_file(cache).state;
+  } else {
+    s = make_packing(n_total, seed);
+    io::StateFile f;
+    f.kind = "compacted";
+    f.state = s;
+    f.provenance.tool = "bench_dem";
+    io::write_state_file(cache, f);
+  }
+  // the shear-stage scene
+  s.material.friction_deg = 35.0;
+  s.material.damping = 0.3;
+  s.box.control = {AxisControl::strain, AxisControl::stress, AxisControl::stress};
+  s.box.strain_rate = Vec3(0.01, 0, 0);
+  s.box.stress_target = Vec3(0, 100e3, 100e3);
+  s.box.reference_size = s.box.size();
+  double dt = 0.0;
+  {
+    dem::Simulation probe(s);
+    dt = probe.dt();
+  }
+  const std::size_t n = s.size();
+  std::printf("scene: %zu particles, friction 35 deg, damping 0.3, fixed dt %.6g s\n", n, dt);
+  // YADE: the same packing and scene
+  {
+    std::ofstream t(dir + "/packing.txt");
+    t.precision(17);
+    for (std::size_t i = 0; i < n; ++i)
+      t << s.pos[i].x() << " " << s.pos[i].y() << " " << s.pos[i].z() << " " << s.radius[i] << "\n";
+    std::ofstream p(dir + "/scene.json");
+    p.precision(17);
+    p << "{\"young\": " << s.material.kn_over_d << ", \"poisson\": " << s.material.kt_over_kn
+      << ", \"density\": " << s.material.density << ", \"friction_deg\": 35, \"damping\": 0.3"
+      << ", \"dt\": " << dt << ", \"strain_rate\": 0.01, \"stress\": 100000.0"
+      << ", \"lo\": [" << s.box.lo.x() << ", " << s.box.lo.y() << ", " << s.box.lo.z() << "]"
+      << ", \"hi\": [" << s.box.hi.x() << ", " << s.box.hi.y() << ", " << s.box.hi.z() << "]"
+      << ", \"steps\": " << steps << ", \"warmup\": " << warm << ", \"repeats\": " << repeats
+      << ", \"particles\": " << n << "}\n";
+  }
+  std::vector<double> medians;
+  for (int t : threads) {
+    dem::Options o;
+    o.threads = t;
+    o.fixed_dt = dt;
+    dem::Simulation sim(s, o);
+    sim.step(warm);
+    std::vector<double> us;
+    const std::int64_t rb0 = sim.rebuilds();
+    for (int r = 0; r < repeats; ++r) {
+      const double t0 = now();
+      sim.step(steps);
+      us.push_back((now() - t0) / (double(steps) * double(n)) * 1e6);
+    }
+    std::sort(us.begin(), us.end());
+    const double med = us[us.size() / 2];
+    medians.push_back(med);
+    std::printf(
+        "erodem threads %d: %.4f us per particle-step (median of %d x %lld steps; min %.4f max "
+        "%.4f; %lld Verlet rebuilds; %zu contacts)\n",
+        t, med, repeats, (long long)steps, us.front(), us.back(), (long long)(sim.rebuilds() - rb0),
+        sim.contact_count());
+  }
+  for (std::size_t k = 1; k < medians.size(); ++k)
+    std::printf("erodem speed-up %d -> %d threads: %.3fx\n", threads[0], threads[k],
+                medians[0] / medians[k]);
+  std::FILE* f = std::fopen((dir + "/erodem.txt").c_str(), "w");
+  for (std::size_t k = 0; k < medians.size(); ++k)
+    std::fprintf(f, "%d %.6f\n", threads[k], medians[k]);
+  std::fclose(f);
+  return 0;
+}
