@@ -31,10 +31,10 @@ struct PairForce {
 /// With Friction = false there is no tangential force and no history.
 /// A separated pair (delta <= 0) loses its history (METHODS 2.1).
 template <bool Friction>
-inline PairForce contact_law(const Vec3& xa, const Vec3& xb, const Vec3& va, const Vec3& vb,
-                             const Vec3& wa, const Vec3& wb, double ra, double rb, double kna,
-                             double knb, double kta, double ktb, double dt, double tan_phi,
-                             Vec3& ft, Vec3& n_prev) {
+[[gnu::always_inline]] inline PairForce
+contact_law(const Vec3& xa, const Vec3& xb, const Vec3& va, const Vec3& vb, const Vec3& wa,
+            const Vec3& wb, double ra, double rb, double kna, double knb, double kta, double ktb,
+            double dt, double tan_phi, Vec3& ft, Vec3& n_prev) {
   PairForce out;
   const Vec3 d = xb - xa;
   const double dist2 = d.squaredNorm();

@@ -134,8 +134,11 @@ void Simulation::rebuild() {
   skin_ = opt_.skin * r_min_;
   PairList pl = find_pairs(x_, r_, skin_, nt_);
   const std::size_t np = pl.a.size();
-  std::vector<Vec3> ft(np, Vec3::Zero()), nprev(np, Vec3::Zero());
-  // carry the history of pairs present in both lists (both sorted by (a, b))
+  // carry the history and the last force of pairs present in both lists (both sorted
+  // by (a, b)); a carried fn > 0 marks a pair that was touching
+  std::vector<Vec3> ft(np, Vec3::Zero()), nprev(np, Vec3::Zero()), pf(np, Vec3::Zero()),
+      pnxt(np, Vec3::Zero());
+  std::vector<double> pfn(np, 0.0), pla(np, 0.0), plb(np, 0.0);
   std::size_t o = 0;
   for (std::size_t k = 0; k < np && o < pa_.size(); ++k) {
     const std::int64_t key = (std::int64_t(pl.a[k]) << 32) | pl.b[k];
@@ -144,17 +147,22 @@ void Simulation::rebuild() {
     if (o < pa_.size() && pa_[o] == pl.a[k] && pb_[o] == pl.b[k]) {
       ft[k] = ft_[o];
       nprev[k] = nprev_[o];
+      pf[k] = pf_[o];
+      pnxt[k] = pnxt_[o];
+      pfn[k] = pfn_[o];
+      pla[k] = pla_[o];
+      plb[k] = plb_[o];
     }
   }
   pa_ = std::move(pl.a);
   pb_ = std::move(pl.b);
   ft_ = std::move(ft);
   nprev_ = std::move(nprev);
-  pf_.assign(np, Vec3::Zero());
-  pnxt_.assign(np, Vec3::Zero());
-  pfn_.assign(np, 0.0);
-  pla_.assign(np, 0.0);
-  plb_.assign(np, 0.0);
+  pf_ = std::move(pf);
+  pnxt_ = std::move(pnxt);
+  pfn_ = std::move(pfn);
+  pla_ = std::move(pla);
+  plb_ = std::move(plb);
   own_start_.assign(n + 1, 0);
   in_start_.assign(n + 1, 0);
   for (std::size_t k = 0; k < np; ++k) {
@@ -225,6 +233,20 @@ template <bool Friction> void Simulation::compute_forces() {
 #pragma omp for schedule(static) reduction(max : worst)
     for (std::int64_t c = 0; c < np; ++c) {
       const std::int32_t a = pa_[c], b = pb_[c];
+      // most Verlet pairs are not touching: leave them untouched unless they just separated
+      const double rs = r_[a] + r_[b];
+      if ((x_[b] - x_[a]).squaredNorm() >= rs * rs) {
+        if (pfn_[c] != 0.0) {
+          pfn_[c] = 0.0;
+          pf_[c].setZero();
+          if constexpr (Friction) {
+            pnxt_[c].setZero();
+            pla_[c] = plb_[c] = 0.0;
+            ft_[c].setZero(); // history lost on separation (METHODS 2.1)
+          }
+        }
+        continue;
+      }
       const PairForce pf =
           contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
                                 kn_[b], kt_[a], kt_[b], dt, tp, ft_[c], nprev_[c]);
@@ -735,12 +757,19 @@ void Simulation::remove_particles(std::vector<std::size_t> idx) {
     pb_[k] = map[pb_[c]];
     ft_[k] = ft_[c];
     nprev_[k] = nprev_[c];
+    pf_[k] = pf_[c];
+    pnxt_[k] = pnxt_[c];
+    pfn_[k] = pfn_[c];
+    pla_[k] = pla_[c];
+    plb_[k] = plb_[c];
     ++k;
   }
+  for (auto* v : {&ft_, &nprev_, &pf_, &pnxt_})
+    v->resize(k);
+  for (auto* v : {&pfn_, &pla_, &plb_})
+    v->resize(k);
   pa_.resize(k);
   pb_.resize(k);
-  ft_.resize(k);
-  nprev_.resize(k);
   update_particle_properties();
   rebuild();
   compute_forces_static();

@@ -15,11 +15,13 @@ if ! command -v yade >/dev/null 2>&1; then
   echo "YADE not installed (Debian package yade): no comparison"
   exit 0
 fi
-ours=$(awk '$1 == 1 {print $2}' "$dir/erodem.txt")
 for j in 1 2; do
   line=$(yade -n -x -j$j "$here/yade_scene.py" "$dir" 2>/dev/null | grep '^YADE' | tail -2)
   echo "$line" | sed "s/^/YADE -j$j: /"
   y=$(echo "$line" | awk '/YADE_US_PER_PARTICLE_STEP/ {print $2}')
+  yc=$(echo "$line" | awk '/YADE_US_PER_PARTICLE_STEP/ {print $NF}')
   o=$(awk -v t=$j '$1 == t {print $2}' "$dir/erodem.txt")
-  awk -v y="$y" -v o="$o" -v j=$j 'BEGIN {printf "ratio YADE/erodem on %d thread(s): %.2fx\n", j, y / o}'
+  oc=$(awk -v t=$j '$1 == t {print $3}' "$dir/erodem.txt")
+  awk -v y="$y" -v o="$o" -v yc="$yc" -v oc="$oc" -v j=$j 'BEGIN {
+    printf "ratio YADE/erodem on %d thread(s): %.2fx wall time, %.2fx CPU time\n", j, y / o, yc / oc}'
 done

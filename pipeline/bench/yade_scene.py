@@ -35,12 +35,14 @@ O.engines = [
 ]
 O.dt = p["dt"]  # the same fixed time step as erodem
 O.run(p["warmup"], True)
-us = []
+us, cpu = [], []
 for k in range(p["repeats"]):
-    t0 = time.time()
+    t0, c0 = time.time(), time.process_time()
     O.run(p["steps"], True)
     us.append((time.time() - t0) / (p["steps"] * n) * 1e6)
+    cpu.append((time.process_time() - c0) / (p["steps"] * n) * 1e6)
 us.sort()
+cpu.sort()
 print("YADE spheres %d interactions %d" % (n, len(O.interactions)))
-print("YADE_US_PER_PARTICLE_STEP %.6f (median of %d x %d steps; min %.4f max %.4f)"
-      % (us[len(us) // 2], p["repeats"], p["steps"], us[0], us[-1]))
+print("YADE_US_PER_PARTICLE_STEP %.6f (median of %d x %d steps; min %.4f max %.4f) CPU %.6f"
+      % (us[len(us) // 2], p["repeats"], p["steps"], us[0], us[-1], cpu[len(cpu) // 2]))

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 
@@ -39,7 +40,7 @@ State make_packing(std::int64_t n_total, std::uint64_t seed) {
   dem::CompactionParams p;
   p.phi_c_deg = 0.0; // dense
   p.growth_steps = 5000;
-  p.max_steps = 60000;
+  p.max_steps = 15000; // dense enough for timing; equilibrium not needed
   p.criteria.unbalanced_tol = 0.02;
   p.criteria.stress_tol = 0.02;
   dem::CompactionProgress prog;
@@ -64,6 +65,9 @@ int main(int argc, char** argv) {
   std::vector<int> threads{1, 2};
   std::string dir = "build/bench/dem";
   std::uint64_t seed = 1;
+  double skin = dem::Options{}.skin;
+  app.add_option("--skin", skin, "Verlet skin, fraction of the smallest radius")
+      ->capture_default_str();
   app.add_option("--particles", n_total, "particle budget of the packing")->capture_default_str();
   app.add_option("--steps", steps, "steps per timed repeat")->capture_default_str();
   app.add_option("--warmup", warm, "untimed steps before timing")->capture_default_str();
@@ -117,35 +121,38 @@ int main(int argc, char** argv) {
       << ", \"steps\": " << steps << ", \"warmup\": " << warm << ", \"repeats\": " << repeats
       << ", \"particles\": " << n << "}\n";
   }
-  std::vector<double> medians;
+  std::vector<double> medians, cpus;
   for (int t : threads) {
     dem::Options o;
     o.threads = t;
     o.fixed_dt = dt;
+    o.skin = skin;
     dem::Simulation sim(s, o);
     sim.step(warm);
-    std::vector<double> us;
+    std::vector<double> us, cpu;
     const std::int64_t rb0 = sim.rebuilds();
     for (int r = 0; r < repeats; ++r) {
       const double t0 = now();
+      const std::clock_t c0 = std::clock();
       sim.step(steps);
       us.push_back((now() - t0) / (double(steps) * double(n)) * 1e6);
+      cpu.push_back(double(std::clock() - c0) / CLOCKS_PER_SEC / (double(steps) * double(n)) * 1e6);
     }
     std::sort(us.begin(), us.end());
-    const double med = us[us.size() / 2];
-    medians.push_back(med);
-    std::printf(
-        "erodem threads %d: %.4f us per particle-step (median of %d x %lld steps; min %.4f max "
-        "%.4f; %lld Verlet rebuilds; %zu contacts)\n",
-        t, med, repeats, (long long)steps, us.front(), us.back(), (long long)(sim.rebuilds() - rb0),
-        sim.contact_count());
+    std::sort(cpu.begin(), cpu.end());
+    medians.push_back(us[us.size() / 2]);
+    cpus.push_back(cpu[cpu.size() / 2]);
+    std::printf("erodem threads %d: %.4f us per particle-step wall (median of %d x %lld steps; min "
+                "%.4f max %.4f); process CPU %.4f us; %lld Verlet rebuilds; %zu contacts\n",
+                t, medians.back(), repeats, (long long)steps, us.front(), us.back(), cpus.back(),
+                (long long)(sim.rebuilds() - rb0), sim.contact_count());
   }
   for (std::size_t k = 1; k < medians.size(); ++k)
-    std::printf("erodem speed-up %d -> %d threads: %.3fx\n", threads[0], threads[k],
+    std::printf("erodem speed-up %d -> %d threads (wall): %.3fx\n", threads[0], threads[k],
                 medians[0] / medians[k]);
   std::FILE* f = std::fopen((dir + "/erodem.txt").c_str(), "w");
   for (std::size_t k = 0; k < medians.size(); ++k)
-    std::fprintf(f, "%d %.6f\n", threads[k], medians[k]);
+    std::fprintf(f, "%d %.6f %.6f\n", threads[k], medians[k], cpus[k]);
   std::fclose(f);
   return 0;
 }
