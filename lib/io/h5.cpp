@@ -398,6 +398,24 @@ std::vector<double> File::attr_doubles(const std::string& obj, const std::string
     H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data());
   return v;
 }
+std::vector<std::string> File::attr_strings(const std::string& obj, const std::string& name) const {
+  Id a = open_attr(*this, obj, name);
+  Id t(H5Aget_type(a.get()), H5Tclose);
+  if (H5Tget_class(t.get()) != H5T_STRING || !H5Tis_variable_str(t.get()))
+    fail(obj, "attribute '" + name + "' is not a variable-length string array");
+  const auto n = static_cast<std::size_t>(attr_count(a));
+  std::vector<char*> ptrs(n, nullptr);
+  Id mt = vlen_string_type();
+  if (n > 0 && H5Aread(a.get(), mt.get(), ptrs.data()) < 0)
+    fail(obj, "attribute '" + name + "' cannot be read");
+  std::vector<std::string> out;
+  for (char* p : ptrs) {
+    out.emplace_back(p ? p : "");
+    H5free_memory(p);
+  }
+  return out;
+}
+
 std::vector<std::string> File::attr_names(const std::string& obj) const {
   std::vector<std::string> out;
   Id o(H5Oopen(file_.get(), obj.c_str(), H5P_DEFAULT), H5Oclose);

@@ -76,7 +76,7 @@ public:
   // ---- reading ----
   bool exists(const std::string& path) const; ///< link exists (parents checked)
   bool is_group(const std::string& path) const;
-  std::vector<std::string> children(const std::string& group) const; ///< names, creation order
+  std::vector<std::string> children(const std::string& group) const; ///< names, alphabetical
   std::vector<hsize_t> dims(const std::string& path) const;          ///< InputError if missing
   /// read a dataset; `shape` (if given) must match exactly, a 0 entry means "any"
   std::vector<double> read_double(const std::string& path, std::vector<hsize_t> shape = {}) const;
@@ -90,6 +90,7 @@ public:
   std::int64_t attr_int(const std::string& obj, const std::string& name) const;
   std::string attr_string(const std::string& obj, const std::string& name) const;
   std::vector<double> attr_doubles(const std::string& obj, const std::string& name) const;
+  std::vector<std::string> attr_strings(const std::string& obj, const std::string& name) const;
   std::vector<std::string> attr_names(const std::string& obj) const;
 
   /// InputError "<file>: <object>: <what>"

@@ -420,7 +420,10 @@ StateFile read_state_file(const std::string& path, const ReadOptions& opt) {
     sf.series.columns.push_back(times);
   }
   if (opt.snapshots && f.is_group("/snapshots")) {
-    for (auto& label : f.children("/snapshots")) {
+    // in writing order (the labels attribute); children() would be alphabetical
+    const auto labels = f.has_attr("/snapshots", "labels") ? f.attr_strings("/snapshots", "labels")
+                                                           : f.children("/snapshots");
+    for (auto& label : labels) {
       Snapshot sn{label, read_state_group(f, "/snapshots/" + label)};
       sn.state.material = sf.state.material;
       validate_state(sn.state, path + ": /snapshots/" + label);
