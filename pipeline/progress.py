@@ -5,16 +5,19 @@
     make -f Makefile.runs CAMPAIGN=demo progress          (the same)
 
 The stage list is Makefile.runs' own (`make -f Makefile.runs list`); what is left is what
-`make -n` would run (so a stale file counts as left, not done); a stage is running when its
-tool's temporary output (<target>.tmp-<pid>, lib/io AtomicOutput) exists. On this machine
-the pid is checked; a temporary file of a dead process is reported as abandoned (it is
-removed by the tool's next run, not by this script, which changes nothing).
+`make -n` would run (so a stale file counts as left, not done); a stage is running while its
+marker <target>.running (written by Makefile.runs' recipe: the pid of its shell) names a live
+process, or while the tool's temporary output (<target>.tmp-<pid>) exists. A marker of a dead
+process (make was killed) is reported as abandoned and counted as left. Pass the variables of
+the run (--make-args "LOOSE_PHI=30 ..."): like make itself, parsing Makefile.runs rewrites
+the option stamps that differ, which is what makes the changed stages count as left.
 """
 import argparse
 import collections
 import glob
 import os
 import re
+import shlex
 import subprocess
 import sys
 
@@ -43,15 +46,28 @@ def stage_of(path):
 
 def make(args, extra):
     cmd = ["make", "--no-print-directory", "-f", args.makefile, f"CAMPAIGN={args.campaign}",
-           f"RUNS={args.runs}"] + (args.make_args.split() if args.make_args else []) + extra
+           f"RUNS={args.runs}"] + (shlex.split(args.make_args) if args.make_args else []) + extra
     if args.bin:
         cmd.append(f"BIN={args.bin}")
     r = subprocess.run(cmd, capture_output=True, text=True)
     return r
 
 
+def pid_alive(pid):
+    return pid.isdigit() and os.path.exists(f"/proc/{pid}")
+
+
 def running_state(target):
-    """'running', 'abandoned' or None from the tool's temporary files."""
+    """'running', 'abandoned' or None: <target>.running (the pid of Makefile.runs' recipe
+    shell, on the machine that runs make) or the tool's temporary output."""
+    marker = target + ".running"
+    if os.path.exists(marker):
+        try:
+            with open(marker) as fh:
+                pid = fh.read().strip()
+        except OSError:
+            pid = ""
+        return "running" if pid_alive(pid) else "abandoned"
     state = None
     for tmp in glob.glob(glob.escape(target) + ".tmp-*"):
         pid = tmp.rsplit("-", 1)[-1]

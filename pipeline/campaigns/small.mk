@@ -3,12 +3,14 @@
 # estimate). Below the REV: trends, not the study's numbers.
 FCS ?= 0 0.1 0.2 0.25 0.3 0.35
 MUS ?= 0.02 0.05 0.1
-DENSITIES ?= loose dense dr0.5 ec0.7
+DENSITIES ?= loose dense dr0.5
 METHODS ?= level1 random forcechain moment level3
 SEED ?= 1
 GENERATE_OPTS ?= --coarse 40
 COMPACT_OPTS ?=
-SHEAR_OPTS ?= --strain-rate 0.5 --final-strain 0.15 --record-every 2e-3
+SHEAR_OPTS ?= --strain-rate 2 --final-strain 0.15 --record-every 2e-3
 PORENET_CRITERIA ?= new shire l1
+# A target e_c (DENSITIES += ec<e_c>) must lie between e_c(dense) and e_c(loose) at every fc of
+# the matrix; read them from a first run's report (the demo's: 1.23 to 1.39) before adding one.
 JOBS ?= 2
 THREADS ?= 1

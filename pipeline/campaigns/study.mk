@@ -5,7 +5,7 @@
 # 15 % axial strain (METHODS 3.3), erosion in steps of 1 % (METHODS 5).
 FCS ?= 0 0.1 0.2 0.25 0.3 0.35
 MUS ?= 0.02 0.04 0.06 0.08 0.1
-DENSITIES ?= loose dense dr0.5 ec0.7
+DENSITIES ?= loose dense dr0.5
 METHODS ?= level1 random forcechain moment level3
 SEED ?= 1
 GENERATE_OPTS ?= --l-over-dmax 10
@@ -13,5 +13,7 @@ COMPACT_OPTS ?= --checkpoint-every 200000 --resume
 EXTRACT_OPTS ?= --delta-mu-e 0.01
 SHEAR_OPTS ?= --strain-rate 0.01 --final-strain 0.15 --record-every 1e-3 --snapshot-at 0.02 0.05 0.1
 PORENET_CRITERIA ?= new shire l1
+# A target e_c (DENSITIES += ec<e_c>) must lie between e_c(dense) and e_c(loose) at every fc of
+# the matrix; read them from a first run's report (the demo's: 1.23 to 1.39) before adding one.
 JOBS ?= 64
 THREADS ?= 8

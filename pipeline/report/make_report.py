@@ -87,14 +87,19 @@ def section_voids(c):
         if x.analysis:
             lab = "final" if "final" in x.analysis else sorted(x.analysis)[-1]
             init = x.analysis[lab]
-        rows.append([f"{x.fc:g}", esc(cd.density_label(x.density)), fmt(x.voids["fc"]), fmt(x.voids["e"]),
+        sm = cd.read_summary(x.path)
+        conv = sm.get("search_converged")
+        search = "–" if conv is None else ("converged" if conv else "<b>not converged</b>")
+        rows.append([f"{x.fc:g}", esc(cd.density_label(x.density)), fmt(sm.get("phi_c")), search,
+                     fmt(x.voids["fc"]), fmt(x.voids["e"]),
                      fmt(x.voids["e_c"]), fmt(x.voids["e_f"]), fmt(x.voids["porosity"]), str(x.voids["N"]),
                      fmt(init.get("N_C_CC")), fmt(init.get("Z_mech")), link(c, x.path),
                      link(c, x.analysis_path) if x.analysis_path else "–"])
     return ("<p>e, e_c, e_f and n from each compacted state's particles and walls (METHODS 3.4); "
-            "coordination from its analysis.</p>" +
-            table(["fc (name)", "density", "fc (sample)", "e", "e_c", "e_f", "n", "N", "N_C^CC", "Z_mech",
-                   "state file", "analysis file"], rows, left=(1, 10, 11)))
+            "phi_c and the search outcome (D_r and e_c modes) from its /summary; coordination from its "
+            "analysis. fc (name) is the matrix coordinate, fc (sample) what the sample holds.</p>" +
+            table(["fc (name)", "density", "phi_c (deg)", "D_r / e_c search", "fc (sample)", "e", "e_c", "e_f",
+                   "n", "N", "N_C^CC", "Z_mech", "state file", "analysis file"], rows, left=(1, 3, 12, 13)))
 
 
 def section_shear(c):
@@ -184,6 +189,20 @@ def section_files(c):
                   left=(0, 1, 2, 3, 4, 6)))
 
 
+def section_sizes(c):
+    """Sample sizes, so that nobody reads a tiny demo as the study's numbers (METHODS 4, REV)."""
+    ns = [x.voids["N"] for x in c.compacted]
+    lod = [a.get("L_over_D_max") for x in c.compacted for a in x.analysis.values() if "L_over_D_max" in a]
+    if not ns:
+        return ""
+    txt = f"<p>Samples of {min(ns)} to {max(ns)} particles"
+    if lod:
+        txt += f", L/D_max = {min(lod):.3g} to {max(lod):.3g}"
+    return txt + (". The study's fit of METHODS 4, C_v = -2.0 L/D_max - 0.196 fc + 21.8 (%), gives C_v of "
+                  "about 2 % at L/D_max = 10 and fc = 0: far below that size, results scatter from sample to "
+                  "sample and show the pipeline, not the material.</p>")
+
+
 def section_missing(c):
     if not c.stages:
         return ""
@@ -207,7 +226,7 @@ def build(root, campaign):
              f"<p>{len(c.compacted)} compacted states, {len(c.branches)} branches "
              f"({sum(1 for b in c.branches if b.shear)} sheared), {len(c.porenets)} pore networks. "
              "Every number below links the file it was read from; the last section gives each file's "
-             "provenance.</p>", section_missing(c), "<h2>Figures</h2>"]
+             "provenance.</p>", section_sizes(c), section_missing(c), "<h2>Figures</h2>"]
     skipped = [i for i in items if isinstance(i, mp.Skipped)]
     if skipped:
         parts.append("<ul>" + "".join(f'<li class="skip">{esc(s.title)}: not drawn — {esc(s.reason)}.</li>'

@@ -11,11 +11,13 @@ a failure after the tool wrote its output), so the checks count tool runs:
      descendants rerun (the list is written out below, not derived from make);
   4. progress.py counts done / left before and after;
   5. a stage that fails (the tool wrote its output, then the call failed) leaves no target;
-     the next run reruns only the failed stage and what had not run, nothing already done.
+     the next run reruns only the failed stage and what had not run, nothing already done;
+  6. progress.py sees a running stage (its tool slowed down by the wrapper).
 Prints "N passed, M failed" and exits 1 on any failure; without compact/shear/analyze-micro/
 extract-random in BIN_DIR it says what is missing and skips.
 """
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -37,6 +39,7 @@ WRAPPER = r"""#!/bin/sh
 out=""; prev=""
 for a in "$@"; do [ "$prev" = "-o" ] && out="$a"; prev="$a"; done
 echo "$(basename "$1") $out" >> "$CAMPAIGN_TEST_LOG"
+[ -n "$CAMPAIGN_TEST_SLOW" ] && sleep "$CAMPAIGN_TEST_SLOW"
 "$@"; rc=$?
 if [ -n "$FAIL_MATCH" ] && [ "$out" = "$FAIL_MATCH" ]; then echo "wrapper: injected failure" >&2; exit 1; fi
 exit $rc
@@ -181,6 +184,24 @@ def main(bin_dir):
         check(done1 | set(outs2) == shears, f"together they rerun exactly the {len(shears)} shears and their analyses")
         r, calls = c.make("LOOSE_PHI=30", shear2)
         check(r.returncode == 0 and calls == [], "then nothing to do")
+
+        # progress while a stage runs: one analysis removed, its tool slowed down by the wrapper
+        gone = "fc0.2/dense/intact.analysis.h5"
+        os.remove(os.path.join(c.out, gone))
+        env = dict(os.environ, CAMPAIGN_TEST_LOG=os.path.join(tmp, "slow.log"), CAMPAIGN_TEST_SLOW="6")
+        env.pop("MAKEFLAGS", None)
+        bg = subprocess.Popen(["make", "-s", "-f", "Makefile.runs", "CAMPAIGN=test", f"RUNS={c.runs}", f"BIN={bin_dir}",
+                               f"LAUNCH={c.wrapper}", "LOOSE_PHI=30", shear2, "stages"], cwd=REPO, env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for _ in range(50):
+            if os.path.exists(os.path.join(c.out, gone + ".running")):
+                break
+            time.sleep(0.1)
+        rc, line = c.progress("LOOSE_PHI=30", shlex.quote(shear2))
+        check(rc == 0 and line.startswith(f"{len(exp) - 1} done, 1 running, 0 left"), f"progress while it runs: {line}")
+        bg.wait(timeout=120)
+        check(bg.returncode == 0 and os.path.exists(os.path.join(c.out, gone)), "the removed stage is rebuilt")
+        check(not os.path.exists(os.path.join(c.out, gone + ".running")), "and its running marker is gone")
     finally:
         if failed:
             print("(kept", tmp, "for inspection)")
