@@ -79,6 +79,9 @@ def main():
     ap.add_argument("--preset", required=True, help="campaign to estimate (small, study)")
     ap.add_argument("--bin", default=os.path.join(REPO, "build", "bin"))
     ap.add_argument("--cores", type=int, default=2, help="cores for the wall-time figure")
+    ap.add_argument("--measured-cpu", type=float, default=None,
+                    help="CPU seconds (user + sys of `time make ...`) of the reference run: the tools' wall "
+                         "times are scaled by CPU / sum of wall times (a loaded machine inflates wall times)")
     a = ap.parse_args()
 
     # ---- reference constants
@@ -113,7 +116,11 @@ def main():
         sums[tool][0] += t
         sums[tool][1] += factor
         sizes.setdefault(tool, []).append(n)
-    const = {k: v[0] / v[1] for k, v in sums.items() if v[1] > 0}
+    wall_sum = sum(v[0] for v in sums.values())
+    load = 1.0
+    if a.measured_cpu and wall_sum > 0:
+        load = a.measured_cpu / wall_sum
+    const = {k: load * v[0] / v[1] for k, v in sums.items() if v[1] > 0}
     dt = float(np.median(dt_ref)) if dt_ref else None
 
     # ---- target
@@ -161,7 +168,8 @@ def main():
             factor = n
         total[tool] += const[tool] * factor
         count[tool] += 1
-    print(f"estimate for campaign {a.preset} from the measured stages of {a.ref} (dt = {dt})")
+    print(f"estimate for campaign {a.preset} from the measured stages of {a.ref} (dt = {dt:.3g} s; "
+          f"sum of the tools' wall times {wall_sum:.0f} s, scaled by {load:.3f})")
     print(f"  N per fc: " + ", ".join(f"fc {fc:g}: {size[fc][0]:.0f}" for fc in known))
     print(f"  {'stage':<20} {'files':>6} {'CPU hours':>10}  constant (s per unit)")
     for k in sorted(total, key=lambda k: -total[k]):

@@ -2,7 +2,8 @@
 #   make -f Makefile.runs CAMPAIGN=study BIN=$PWD/build/bin LAUNCH="srun -n1 -c8" THREADS=8 -j 64
 # (see README "Campaigns" for an sbatch script and the cost estimate). Samples of
 # L/D_max = 10 (above the REV of METHODS 4 for C_v of a few %), eps_dot_1 = 0.01 1/s to
-# 15 % axial strain (METHODS 3.3), erosion in steps of 1 % (METHODS 5).
+# 15 % axial strain (METHODS 3.3), erosion in steps of 1 % (METHODS 5). compact and shear
+# checkpoint (<target>.checkpoint) and --resume, so a stage cut by a time limit continues.
 FCS ?= 0 0.1 0.2 0.25 0.3 0.35
 MUS ?= 0.02 0.04 0.06 0.08 0.1
 DENSITIES ?= loose dense dr0.5
@@ -11,7 +12,8 @@ SEED ?= 1
 GENERATE_OPTS ?= --l-over-dmax 10
 COMPACT_OPTS ?= --checkpoint-every 200000 --resume
 EXTRACT_OPTS ?= --delta-mu-e 0.01
-SHEAR_OPTS ?= --strain-rate 0.01 --final-strain 0.15 --record-every 1e-3 --snapshot-at 0.02 0.05 0.1
+SHEAR_OPTS ?= --strain-rate 0.01 --final-strain 0.15 --record-every 1e-3 --snapshot-at 0.02 0.05 0.1 \
+  --checkpoint-every 500000 --resume
 PORENET_CRITERIA ?= new shire l1
 # A target e_c (DENSITIES += ec<e_c>) must lie between e_c(dense) and e_c(loose) at every fc of
 # the matrix; read them from a first run's report (the demo's: 1.23 to 1.39) before adding one.
