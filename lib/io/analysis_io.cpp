@@ -144,28 +144,6 @@ std::vector<double> vec(const Vec3& x) {
   return {x[0], x[1], x[2]};
 }
 
-void write_provenance(h5::File& f, const Provenance& pv) {
-  // the layout of state files (data-schema/state.md "provenance")
-  const std::string g = "/provenance";
-  f.group(g);
-  f.attr(g, "tool", pv.tool);
-  f.attr(g, "project_version",
-         pv.project_version.empty() ? std::string(version()) : pv.project_version);
-  f.attr(g, "command_line", pv.command_line);
-  f.attr(g, "parameters", pv.parameters_json.empty() ? std::string("{}") : pv.parameters_json);
-  f.attr(g, "has_seed", std::int64_t(pv.seed.has_value()));
-  f.attr(g, "seed", static_cast<std::int64_t>(pv.seed.value_or(0)));
-  f.attr(g, "wall_time_s", pv.wall_time_s);
-  f.attr(g, "created", pv.created.empty() ? now_iso8601() : pv.created);
-  std::vector<std::string> paths, hashes;
-  for (auto& in : pv.inputs) {
-    paths.push_back(in.path);
-    hashes.push_back(in.sha256);
-  }
-  f.write_strings(g + "/input_path", paths);
-  f.write_strings(g + "/input_sha256", hashes);
-}
-
 void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
   const measure::MicroAnalysis& a = e.a;
   const std::string g = "/analyses/" + e.label;

@@ -25,28 +25,6 @@ template <class A> std::vector<std::int64_t> flat4(const std::vector<A>& v) {
   return out;
 }
 
-// the /provenance layout of every erodem file (data-schema/state.md)
-void write_provenance(h5::File& f, const Provenance& pv) {
-  f.group("/provenance");
-  f.attr("/provenance", "tool", pv.tool);
-  f.attr("/provenance", "project_version",
-         pv.project_version.empty() ? std::string(version()) : pv.project_version);
-  f.attr("/provenance", "command_line", pv.command_line);
-  f.attr("/provenance", "parameters",
-         pv.parameters_json.empty() ? std::string("{}") : pv.parameters_json);
-  f.attr("/provenance", "has_seed", std::int64_t(pv.seed.has_value()));
-  f.attr("/provenance", "seed", static_cast<std::int64_t>(pv.seed.value_or(0)));
-  f.attr("/provenance", "wall_time_s", pv.wall_time_s);
-  f.attr("/provenance", "created", pv.created.empty() ? now_iso8601() : pv.created);
-  std::vector<std::string> paths, hashes;
-  for (auto& in : pv.inputs) {
-    paths.push_back(in.path);
-    hashes.push_back(in.sha256);
-  }
-  f.write_strings("/provenance/input_path", paths);
-  f.write_strings("/provenance/input_sha256", hashes);
-}
-
 void write_dist(h5::File& f, const std::string& g, const porenet::Distribution& d) {
   f.group(g);
   f.write(g + "/diameter", d.size);

@@ -2,6 +2,7 @@
 // The state file kind (data-schema/state.md): a sample, compacted, sheared or
 // eroded state, with its provenance, summary, time series and snapshots.
 #include "core/state.hpp"
+#include "io/h5.hpp"
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -74,6 +75,9 @@ StateFile read_state_file(const std::string& path, const ReadOptions& opt = {});
 /// Validates an in-memory state (the checks of read_state_file); throws InputError
 /// prefixed with `where`.
 void validate_state(const State& s, const std::string& where);
+
+/// Writes /provenance (the layout every erodem file kind shares, data-schema/README.md).
+void write_provenance(h5::File& f, const Provenance& pv);
 
 /// Provenance helpers for tools.
 std::string now_iso8601();
