@@ -32,12 +32,14 @@ target_link_libraries(erodem PUBLIC Eigen3::Eigen ${HDF5_C_LIBRARIES} GSL::gsl N
 
 # ---- tools: one executable per tools/<name>.cpp (file name = command name) -----
 file(GLOB ERODEM_TOOLS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/*.cpp)
+add_custom_target(tools)  # `cmake --build build --target tools`: the executables only (make demo)
 foreach(src ${ERODEM_TOOLS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${CLI11_INCLUDE})
   target_link_libraries(${name} PRIVATE erodem)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  add_dependencies(tools ${name})
 endforeach()
 
 # ---- tests: one executable per tests/test_*.cpp, cases registered with CTest ----

@@ -1,7 +1,7 @@
 # erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
 JOBS ?= 2
 BUILD ?= build
-.PHONY: all bootstrap build test demo bench format clean
+.PHONY: all bootstrap build build-tools test demo bench format clean
 all: build
 bootstrap:
 	@scripts/bootstrap.sh
@@ -11,7 +11,9 @@ build: bootstrap $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
-demo: build
+build-tools: bootstrap $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j $(JOBS) --target tools
+demo: build-tools
 	$(MAKE) -f Makefile.runs CAMPAIGN=demo BIN=$(CURDIR)/$(BUILD)/bin
 bench: build
 	pipeline/bench/run_bench.sh $(BUILD)
