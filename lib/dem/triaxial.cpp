@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include "measure/contact_geometry.hpp"
 #include "measure/coordination.hpp"
+#include "measure/stress.hpp"
 #include "measure/void_ratio.hpp"
 #include <algorithm>
 #include <cmath>
@@ -22,7 +23,7 @@ void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& e
   const double p = measure::mean_stress(sig), q = measure::deviator_stress(sig);
   const measure::VoidRatios vr = measure::void_ratios(st);
   const measure::Coordination z = measure::coordination(st);
-  const Mat3 hom = sim.contact_stress();
+  const Mat3 hom = measure::homogenised_stress(st).total; // METHODS 4, the one formula
   s.push("step", double(sim.steps_done()));
   s.push("time", sim.time());
   s.push("eps_1", eps[0]);
