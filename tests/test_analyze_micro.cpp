@@ -284,16 +284,8 @@ TEST_CASE("analyze-micro of a real shear file (compacted by lib/dem, sheared by 
   const auto d = test::temp_dir("am4");
   State s = test::random_cloud(5, 0.8e-3, 1.2e-3, 3.0e-3, 11, 0.3, 0.4e-3);
   s.material.friction_deg = 20;
-  std::vector<double> r0 = s.radius, rt = s.radius;
-  for (double& r : rt)
-    r *= 1.2;
   dem::Simulation sim(s);
-  dem::CompactionParams p;
-  p.phi_c_deg = 20;
-  p.growth_steps = 2000;
-  p.max_steps = 200000;
-  dem::CompactionProgress prog;
-  REQUIRE(dem::compact_isotropic(sim, r0, rt, p, prog).converged);
+  REQUIRE(test::compact_small(sim).converged);
   io::StateFile sf;
   sf.kind = "compacted";
   sf.state = sim.state();

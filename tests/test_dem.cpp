@@ -275,17 +275,8 @@ TEST_CASE("stress servo reaches 100 kPa and homogenised stress equals wall stres
   State s = random_cloud(6, 0.8e-3, 1.2e-3, 3.0e-3, 5, 0.3, 0.4e-3);
   s.material.friction_deg = 20;
   s.material.damping = 0.3;
-  std::vector<double> r0 = s.radius, rt = s.radius;
-  for (double& r : rt)
-    r *= 1.2;
   dem::Simulation sim(s);
-  dem::CompactionParams p;
-  p.phi_c_deg = 20;
-  p.growth_steps = 2000;
-  p.max_steps = 200000;
-  dem::CompactionProgress prog;
-  const auto rep = dem::compact_isotropic(sim, r0, rt, p, prog);
-  REQUIRE(rep.converged);
+  REQUIRE(compact_small(sim).converged);
   CHECK(sim.friction() == 35.0);
   const Vec3 sw = sim.wall_stress();
   const Mat3 sh = sim.contact_stress();
