@@ -110,3 +110,20 @@ TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 %; resume 
                         "/data-schema/validate.py " + a + " >/dev/null 2>&1";
   CHECK(std::system(v.c_str()) == 0);
 }
+
+TEST_CASE("a small gap-graded sample (Gr = 3, 15 coarse) compacts at phi_c = 35 deg", "[compact]") {
+  // Regression: before the quasi-static cap on the servo speed (dem::Options::
+  // servo_max_inertia) the walls closed this loose cloud at I ~ 1e-2 and the coarse
+  // skeleton crushed a fine (overlap > 25 % of its radius, exit code 5).
+  Dir d;
+  const std::string g = d / "g.h5", out = d / "c.h5";
+  REQUIRE(std::system((bin + "/generate -o " + g + " --fc 0.2 --coarse 15 --seed 1 >/dev/null 2>&1")
+                          .c_str()) == 0);
+  REQUIRE(run(g + " -o " + out + " --phi 35") == 0);
+  io::ReadOptions ro;
+  ro.accept_kinds = {"compacted"};
+  const io::StateFile f = io::read_state_file(out, ro);
+  for (const char* k : {"sigma_1", "sigma_2", "sigma_3"})
+    CHECK(f.summary.get(k) == Approx(100e3).epsilon(0.01));
+  CHECK(f.summary.get("unbalanced") < 0.01);
+}

@@ -191,7 +191,9 @@ TEST_CASE("energy: conserved without damping over 1e5 steps, decays with damping
   // small frictionless packing, compressed by a servo then walls fixed, random velocities
   State s0 = random_cloud(4, 0.8e-3, 1.0e-3, 2.0e-3, 11);
   s0.material.damping = 0.3;
-  dem::Simulation prep(s0);
+  dem::Options fast; // preparation only: close the cloud fast (no quasi-static cap)
+  fast.servo_max_inertia = 0;
+  dem::Simulation prep(s0, fast);
   for (int k = 0; k < 3; ++k)
     prep.set_stress_target(k, 50e3);
   prep.step(5000);
@@ -328,8 +330,57 @@ TEST_CASE("health checks name the particle and the step", "[dem]") {
   State t = empty_state(Vec3::Constant(-0.01), Vec3::Constant(0.01));
   add_particle(t, Vec3(0, 0, 0), 1e-3, Vec3(std::nan(""), 0, 0));
   CHECK_THROWS_AS(dem::Simulation(t), InputError);
+  // the overlap check itself (no blow-up: a tiny time step), and the reported overlap
+  State u = empty_state(Vec3::Constant(-0.01), Vec3::Constant(0.01));
+  add_particle(u, Vec3(-0.85e-3, 0, 0), 1e-3);
+  add_particle(u, Vec3(0.85e-3, 0, 0), 1e-3); // overlap 0.3 of the radius
+  dem::Options o;
+  o.fixed_dt = 1e-10;
+  dem::Simulation ok(u, o); // under the default limit (0.5)
+  CHECK(ok.max_relative_overlap() == Approx(0.3).epsilon(1e-9));
+  ok.step(1);
+  o.max_overlap = 0.2;
+  dem::Simulation strict(u, o);
+  try {
+    strict.step(1);
+    FAIL("no overlap error");
+  } catch (const NumericalError& e) {
+    CHECK(std::string(e.what()).find("overlap 0.3") != std::string::npos);
+  }
   add_particle(t, Vec3(0.005, 0, 0), 1e-3);
   t.vel[0] = Vec3(1e3, 0, 0); // moves far more than 0.1 R in one step
   dem::Simulation fast(t);
   CHECK_THROWS_AS(fast.step(1), NumericalError);
+}
+
+TEST_CASE("servo walls without contact advance at the quasi-static speed cap (METHODS 2.3, "
+          "2.4)",
+          "[dem]") {
+  // two spheres of radius R and 3R far from the walls; the servo on axis 0 sees no force
+  // and advances: each wall moves min(servo_max_step R_min, L/2 eps_dot(I_max) dt) per step
+  const double R = 1e-3;
+  State s = empty_state(Vec3(-0.05, -0.02, -0.02), Vec3(0.05, 0.02, 0.02));
+  add_particle(s, Vec3(-0.004, 0, 0), R);
+  add_particle(s, Vec3(0.004, 0, 0), 3 * R);
+  const double m_mean = 0.5 * (sphere_mass(s, R) + sphere_mass(s, 3 * R));
+  const double d_mean = 0.5 * (2 * R + 6 * R);
+  for (double imax : {1e-3, 1e-4, 0.0}) {
+    dem::Options o;
+    o.servo_max_inertia = imax;
+    o.fixed_dt = 1e-6;
+    dem::Simulation sim(s, o);
+    sim.set_stress_target(0, 100e3);
+    const double L = sim.box().size()[0], lo = sim.box().lo[0];
+    sim.step(1);
+    const double moved = sim.box().lo[0] - lo; // lower wall (rounding ~1e-17 m)
+    const double by_step = o.servo_max_step * R;
+    const double by_inertia =
+        0.5 * L * 1e-6 * dem::strain_rate_for_inertia(imax, m_mean, d_mean, 100e3);
+    const double expected = imax > 0 ? std::min(by_step, by_inertia) : by_step;
+    CHECK(moved == Approx(expected).epsilon(1e-4)); // the alternatives differ 10-1000x
+    // the cap is the strain rate of inertia number imax, at the target stress
+    if (imax > 0)
+      CHECK(dem::inertia_number(by_inertia / (0.5 * L * 1e-6), m_mean, d_mean, 100e3) ==
+            Approx(imax).epsilon(1e-12));
+  }
 }

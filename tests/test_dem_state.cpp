@@ -17,7 +17,9 @@ State sheared_scene() {
     std::vector<double> rt = s.radius;
     for (double& r : rt)
       r *= 1.12;
-    dem::Simulation sim(s);
+    dem::Options fast; // preparation only: close the cloud fast (no quasi-static cap)
+    fast.servo_max_inertia = 0;
+    dem::Simulation sim(s, fast);
     for (int k = 0; k < 3; ++k)
       sim.set_stress_target(k, 50e3);
     for (int i = 1; i <= 2000; ++i) {

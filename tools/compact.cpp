@@ -30,6 +30,7 @@ struct Config {
   std::int64_t max_steps = 2000000, growth_steps = 0;
   double growth_rate = 1e-4;
   double unbalanced_tol = 0.01, stress_tol = 0.01;
+  double servo_inertia = 1e-3;
   std::int64_t checkpoint_every = 0;
   bool resume = false;
   int max_evaluations = 12;
@@ -146,6 +147,10 @@ int main(int argc, char** argv) {
     app.add_option("--stress-tol", c->stress_tol,
                    "equilibrium: servo stresses within this relative error of the target (-)")
         ->capture_default_str();
+    app.add_option("--servo-inertia", c->servo_inertia,
+                   "quasi-static cap of the servo walls: their strain rate stays below the "
+                   "one of this inertia number at --stress (METHODS 2.4); 0: no cap (-)")
+        ->capture_default_str();
     app.add_option("--checkpoint-every", c->checkpoint_every,
                    "write <output>.checkpoint every this many DEM steps (0: never)")
         ->capture_default_str();
@@ -182,6 +187,8 @@ int main(int argc, char** argv) {
         throw UsageError("--growth-rate must be in (0, 0.1)");
       if (!(cf.unbalanced_tol > 0) || !(cf.stress_tol > 0))
         throw UsageError("--unbalanced-tol and --stress-tol must be > 0");
+      if (!(cf.servo_inertia >= 0 && cf.servo_inertia < 1))
+        throw UsageError("--servo-inertia must be in [0, 1)");
       if (cf.checkpoint_every < 0)
         throw UsageError("--checkpoint-every must be >= 0");
       if (cf.max_evaluations < 3)
@@ -276,10 +283,12 @@ int main(int argc, char** argv) {
                            ", \"threads\": " + std::to_string(cf.threads) +
                            ", \"growth_steps\": " + std::to_string(growth_steps) +
                            ", \"unbalanced_tol\": " + std::to_string(cf.unbalanced_tol) +
-                           ", \"stress_tol\": " + std::to_string(cf.stress_tol) + "}";
+                           ", \"stress_tol\": " + std::to_string(cf.stress_tol) +
+                           ", \"servo_inertia\": " + std::to_string(cf.servo_inertia) + "}";
 
       dem::Options dopt;
       dopt.threads = cf.threads;
+      dopt.servo_max_inertia = cf.servo_inertia;
       dem::CompactionParams cp;
       cp.phi_shear_deg = cf.phi_shear;
       cp.stress = cf.stress;
@@ -458,10 +467,12 @@ int main(int argc, char** argv) {
         mism = std::max(mism, std::abs(hs.total(k, k) - sw[k]) / (sw.sum() / 3));
       S.set("homogenised_vs_wall", mism);
       S.set("unbalanced", sim->unbalanced_force_ratio());
+      S.set("max_overlap", sim->max_relative_overlap());
       S.set("stress_error", std::max(rep.restabilise.max_stress_error, 0.0));
       S.set("steps", double(rs.prog.total_steps));
       S.set("growth_steps", double(growth_steps));
       S.set("servo_steps", double(rep.servo.steps));
+      S.set("servo_inertia", cf.servo_inertia);
       S.set("restabilise_steps", double(rep.restabilise.steps));
       S.set("dt", sim->dt());
       S.set("dt_rule", std::string(dem::dt_rule_name(sim->dt_rule())));

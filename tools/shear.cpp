@@ -176,6 +176,7 @@ int main(int argc, char** argv) {
       sf.summary.set("max_dilatancy", r.max_dilatancy);
       sf.summary.set("max_lateral_stress_error", r.max_lateral_error);
       sf.summary.set("max_homogenised_mismatch", r.max_hom_mismatch);
+      sf.summary.set("max_overlap", r.max_overlap);
       sf.summary.set("inertia_number", I);
       sf.summary.set("steps", double(r.steps));
       sf.summary.set("dt", sim.dt());

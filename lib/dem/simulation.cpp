@@ -1,6 +1,7 @@
 #include "dem/simulation.hpp"
 #include "core/error.hpp"
 #include "dem/contact_law.hpp"
+#include "dem/inertia.hpp"
 #include "dem/neighbour.hpp"
 #include <algorithm>
 #include <cmath>
@@ -114,6 +115,7 @@ void Simulation::update_particle_properties() {
   kn_.resize(n);
   kt_.resize(n);
   r_min_ = std::numeric_limits<double>::infinity();
+  double msum = 0.0, dsum = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const double r = r_[i];
     m_[i] = mat_.density * 4.0 / 3.0 * pi * r * r * r;
@@ -122,9 +124,13 @@ void Simulation::update_particle_properties() {
     kn_[i] = mat_.kn_over_d * 2.0 * r;       // METHODS 1.3: k_n = (k_n/D) D
     kt_[i] = mat_.kt_over_kn * kn_[i];
     r_min_ = std::min(r_min_, r);
+    msum += m_[i];
+    dsum += 2.0 * r;
   }
   if (n == 0)
     r_min_ = 0.0;
+  m_mean_ = n > 0 ? msum / double(n) : 0.0;
+  d_mean_ = n > 0 ? dsum / double(n) : 0.0;
 }
 
 // ---------------------------------------------------------------------------
@@ -343,7 +349,11 @@ template <bool Friction> void Simulation::gather_particles() {
 // walls (METHODS 2.3)
 void Simulation::update_walls() {
   const Vec3 size = box_.size();
-  const double cap = opt_.servo_max_step * r_min_;
+  const double cap_step = opt_.servo_max_step * r_min_;
+  double imposed_rate = 0.0; // fastest strain-controlled axis (1/s)
+  for (int k = 0; k < 3; ++k)
+    if (box_.control[k] == AxisControl::strain)
+      imposed_rate = std::max(imposed_rate, std::abs(box_.strain_rate[k]));
   for (int k = 0; k < 3; ++k) {
     switch (box_.control[k]) {
     case AxisControl::fixed:
@@ -357,6 +367,16 @@ void Simulation::update_walls() {
     }
     case AxisControl::stress: {
       const double area = size[(k + 1) % 3] * size[(k + 2) % 3];
+      // quasi-static speed cap (Options::servo_max_inertia): each wall moves at most
+      // L_k eps_dot_max dt / 2, eps_dot_max the rate of inertia number I_max at the
+      // target, or twice the fastest imposed strain rate (a servo must follow a shear)
+      double cap = cap_step;
+      const double sig = std::abs(box_.stress_target[k]);
+      if (opt_.servo_max_inertia > 0.0 && sig > 0.0 && m_mean_ > 0.0)
+        cap = std::min(cap, 0.5 * size[k] * dt_ *
+                                std::max(strain_rate_for_inertia(opt_.servo_max_inertia, m_mean_,
+                                                                 d_mean_, sig),
+                                         2.0 * imposed_rate));
       for (int side = 0; side < 2; ++side) {
         const int w = 2 * k + side;
         const double err = wall_force_[w] - box_.stress_target[k] * area; // > 0: too much force
@@ -526,6 +546,23 @@ void Simulation::fail_particle(std::size_t i, const std::string& what) const {
   o << "dem: step " << step_ << ": particle id " << id_[i] << " (index " << i << ", at "
     << x_[i].transpose() << ", radius " << r_[i] << "): " << what;
   throw NumericalError(o.str());
+}
+
+double Simulation::max_relative_overlap() const {
+  double worst = 0.0;
+  for (std::size_t c = 0; c < pa_.size(); ++c) {
+    if (pfn_[c] <= 0.0)
+      continue;
+    const std::int32_t a = pa_[c], b = pb_[c];
+    const double delta = r_[a] + r_[b] - (x_[b] - x_[a]).norm();
+    worst = std::max(worst, delta / std::min(r_[a], r_[b]));
+  }
+  for (std::size_t e = 0; e < wp_.size(); ++e)
+    if (wfn_[e] > 0.0) {
+      const std::int32_t i = wp_[e];
+      worst = std::max(worst, 2.0 * wfn_[e] / kn_[i] / r_[i]); // wall K_n = k_n/2
+    }
+  return worst;
 }
 
 void Simulation::check_health_forces() const {

@@ -42,12 +42,21 @@ struct Options {
   double fixed_dt = 0.0;        ///< > 0: use this time step (s) instead of the rule
   double servo_gain = 0.5;      ///< fraction of the wall force error closed per step (METHODS 2.3)
   double servo_max_step = 1e-3; ///< cap of a servo wall's move per step, fraction of r_min
-  bool health_checks = true;    ///< NaN/Inf, blow-up, overlap checks (METHODS 2.2)
-  /// overlap limit, fraction of the smaller radius. Not 5 %: with the study's stiffness
-  /// (kappa = 2500) a fine pinched between coarse grains carries coarse-scale forces and
-  /// overlaps ~2 (D/d)^2/kappa of its radius at equilibrium (6 % measured at Gr = 3).
-  double max_overlap = 0.25;
-  double max_step_move = 0.1;   ///< blow-up limit: displacement per step, fraction of radius
+  /// quasi-static cap of a servo wall's speed: the axis strain rate never exceeds the one
+  /// of inertia number servo_max_inertia at the target stress (METHODS 2.3, 2.4), or twice
+  /// the fastest imposed strain rate if that is larger (0: no cap). Without
+  /// it a loose cloud is closed at I ~ 1e-2: the coarse skeleton hits the fines
+  /// dynamically (overlaps > 25 %) and e depends on the servo speed (README, issue 3).
+  double servo_max_inertia = 1e-3;
+  bool health_checks = true; ///< NaN/Inf, blow-up, overlap checks (METHODS 2.2)
+  /// overlap limit, fraction of the smaller radius (the check is for blow-ups and
+  /// interpenetration). Not 5 %: with the study's stiffness (kappa = 2500) a fine pinched
+  /// between coarse grains carries coarse-scale forces, ~sigma D^2, and overlaps
+  /// ~2 (sigma/p) (D/d)^2/kappa of its radius, more in a force chain: 6 % measured at
+  /// Gr = 3 under 100 kPa, 25 % reached in shear (q/p 0.9) of a 20-coarse Gr = 3 sample.
+  /// The largest overlap is reported (max_relative_overlap) so that a user sees it.
+  double max_overlap = 0.5;
+  double max_step_move = 0.1; ///< blow-up limit: displacement per step, fraction of radius
 };
 
 /// How the time step was chosen (written to files).
@@ -106,6 +115,9 @@ public:
   /// (pushing it away from a), l = x_b - x_a; for a wall contact f is the force on
   /// the wall, l from the particle centre to the contact point on the wall plane.
   Mat3 contact_stress() const;
+  /// largest overlap of a touching contact, as a fraction of the smaller radius (walls:
+  /// of the particle's radius); 0 without contact. An accuracy indicator (METHODS 7).
+  double max_relative_overlap() const;
 
   double dt() const { return dt_; }
   DtRule dt_rule() const { return dt_rule_; }
@@ -122,8 +134,10 @@ public:
   const std::vector<double>& radii() const { return r_; }
   const std::vector<Vec3>& forces() const { return f_; } ///< resultant contact force (N)
   double solid_volume() const;
-  std::size_t contact_count() const;      ///< touching particle-particle contacts
-  std::size_t wall_contact_count() const; ///< touching particle-wall contacts
+  double mean_mass() const { return m_mean_; }     ///< over particles (kg)
+  double mean_diameter() const { return d_mean_; } ///< over particles (m)
+  std::size_t contact_count() const;               ///< touching particle-particle contacts
+  std::size_t wall_contact_count() const;          ///< touching particle-wall contacts
   /// Drop particles (indices into the current arrays) and their contacts (erosion).
   void remove_particles(std::vector<std::size_t> indices);
   /// Set every radius (m); mass, inertia and stiffness follow (radius expansion).
@@ -184,6 +198,7 @@ private:
   std::int64_t step_ = 0;
   double original_solid_mass_ = 0.0;
   double r_min_ = 0.0;
+  double m_mean_ = 0.0, d_mean_ = 0.0;
   mutable double max_overlap_seen_ = 0.0;
 };
 

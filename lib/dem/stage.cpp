@@ -52,21 +52,10 @@ std::vector<double> expansion_radii(const std::vector<double>& r_start,
   return r;
 }
 
-double inertia_number(double strain_rate, double mean_mass, double mean_diameter, double p) {
-  return strain_rate * std::sqrt(mean_mass / (mean_diameter * p)); // METHODS 2.4
-}
-
 double inertia_number(const Simulation& sim, double strain_rate, double p) {
-  const auto& r = sim.radii();
-  if (r.empty())
+  if (sim.size() == 0)
     return 0.0;
-  const double rho = sim.state().material.density;
-  double m = 0.0, d = 0.0;
-  for (double v : r) {
-    m += rho * 4.0 / 3.0 * 3.14159265358979323846 * v * v * v;
-    d += 2.0 * v;
-  }
-  return inertia_number(strain_rate, m / r.size(), d / r.size(), p);
+  return inertia_number(strain_rate, sim.mean_mass(), sim.mean_diameter(), p);
 }
 
 CompactionReport compact_isotropic(Simulation& sim, const std::vector<double>& r_start,

@@ -1,6 +1,7 @@
 #pragma once
 // Stage helpers on top of dem::Simulation: run until equilibrium (METHODS 2.4),
 // radius expansion and the isotropic compaction recipe (METHODS 3.2), inertia number.
+#include "dem/inertia.hpp"
 #include "dem/simulation.hpp"
 #include <functional>
 
@@ -38,8 +39,8 @@ std::vector<double> expansion_radii(const std::vector<double>& r_start,
                                     const std::vector<double>& r_target, std::int64_t s,
                                     std::int64_t n_steps);
 
-/// Inertia number I = eps_dot sqrt(m_mean / (D_mean p)) (METHODS 2.4).
-double inertia_number(double strain_rate, double mean_mass, double mean_diameter, double p);
+/// Inertia number of the scene (METHODS 2.4, dem/inertia.hpp), mean mass and diameter
+/// over its particles.
 double inertia_number(const Simulation& sim, double strain_rate, double p);
 
 // ---- isotropic compaction (METHODS 3.2) ---------------------------------------

@@ -49,6 +49,7 @@ void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& e
   s.push("inertia_number", inertia_number(sim, std::abs(strain_rate), std::max(p, 1e-30)));
   s.push("kinetic_energy", sim.kinetic_energy());
   s.push("dt", sim.dt());
+  s.push("max_overlap", sim.max_relative_overlap());
 }
 
 namespace {
@@ -136,6 +137,9 @@ run_triaxial(Simulation& sim, const TriaxialParams& p,
   const auto& s3c = col(prog.series, "s3");
   const auto& pc = col(prog.series, "p");
   const auto& phc = col(prog.series, "p_homogenised");
+  const auto& ovc = col(prog.series, "max_overlap");
+  for (double v : ovc)
+    res.max_overlap = std::max(res.max_overlap, v);
   for (std::size_t i = 0; i < pc.size(); ++i) {
     res.max_lateral_error =
         std::max({res.max_lateral_error, std::abs(s2c[i] - lat_target) / lat_target,
