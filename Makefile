@@ -1,7 +1,7 @@
 # erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
 JOBS ?= 2
 BUILD ?= build
-.PHONY: all bootstrap build build-tools test demo bench format clean
+.PHONY: all bootstrap build build-tools test demo bench accuracy format clean
 all: build
 bootstrap:
 	@scripts/bootstrap.sh
@@ -17,6 +17,8 @@ demo: build-tools
 	$(MAKE) -f Makefile.runs CAMPAIGN=demo BIN=$(CURDIR)/$(BUILD)/bin
 bench: build
 	pipeline/bench/run_bench.sh $(BUILD)
+accuracy: build-tools
+	/usr/bin/python3 pipeline/accuracy/accuracy.py --bin $(BUILD)/bin --out runs/accuracy --jobs $(JOBS) $(ACCURACY_OPTS)
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
 clean:

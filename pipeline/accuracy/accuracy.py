@@ -82,16 +82,17 @@ class Study:
         return [(label, summary(f.result())) for label, f in futs]
 
 
-def table(title, rows, keys, rel=()):
-    """rows: [(label, summary)], the last is the reference"""
+def table(title, rows, keys, rel=(), info=()):
+    """rows: [(label, summary)], the last is the reference; errors of `keys` against it
+    (relative for `rel`, absolute otherwise); `info` columns are shown without an error"""
     ref = rows[-1][1]
-    head = "| value | wall s | " + " | ".join(keys) + " | " + " | ".join(
+    head = "| value | wall s | " + " | ".join(list(info) + keys) + " | " + " | ".join(
         f"error {k}" + (" (rel.)" if k in rel else "") for k in keys) + " |"
-    lines = [f"### {title}", "", head, "|" + "---|" * (2 + 2 * len(keys))]
+    lines = [f"### {title}", "", head, "|" + "---|" * (2 + len(info) + 2 * len(keys))]
     for label, s in rows:
-        vals = [s[k] for k in keys]
+        vals = [s[k] for k in list(info) + keys]
         errs = [abs(s[k] - ref[k]) / abs(ref[k]) if k in rel else abs(s[k] - ref[k]) for k in keys]
-        lines.append(f"| {label} | {s['wall_time_s']:.1f} | " + " | ".join(f"{v:.4g}" for v in vals)
+        lines.append(f"| {label} | {s['wall_time_s']:.3g} | " + " | ".join(f"{v:.4g}" for v in vals)
                      + " | " + " | ".join("ref" if s is ref else f"{e:.2g}" for e in errs) + " |")
     return "\n".join(lines) + "\n"
 
@@ -147,9 +148,8 @@ def main():
         "shear", ["-i", base, "--strain-rate", v, "--final-strain", "0.05", "--threads", "1",
                   "--force"], f"shear-r{v}.h5"))) for v in rates])
     results["strain_rate"] = rows
-    md.append(table("shear --strain-rate (1/s), to 5 % axial strain", rows,
-                    ["inertia_number", "qp_max"], rel=("qp_max",)).replace(
-        "error inertia_number |", "- |"))
+    md.append(table("shear --strain-rate (1/s), to 5 % axial strain", rows, ["qp_max"],
+                    rel=("qp_max",), info=("inertia_number",)))
     # extraction rate
     dmus = ["0.05", "0.01"] if q else ["0.05", "0.02", "0.01", "0.005"]
     rows = st.sweep([(v, (lambda v=v: st.tool(
