@@ -384,3 +384,45 @@ TEST_CASE("servo walls without contact advance at the quasi-static speed cap (ME
             Approx(imax).epsilon(1e-12));
   }
 }
+
+TEST_CASE("density scaling: fines get the time step of F r_min, larger particles unchanged, "
+          "statics unchanged (METHODS 2.2)",
+          "[dem]") {
+  const double R = 1e-3;
+  // two equal smallest spheres in contact: scaled by F^2, so dt_crit grows by exactly F
+  State s = empty_state(Vec3::Constant(-0.02), Vec3::Constant(0.02));
+  add_particle(s, Vec3(-0.999 * R, 0, 0), R);
+  add_particle(s, Vec3(0.999 * R, 0, 0), R);
+  dem::Options o1, o3;
+  o3.density_scaling = 3.0;
+  const double d1 = dem::Simulation(s, o1).critical_dt(), d3 = dem::Simulation(s, o3).critical_dt();
+  CHECK(d3 / d1 == Approx(3.0).epsilon(1e-12));
+  // a pair of spheres of radius 4R >= F r_min collides exactly as without scaling
+  State t = empty_state(Vec3::Constant(-0.05), Vec3::Constant(0.05));
+  add_particle(t, Vec3(0, 0.03, 0), R); // the smallest, far away
+  add_particle(t, Vec3(-4.002 * R, 0, 0), 4 * R, Vec3(0.05, 0, 0));
+  add_particle(t, Vec3(4.002 * R, 0, 0), 4 * R, Vec3(-0.05, 0, 0));
+  o1.fixed_dt = o3.fixed_dt = 1e-7;
+  dem::Simulation a(t, o1), b(t, o3);
+  a.step(3000);
+  b.step(3000);
+  CHECK(a.positions()[1] == b.positions()[1]); // bit-identical
+  CHECK(a.velocities()[2] == b.velocities()[2]);
+  // statics: the forces of an equilibrated packing do not depend on the masses, and it
+  // stays in equilibrium at F = 4
+  State u = random_cloud(6, 0.8e-3, 1.2e-3, 3.0e-3, 5, 0.3, 0.4e-3);
+  u.material.friction_deg = 20;
+  u.material.damping = 0.3;
+  dem::Simulation prep(u);
+  REQUIRE(compact_small(prep).converged);
+  const State eq = prep.state();
+  dem::Options o4;
+  o4.density_scaling = 4.0;
+  dem::Simulation plain(eq), scaled(eq, o4);
+  CHECK(scaled.unbalanced_force_ratio() == plain.unbalanced_force_ratio());
+  CHECK(scaled.dt() > 1.5 * plain.dt()); // the fines set the time step
+  scaled.step(2000);
+  for (int k = 0; k < 3; ++k)
+    CHECK(scaled.wall_stress()[k] == Approx(100e3).epsilon(0.01));
+  CHECK(scaled.unbalanced_force_ratio() < 0.01);
+}

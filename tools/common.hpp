@@ -112,6 +112,17 @@ inline std::string params_json(const CLI::App& app) {
   return out + "}";
 }
 
+/// --density-scaling F (METHODS 2.2, dem::Options::density_scaling), one text for every
+/// DEM tool; the tool checks F >= 1 (dem::Simulation throws UsageError otherwise).
+inline CLI::Option* add_density_scaling(CLI::App& app, double& f) {
+  return app
+      .add_option("--density-scaling", f,
+                  "density scaling F >= 1 (1: off): particles smaller than F x the smallest "
+                  "radius get the inertia of that radius's time step (dt grows up to F x); "
+                  "statics unchanged, dynamics not (see `make accuracy`)")
+      ->capture_default_str();
+}
+
 /// progress lines: on a terminal a rewritten line, otherwise plain log lines
 inline bool stderr_is_tty() {
   return ::isatty(2) != 0;

@@ -30,7 +30,7 @@ struct Config {
   std::int64_t max_steps = 2000000, growth_steps = 0;
   double growth_rate = 1e-4;
   double unbalanced_tol = 0.01, stress_tol = 0.01;
-  double servo_inertia = 1e-3;
+  double servo_inertia = 1e-3, density_scaling = 1.0;
   std::int64_t checkpoint_every = 0;
   bool resume = false;
   int max_evaluations = 12;
@@ -151,6 +151,7 @@ int main(int argc, char** argv) {
                    "quasi-static cap of the servo walls: their strain rate stays below the "
                    "one of this inertia number at --stress (METHODS 2.4); 0: no cap (-)")
         ->capture_default_str();
+    add_density_scaling(app, c->density_scaling);
     app.add_option("--checkpoint-every", c->checkpoint_every,
                    "write <output>.checkpoint every this many DEM steps (0: never)")
         ->capture_default_str();
@@ -189,6 +190,8 @@ int main(int argc, char** argv) {
         throw UsageError("--unbalanced-tol and --stress-tol must be > 0");
       if (!(cf.servo_inertia >= 0 && cf.servo_inertia < 1))
         throw UsageError("--servo-inertia must be in [0, 1)");
+      if (!(cf.density_scaling >= 1 && cf.density_scaling < 1e6))
+        throw UsageError("--density-scaling must be in [1, 1e6)");
       if (cf.checkpoint_every < 0)
         throw UsageError("--checkpoint-every must be >= 0");
       if (cf.max_evaluations < 3)
@@ -284,11 +287,13 @@ int main(int argc, char** argv) {
                            ", \"growth_steps\": " + std::to_string(growth_steps) +
                            ", \"unbalanced_tol\": " + std::to_string(cf.unbalanced_tol) +
                            ", \"stress_tol\": " + std::to_string(cf.stress_tol) +
-                           ", \"servo_inertia\": " + std::to_string(cf.servo_inertia) + "}";
+                           ", \"servo_inertia\": " + std::to_string(cf.servo_inertia) +
+                           ", \"density_scaling\": " + std::to_string(cf.density_scaling) + "}";
 
       dem::Options dopt;
       dopt.threads = cf.threads;
       dopt.servo_max_inertia = cf.servo_inertia;
+      dopt.density_scaling = cf.density_scaling;
       dem::CompactionParams cp;
       cp.phi_shear_deg = cf.phi_shear;
       cp.stress = cf.stress;
@@ -473,6 +478,7 @@ int main(int argc, char** argv) {
       S.set("growth_steps", double(growth_steps));
       S.set("servo_steps", double(rep.servo.steps));
       S.set("servo_inertia", cf.servo_inertia);
+      S.set("density_scaling", cf.density_scaling);
       S.set("restabilise_steps", double(rep.restabilise.steps));
       S.set("dt", sim->dt());
       S.set("dt_rule", std::string(dem::dt_rule_name(sim->dt_rule())));

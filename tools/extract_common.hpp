@@ -30,6 +30,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
     p->criterion = fixed;
     auto crit = std::make_shared<std::string>("forcechain");
     auto threads = std::make_shared<int>(0);
+    auto dscale = std::make_shared<double>(1.0);
     auto hold = std::make_shared<std::vector<double>>();
     app.add_option("-i,--input", *in,
                    "input state (kind compacted, sheared or eroded; equilibrated)")
@@ -59,6 +60,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
     app.add_flag("--allow-unequilibrated", p->allow_unequilibrated,
                  "accept an input that is not in equilibrium");
     app.add_option("--threads", *threads, "OpenMP threads (0: default)")->capture_default_str();
+    add_density_scaling(app, *dscale);
     return [=, &app]() -> int {
       WallTimer timer;
       h5::check_writable(*out, "--output");
@@ -73,6 +75,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
       io::StateFile src = io::read_state_file(*in, ro);
       dem::Options dopt;
       dopt.threads = *threads;
+      dopt.density_scaling = *dscale;
       auto progress = [&](int k, double mu, const dem::EquilibriumReport& er) {
         std::fprintf(stderr,
                      "%s: step %d mu_e = %.4f, re-stabilised in %lld steps (unbalanced %.3g)%s\n",
@@ -95,6 +98,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
       sf.summary.set("mu_e", r.mu_e);
       sf.summary.set("mu_e_target", p->mu_target);
       sf.summary.set("delta_mu_e", p->dmu);
+      sf.summary.set("density_scaling", *dscale);
       sf.summary.set("n_removed", double(r.removed_id.size()));
       sf.summary.set("mass_from_skeleton_fraction",
                      r.mu_e > 0 ? r.mass_from_skeleton / (r.mu_e * r.state.original_solid_mass)

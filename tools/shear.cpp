@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
     auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>();
     auto p = std::make_shared<dem::TriaxialParams>();
     auto threads = std::make_shared<int>(0);
+    auto dscale = std::make_shared<double>(1.0);
     auto force = std::make_shared<bool>(false);
     auto eta = std::make_shared<double>(0.0);
     auto friction = std::make_shared<double>(-1.0);
@@ -43,6 +44,7 @@ int main(int argc, char** argv) {
                    "inter-particle friction during shear (deg; default: the input's)");
     app.add_option("--threads", *threads, "OpenMP threads (0: OMP_NUM_THREADS or all cores)")
         ->capture_default_str();
+    add_density_scaling(app, *dscale);
     auto ckpt_every = std::make_shared<std::int64_t>(0);
     auto resume = std::make_shared<bool>(false);
     app.add_option("--checkpoint-every", *ckpt_every,
@@ -71,6 +73,7 @@ int main(int argc, char** argv) {
         throw InputError(*in + ": the state has no contacts: compact it first");
       dem::Options dopt;
       dopt.threads = *threads;
+      dopt.density_scaling = *dscale;
       if (*ckpt_every < 0)
         throw UsageError("--checkpoint-every must be >= 0");
       // parameters that must match to resume: everything but the checkpoint/resume/threads options
@@ -178,6 +181,7 @@ int main(int argc, char** argv) {
       sf.summary.set("max_homogenised_mismatch", r.max_hom_mismatch);
       sf.summary.set("max_overlap", r.max_overlap);
       sf.summary.set("inertia_number", I);
+      sf.summary.set("density_scaling", *dscale);
       sf.summary.set("steps", double(r.steps));
       sf.summary.set("dt", sim.dt());
       sf.summary.set("dt_rule", std::string(dem::dt_rule_name(sim.dt_rule())));

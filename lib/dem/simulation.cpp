@@ -49,6 +49,8 @@ Simulation::Simulation(const State& s, const Options& opt) : opt_(opt) {
         !s.vel[i].allFinite() || !s.angvel[i].allFinite())
       throw InputError("dem: particle index " + std::to_string(i) +
                        ": radius must be > 0 and position/velocity finite");
+  if (!(opt_.density_scaling >= 1.0 && opt_.density_scaling < 1e6))
+    throw UsageError("dem: density scaling factor must be in [1, 1e6)");
   id_ = s.id;
   fraction_ = s.fraction;
   r_ = s.radius;
@@ -115,21 +117,27 @@ void Simulation::update_particle_properties() {
   kn_.resize(n);
   kt_.resize(n);
   r_min_ = std::numeric_limits<double>::infinity();
+  for (double r : r_)
+    r_min_ = std::min(r_min_, r);
+  if (n == 0)
+    r_min_ = 0.0;
+  // density scaling (METHODS 2.2, Options::density_scaling): sqrt(m/k_n) grows like the
+  // radius, so particles below r_s = F r_min get the inertia of density rho (r_s/r)^2 and
+  // the critical time step of a particle of radius r_s
+  const double rs = opt_.density_scaling * r_min_;
   double msum = 0.0, dsum = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const double r = r_[i];
-    m_[i] = mat_.density * 4.0 / 3.0 * pi * r * r * r;
+    const double m = mat_.density * 4.0 / 3.0 * pi * r * r * r;
+    msum += m;
+    dsum += 2.0 * r;
+    m_[i] = r < rs ? m * (rs / r) * (rs / r) : m; // simulated (scaled) mass
     inv_m_[i] = 1.0 / m_[i];
     inv_i_[i] = 1.0 / (0.4 * m_[i] * r * r); // METHODS 2.2: I = (2/5) m R^2
     kn_[i] = mat_.kn_over_d * 2.0 * r;       // METHODS 1.3: k_n = (k_n/D) D
     kt_[i] = mat_.kt_over_kn * kn_[i];
-    r_min_ = std::min(r_min_, r);
-    msum += m_[i];
-    dsum += 2.0 * r;
   }
-  if (n == 0)
-    r_min_ = 0.0;
-  m_mean_ = n > 0 ? msum / double(n) : 0.0;
+  m_mean_ = n > 0 ? msum / double(n) : 0.0; // true masses (inertia number)
   d_mean_ = n > 0 ? dsum / double(n) : 0.0;
 }
 

@@ -57,6 +57,12 @@ struct Options {
   /// The largest overlap is reported (max_relative_overlap) so that a user sees it.
   double max_overlap = 0.5;
   double max_step_move = 0.1; ///< blow-up limit: displacement per step, fraction of radius
+  /// density scaling F >= 1 (METHODS 2.2, a user switch; 1: off): particles of radius
+  /// r < F r_min get their inertia scaled by (F r_min / r)^2, so that their critical time
+  /// step sqrt(m/k_n), which grows like r, reaches the one of radius F r_min. Statics are
+  /// unchanged; dynamics are not (`make accuracy` measures the effect). Kinetic energies
+  /// are those of the scaled system; the inertia number uses the true masses.
+  double density_scaling = 1.0;
 };
 
 /// How the time step was chosen (written to files).

@@ -16,7 +16,7 @@ Knobs and headlines (reference = the last, most accurate value of each sweep):
   build-porenet --tol       CSD d50, PSD d50 by volume (minimiser tolerance)
   sample-to-sample spread   e, N_C^CC over seeds at the defaults: the noise floor of a
                             sample this small; a knob error below it is not resolved.
-Density scaling (METHODS 2.2) is not implemented, so it has no sweep.
+  compact/shear --density-scaling  e, N_C^CC; (q/p)_max (METHODS 2.2)
 
 Wall time is the tool's own (/provenance@wall_time_s), one thread per run, `--jobs`
 runs at a time (the machine's load is printed: compare times within one table only).
@@ -150,6 +150,17 @@ def main():
     results["strain_rate"] = rows
     md.append(table("shear --strain-rate (1/s), to 5 % axial strain", rows, ["qp_max"],
                     rel=("qp_max",), info=("inertia_number",)))
+    # density scaling (METHODS 2.2): compaction and shear (2 /s) at F = 4, 2 against 1
+    fs = ["4", "1"] if q else ["4", "2", "1"]
+    rows = st.sweep([(v, comp(f"ds{v}", ["--density-scaling", v])) for v in fs])
+    results["density_scaling_compact"] = rows
+    md.append(table("compact --density-scaling F", rows, ck))
+    rows = st.sweep([(v, (lambda v=v: st.tool(
+        "shear", ["-i", base, "--strain-rate", "2", "--final-strain", "0.05", "--threads", "1",
+                  "--density-scaling", v], f"shear-ds{v}.h5"))) for v in fs])
+    results["density_scaling_shear"] = rows
+    md.append(table("shear --density-scaling F (2 /s, to 5 %)", rows, ["qp_max"],
+                    rel=("qp_max",), info=("steps",)))
     # extraction rate
     dmus = ["0.05", "0.01"] if q else ["0.05", "0.02", "0.01", "0.005"]
     rows = st.sweep([(v, (lambda v=v: st.tool(
@@ -172,7 +183,10 @@ def main():
     spread = {k: float(np.std([r[1][k] for r in rows], ddof=1)) for k in ck}
     md.append(table("sample-to-sample spread at the defaults (other seeds vs this one)", rows, ck))
     md.append("Standard deviation over the seeds: " +
-              ", ".join(f"{k} {v:.3g}" for k, v in spread.items()) + "\n")
+              ", ".join(f"{k} {v:.3g}" for k, v in spread.items()) +
+              ". A knob's error below this spread is not resolved at this sample size: "
+              "changing any setting moves a small packing to another, equally likely "
+              "configuration.\n")
     text = "\n".join(md)
     with open(os.path.join(st.out, "accuracy.md"), "w") as f:
         f.write(text)
