@@ -46,6 +46,8 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
   CHECK(run(s + " -o " + out + " --phi 95") == 2);                 // out of range
   CHECK(run(s + " -o " + out + " --relative-density 0.5") == 2);   // needs the e files
   CHECK(run(s + " -o " + out + " --phi 10 --stress -5") == 2);
+  CHECK(run(s + " -o " + out + " --phi 10 --servo-inertia -1") == 2);
+  CHECK(run(s + " -o " + out + " --phi 10 --density-scaling 0.5") == 2);
   CHECK(run(s + " -o " + (d / "missing_dir/out.h5") + " --phi 10") == 2);
   CHECK(run((d / "nothing.h5") + " -o " + out + " --phi 10") == 4); // missing input
   {

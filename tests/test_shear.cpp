@@ -88,6 +88,7 @@ TEST_CASE("shear refuses bad input with a clear error and writes nothing", "[she
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --strain-rate 5000") ==
         2); // I > 1e-2
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --target-eta 4") == 2);
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --density-scaling 0.5") == 2);
   CHECK_FALSE(fs::exists(d + "/x.h5"));
   // a sheared file where a compacted state is expected
   REQUIRE(run_tool("shear", "-i " + compacted() + " -o " + d +

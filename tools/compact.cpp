@@ -3,6 +3,7 @@
 // walls to the isotropic target, reset the friction to the shear value and
 // re-stabilise. phi_c is given (--phi) or searched (--relative-density, --target-ec).
 // Output: state file kind "compacted" (summary keys: data-schema/compact.md).
+#include "checkpoint.hpp"
 #include "common.hpp"
 #include "dem/density_search.hpp"
 #include "dem/simulation.hpp"
@@ -35,10 +36,6 @@ struct Config {
   bool resume = false;
   int max_evaluations = 12;
 };
-
-std::string checkpoint_path(const std::string& out) {
-  return out + ".checkpoint";
-}
 
 /// progress: a rewritten line on a terminal, plain log lines (every ~10 s) otherwise
 struct Progress {
@@ -75,7 +72,7 @@ struct RunState {
 void write_checkpoint(const Config& c, const std::string& params, const std::string& sha,
                       const dem::Simulation& sim, const RunState& rs) {
   io::StateFile f;
-  f.kind = "checkpoint";
+  tag_checkpoint(f, params, sha);
   f.state = sim.state();
   f.series = rs.series;
   f.summary.set("checkpoint_phase", double(rs.prog.phase));
@@ -87,8 +84,6 @@ void write_checkpoint(const Config& c, const std::string& params, const std::str
     f.summary.set("checkpoint_phi_" + std::to_string(i), rs.points[i].phi);
     f.summary.set("checkpoint_value_" + std::to_string(i), rs.points[i].value);
   }
-  f.summary.set("checkpoint_params", params);
-  f.summary.set("checkpoint_input_sha256", sha);
   f.provenance.tool = "compact";
   f.provenance.parameters_json = params;
   f.provenance.inputs.push_back({c.input, sha});
@@ -311,15 +306,7 @@ int main(int argc, char** argv) {
       std::unique_ptr<dem::Simulation> sim;
       const std::string ckp = checkpoint_path(cf.output);
       if (cf.resume && std::filesystem::exists(ckp)) {
-        io::ReadOptions rc;
-        rc.snapshots = false;
-        rc.accept_kinds = {"checkpoint"};
-        io::StateFile ck = io::read_state_file(ckp, rc);
-        if (ck.summary.text.count("checkpoint_params") == 0 ||
-            ck.summary.text.at("checkpoint_params") != params ||
-            ck.summary.text.count("checkpoint_input_sha256") == 0 ||
-            ck.summary.text.at("checkpoint_input_sha256") != sha)
-          throw UsageError("--resume: " + ckp + " was written for another input or other options");
+        const io::StateFile ck = read_checkpoint(ckp, params, sha, false);
         rs.prog.phase = int(ck.summary.get("checkpoint_phase"));
         rs.prog.phase_steps = std::int64_t(ck.summary.get("checkpoint_phase_steps"));
         rs.prog.total_steps = std::int64_t(ck.summary.get("checkpoint_total_steps"));

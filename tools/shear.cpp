@@ -1,4 +1,5 @@
 // shear: drained triaxial compression (METHODS 3.3) of a compacted or eroded state.
+#include "checkpoint.hpp"
 #include "common.hpp"
 #include "dem/simulation.hpp"
 #include "dem/stage.hpp"
@@ -85,18 +86,11 @@ int main(int argc, char** argv) {
         params += n + "=" + (o->count() ? o->as<std::string>() : o->get_default_str()) + ";";
       }
       const std::string sha = io::input_ref(*in).sha256;
-      const std::string ckp = *out + ".checkpoint";
+      const std::string ckp = checkpoint_path(*out);
       dem::TriaxialProgress prog;
       State start = src.state;
       if (*resume && std::filesystem::exists(ckp)) {
-        io::ReadOptions rc;
-        rc.accept_kinds = {"checkpoint"};
-        io::StateFile ck = io::read_state_file(ckp, rc);
-        if (ck.summary.text.count("checkpoint_params") == 0 ||
-            ck.summary.text.at("checkpoint_params") != params ||
-            ck.summary.text.count("checkpoint_input_sha256") == 0 ||
-            ck.summary.text.at("checkpoint_input_sha256") != sha)
-          throw UsageError("--resume: " + ckp + " was written for another input or other options");
+        io::StateFile ck = read_checkpoint(ckp, params, sha, true);
         start = ck.state;
         prog.started = true;
         prog.eps0 = Vec3(ck.summary.get("checkpoint_eps0_1"), ck.summary.get("checkpoint_eps0_2"),
@@ -117,14 +111,12 @@ int main(int argc, char** argv) {
       }
       auto write_ckpt = [&](const dem::Simulation& s, const dem::TriaxialProgress& pr) {
         io::StateFile f;
-        f.kind = "checkpoint";
+        tag_checkpoint(f, params, sha);
         f.state = s.state();
         f.series = pr.series;
         for (auto& sn : pr.snapshots)
           f.snapshots.push_back({sn.label, sn.state});
         f.snapshots.push_back({"checkpoint_best", pr.best});
-        f.summary.set("checkpoint_params", params);
-        f.summary.set("checkpoint_input_sha256", sha);
         for (int k = 0; k < 3; ++k)
           f.summary.set("checkpoint_eps0_" + std::to_string(k + 1), pr.eps0[k]);
         f.summary.set("checkpoint_step0", double(pr.step0));

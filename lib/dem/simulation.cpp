@@ -556,42 +556,45 @@ void Simulation::fail_particle(std::size_t i, const std::string& what) const {
   throw NumericalError(o.str());
 }
 
-double Simulation::max_relative_overlap() const {
-  double worst = 0.0;
+Simulation::Overlap Simulation::worst_overlap() const {
+  Overlap w;
   for (std::size_t c = 0; c < pa_.size(); ++c) {
-    if (pfn_[c] <= 0.0)
-      continue;
     const std::int32_t a = pa_[c], b = pb_[c];
-    const double delta = r_[a] + r_[b] - (x_[b] - x_[a]).norm();
-    worst = std::max(worst, delta / std::min(r_[a], r_[b]));
-  }
-  for (std::size_t e = 0; e < wp_.size(); ++e)
-    if (wfn_[e] > 0.0) {
-      const std::int32_t i = wp_[e];
-      worst = std::max(worst, 2.0 * wfn_[e] / kn_[i] / r_[i]); // wall K_n = k_n/2
+    const double rel = (r_[a] + r_[b] - (x_[b] - x_[a]).norm()) / std::min(r_[a], r_[b]);
+    if (rel > w.rel) {
+      w.rel = rel;
+      w.particle = r_[a] <= r_[b] ? a : b; // the smaller one
+      w.other = r_[a] <= r_[b] ? b : a;
+      w.wall = -1;
     }
-  return worst;
-}
-
-void Simulation::check_health_forces() const {
-  const double lim = opt_.max_overlap;
-  for (std::size_t c = 0; c < pa_.size(); ++c) {
-    const std::int32_t a = pa_[c], b = pb_[c];
-    const double delta = r_[a] + r_[b] - (x_[b] - x_[a]).norm();
-    const double rmin = std::min(r_[a], r_[b]);
-    if (delta > lim * rmin)
-      fail_particle(r_[a] <= r_[b] ? a : b, "overlap " + std::to_string(delta / rmin) +
-                                                " of the smaller radius with particle id " +
-                                                std::to_string(id_[r_[a] <= r_[b] ? b : a]));
   }
   for (std::size_t e = 0; e < wp_.size(); ++e) {
     const std::int32_t i = wp_[e];
-    const int w = ww_[e], k = w / 2;
-    const double delta = r_[i] - (w % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]);
-    if (delta > lim * r_[i])
-      fail_particle(i, "overlap " + std::to_string(delta / r_[i]) + " of its radius with wall " +
-                           std::to_string(w));
+    const int wl = ww_[e], k = wl / 2;
+    const double delta = r_[i] - (wl % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]);
+    if (delta / r_[i] > w.rel) {
+      w.rel = delta / r_[i];
+      w.particle = i;
+      w.wall = wl;
+    }
   }
+  return w;
+}
+
+double Simulation::max_relative_overlap() const {
+  return worst_overlap().rel;
+}
+
+void Simulation::check_health_forces() const {
+  const Overlap w = worst_overlap();
+  if (w.rel <= opt_.max_overlap)
+    return;
+  if (w.wall >= 0)
+    fail_particle(w.particle, "overlap " + std::to_string(w.rel) + " of its radius with wall " +
+                                  std::to_string(w.wall));
+  fail_particle(w.particle, "overlap " + std::to_string(w.rel) +
+                                " of the smaller radius with particle id " +
+                                std::to_string(id_[w.other]));
 }
 
 // ---------------------------------------------------------------------------

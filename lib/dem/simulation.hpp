@@ -163,6 +163,13 @@ private:
   void rebuild();
   void update_particle_properties();
   void update_dt();
+  struct Overlap {
+    double rel = 0.0;          ///< overlap / smaller radius (walls: / the particle's radius)
+    std::int32_t particle = 0; ///< the smaller particle
+    std::int32_t other = 0;    ///< the other particle (wall < 0)
+    int wall = -1;             ///< wall w, or -1 for a particle pair
+  };
+  Overlap worst_overlap() const;
   void check_health_forces() const;
   [[noreturn]] void fail_particle(std::size_t i, const std::string& what) const;
 
