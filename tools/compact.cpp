@@ -30,7 +30,9 @@ struct Config {
   int threads = 0;
   std::int64_t max_steps = 2000000, growth_steps = 0;
   double growth_rate = 1e-4;
-  double unbalanced_tol = 0.01, stress_tol = 0.01;
+  // 0.002, not the METHODS 2.4 default 0.01: at 0.01 a loose compaction stops while it
+  // still settles (e 0.03-0.06 above the slow-servo limit on 7,900 particles; README)
+  double unbalanced_tol = 0.002, stress_tol = 0.01;
   double servo_inertia = 1e-3, density_scaling = 1.0;
   std::int64_t checkpoint_every = 0;
   bool resume = false;
@@ -137,7 +139,8 @@ int main(int argc, char** argv) {
                    "at most this many DEM steps per equilibrium phase (servo, re-stabilise)")
         ->capture_default_str();
     app.add_option("--unbalanced-tol", c->unbalanced_tol,
-                   "equilibrium: unbalanced force ratio below this (-)")
+                   "equilibrium: unbalanced force ratio below this (-); tighter than the "
+                   "METHODS 2.4 default 0.01, which leaves e of a loose state 0.03-0.06 high")
         ->capture_default_str();
     app.add_option("--stress-tol", c->stress_tol,
                    "equilibrium: servo stresses within this relative error of the target (-)")

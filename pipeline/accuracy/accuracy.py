@@ -129,8 +129,8 @@ def main():
          ["1e-2", "3e-3", "1e-3", "3e-4", "1e-4"], lambda v: comp(f"si{v}", ["--servo-inertia", v])),
         ("compact --growth-rate", "growth", ["1e-3", "1e-4"] if q else
          ["1e-3", "3e-4", "1e-4", "3e-5"], lambda v: comp(f"gr{v}", ["--growth-rate", v])),
-        ("compact --unbalanced-tol", "tol", ["0.05", "0.01"] if q else
-         ["0.05", "0.02", "0.01", "0.002"], lambda v: comp(f"ut{v}", ["--unbalanced-tol", v])),
+        ("compact --unbalanced-tol", "tol", ["0.01", "0.002"] if q else
+         ["0.05", "0.01", "0.002", "5e-4"], lambda v: comp(f"ut{v}", ["--unbalanced-tol", v])),
     ]
     for title, key, values, mk in sweeps:
         rows = st.sweep([(v, mk(v)) for v in values])
