@@ -8,7 +8,7 @@ METHODS ?= level1 random forcechain moment level3
 SEED ?= 1
 GENERATE_OPTS ?= --coarse 40
 COMPACT_OPTS ?=
-SHEAR_OPTS ?= --strain-rate 2 --final-strain 0.15 --record-every 2e-3
+SHEAR_OPTS ?= --strain-rate 1 --final-strain 0.15 --record-every 2e-3
 PORENET_CRITERIA ?= new shire l1
 # A target e_c (DENSITIES += ec<e_c>) must lie between e_c(dense) and e_c(loose) at every fc of
 # the matrix; read them from a first run's report (the demo's: 1.23 to 1.39) before adding one.
