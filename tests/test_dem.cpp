@@ -5,6 +5,7 @@
 #include "dem/neighbour.hpp"
 #include "dem/simulation.hpp"
 #include "dem/stage.hpp"
+#include "measure/stress.hpp"
 #include "test_dem_util.hpp"
 #include <Eigen/Geometry>
 #include <catch2/catch.hpp>
@@ -281,7 +282,7 @@ TEST_CASE("stress servo reaches 100 kPa and homogenised stress equals wall stres
   REQUIRE(compact_small(sim).converged);
   CHECK(sim.friction() == 35.0);
   const Vec3 sw = sim.wall_stress();
-  const Mat3 sh = sim.contact_stress();
+  const Mat3 sh = measure::homogenised_stress(sim.state()).total; // METHODS 4
   for (int k = 0; k < 3; ++k) {
     CHECK(sw[k] == Approx(100e3).epsilon(0.01));
     CHECK(sh(k, k) == Approx(sw[k]).epsilon(0.01));

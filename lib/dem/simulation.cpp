@@ -699,27 +699,6 @@ double Simulation::elastic_energy() const {
   return e;
 }
 
-Mat3 Simulation::contact_stress() const {
-  Mat3 s = Mat3::Zero();
-  for (std::size_t c = 0; c < pa_.size(); ++c) {
-    if (pfn_[c] <= 0.0)
-      continue;
-    const Vec3 fb = -pf_[c]; // force on b
-    s += fb * (x_[pb_[c]] - x_[pa_[c]]).transpose();
-  }
-  for (std::size_t e = 0; e < wp_.size(); ++e) {
-    if (wfn_[e] <= 0.0)
-      continue;
-    const int w = ww_[e], k = w / 2;
-    const std::int32_t i = wp_[e];
-    // force on the wall (outward) times centre -> contact point on the wall plane
-    const double arm = (w % 2 == 0) ? box_.lo[k] - x_[i][k] : box_.hi[k] - x_[i][k];
-    const double fw = (w % 2 == 0) ? -wfn_[e] : wfn_[e];
-    s(k, k) += fw * arm;
-  }
-  return s / box_.volume();
-}
-
 double Simulation::solid_volume() const {
   double v = 0.0;
   for (double r : r_)

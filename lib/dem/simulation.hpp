@@ -116,11 +116,6 @@ public:
   double kinetic_energy_synchronized() const;
   /// elastic energy stored in the contacts: fn^2/(2K_n) + |ft|^2/(2K_t) (J)
   double elastic_energy() const;
-  /// homogenised (Love-Weber) stress, compression positive (METHODS 4):
-  /// sigma_ij = (1/V) [sum_pp f_i l_j + sum_walls f_i l_j], f the force on b
-  /// (pushing it away from a), l = x_b - x_a; for a wall contact f is the force on
-  /// the wall, l from the particle centre to the contact point on the wall plane.
-  Mat3 contact_stress() const;
   /// largest overlap of a touching contact, as a fraction of the smaller radius (walls:
   /// of the particle's radius); 0 without contact. An accuracy indicator (METHODS 7).
   double max_relative_overlap() const;
