@@ -14,6 +14,8 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <numeric>
+#include <random>
 
 using namespace erodem;
 
@@ -22,7 +24,7 @@ double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-State make_packing(std::int64_t n_total, std::uint64_t seed) {
+State make_packing(std::int64_t n_total, std::uint64_t seed, bool random_order) {
   sample::GenerateOptions go;
   go.sizing.n_total = n_total;
   go.seed = seed;
@@ -30,13 +32,29 @@ State make_packing(std::int64_t n_total, std::uint64_t seed) {
   go.radius_factor = 0.9; // a short radius expansion is enough for a benchmark packing
   sample::GenerateReport rep;
   const sample::Psd psd = sample::binary_psd(0.3, 3.0, 1e-3, 2.0, 2.0);
-  State s = sample::generate_cloud(psd, go, rep);
+  State s = sample::generate_cloud(psd, go, rep); // in Morton order (sample::spatial_order)
+  if (random_order) { // the order before spatial_order existed: to measure what it buys
+    std::vector<std::size_t> perm(s.size());
+    std::iota(perm.begin(), perm.end(), std::size_t{0});
+    std::mt19937_64 g(seed);
+    std::shuffle(perm.begin(), perm.end(), g);
+    State o = s;
+    for (std::size_t j = 0; j < perm.size(); ++j) {
+      o.id[j] = std::int64_t(j);
+      o.radius[j] = s.radius[perm[j]];
+      o.pos[j] = s.pos[perm[j]];
+      o.fraction[j] = s.fraction[perm[j]];
+    }
+    s = o;
+  }
   std::fprintf(stderr, "packing: N_c %lld N_f %lld, compacting (phi_c 0, then 35 deg)...\n",
                (long long)rep.n_coarse, (long long)rep.n_fine);
   std::vector<double> rt = s.radius;
   for (double& r : rt)
     r /= go.radius_factor;
-  dem::Simulation sim(s);
+  dem::Options fast; // a timing scene, not a result: no quasi-static cap on the servo
+  fast.servo_max_inertia = 0;
+  dem::Simulation sim(s, fast);
   dem::CompactionParams p;
   p.phi_c_deg = 0.0; // dense
   p.growth_steps = 5000;
@@ -76,15 +94,18 @@ int main(int argc, char** argv) {
   app.add_option("--dir", dir, "directory for the cached packing and the YADE scene")
       ->capture_default_str();
   app.add_option("--seed", seed, "packing seed")->capture_default_str();
+  bool random_order = false;
+  app.add_flag("--random-order", random_order,
+               "shuffle the particles' storage order (generate writes them in Morton order)");
   CLI11_PARSE(app, argc, argv);
   std::filesystem::create_directories(dir);
-  const std::string cache =
-      dir + "/packing_" + std::to_string(n_total) + "_" + std::to_string(seed) + ".h5";
+  const std::string cache = dir + "/packing_" + std::to_string(n_total) + "_" +
+                            std::to_string(seed) + (random_order ? "_random" : "_morton") + ".h5";
   State s;
   if (std::filesystem::exists(cache)) {
     s = io::read_state_file(cache).state;
   } else {
-    s = make_packing(n_total, seed);
+    s = make_packing(n_total, seed, random_order);
     io::StateFile f;
     f.kind = "compacted";
     f.state = s;
