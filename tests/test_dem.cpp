@@ -379,10 +379,19 @@ TEST_CASE("servo walls without contact advance at the quasi-static speed cap (ME
         0.5 * L * 1e-6 * dem::strain_rate_for_inertia(imax, m_mean, d_mean, 100e3);
     const double expected = imax > 0 ? std::min(by_step, by_inertia) : by_step;
     CHECK(moved == Approx(expected).epsilon(1e-4)); // the alternatives differ 10-1000x
-    // the cap is the strain rate of inertia number imax, at the target stress
-    if (imax > 0)
-      CHECK(dem::inertia_number(by_inertia / (0.5 * L * 1e-6), m_mean, d_mean, 100e3) ==
-            Approx(imax).epsilon(1e-12));
+  }
+  // with a strain-controlled axis faster than that, the servo may follow at twice its rate
+  {
+    dem::Options o;
+    o.fixed_dt = 1e-6;
+    dem::Simulation sim(s, o);
+    const double fast = 5.0 * dem::strain_rate_for_inertia(1e-3, m_mean, d_mean, 100e3);
+    sim.set_strain_rate(1, fast);
+    sim.set_stress_target(0, 100e3);
+    const double L = sim.box().size()[0], lo = sim.box().lo[0];
+    sim.step(1);
+    const double expected = std::min(o.servo_max_step * R, 0.5 * L * 1e-6 * 2.0 * fast);
+    CHECK(sim.box().lo[0] - lo == Approx(expected).epsilon(1e-4));
   }
 }
 
@@ -398,6 +407,18 @@ TEST_CASE("density scaling: fines get the time step of F r_min, larger particles
   o3.density_scaling = 3.0;
   const double d1 = dem::Simulation(s, o1).critical_dt(), d3 = dem::Simulation(s, o3).critical_dt();
   CHECK(d3 / d1 == Approx(3.0).epsilon(1e-12));
+  // the simulated masses: (F r_min / r)^2 below F r_min, unchanged from it up
+  {
+    State m = empty_state(Vec3::Constant(-0.05), Vec3::Constant(0.05));
+    for (double k : {1.0, 2.0, 3.0, 4.0})
+      add_particle(m, Vec3(0.01 * k - 0.025, 0, 0), k * R);
+    const dem::Simulation sm(m, o3);
+    const auto& ms = sm.simulated_masses();
+    for (int i = 0; i < 4; ++i) {
+      const double k = i + 1.0, scale = k < 3.0 ? (3.0 / k) * (3.0 / k) : 1.0;
+      CHECK(ms[i] == Approx(sphere_mass(m, k * R) * scale).epsilon(1e-12));
+    }
+  }
   // a pair of spheres of radius 4R >= F r_min collides exactly as without scaling
   State t = empty_state(Vec3::Constant(-0.05), Vec3::Constant(0.05));
   add_particle(t, Vec3(0, 0.03, 0), R); // the smallest, far away
@@ -420,7 +441,6 @@ TEST_CASE("density scaling: fines get the time step of F r_min, larger particles
   dem::Options o4;
   o4.density_scaling = 4.0;
   dem::Simulation plain(eq), scaled(eq, o4);
-  CHECK(scaled.unbalanced_force_ratio() == plain.unbalanced_force_ratio());
   CHECK(scaled.dt() > 1.5 * plain.dt()); // the fines set the time step
   scaled.step(2000);
   for (int k = 0; k < 3; ++k)

@@ -275,18 +275,21 @@ int main(int argc, char** argv) {
       const bool searching = cf.phi < 0;
 
       // parameters that must match to resume (not the step budgets or checkpoint interval)
-      std::string params = "{\"phi\": " + std::to_string(cf.phi) +
-                           ", \"dr\": " + std::to_string(cf.dr) +
-                           ", \"target_ec\": " + std::to_string(cf.target_ec) +
-                           ", \"tol\": " + std::to_string(cf.tol) +
-                           ", \"phi_shear\": " + std::to_string(cf.phi_shear) +
-                           ", \"stress\": " + std::to_string(cf.stress) +
+      auto num = [](double v) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.17g", v); // exact: a resume must match bit for bit
+        return std::string(b);
+      };
+      std::string params = "{\"phi\": " + num(cf.phi) + ", \"dr\": " + num(cf.dr) +
+                           ", \"target_ec\": " + num(cf.target_ec) + ", \"tol\": " + num(cf.tol) +
+                           ", \"phi_shear\": " + num(cf.phi_shear) +
+                           ", \"stress\": " + num(cf.stress) +
                            ", \"threads\": " + std::to_string(cf.threads) +
                            ", \"growth_steps\": " + std::to_string(growth_steps) +
-                           ", \"unbalanced_tol\": " + std::to_string(cf.unbalanced_tol) +
-                           ", \"stress_tol\": " + std::to_string(cf.stress_tol) +
-                           ", \"servo_inertia\": " + std::to_string(cf.servo_inertia) +
-                           ", \"density_scaling\": " + std::to_string(cf.density_scaling) + "}";
+                           ", \"unbalanced_tol\": " + num(cf.unbalanced_tol) +
+                           ", \"stress_tol\": " + num(cf.stress_tol) +
+                           ", \"servo_inertia\": " + num(cf.servo_inertia) +
+                           ", \"density_scaling\": " + num(cf.density_scaling) + "}";
 
       dem::Options dopt;
       dopt.threads = cf.threads;
@@ -463,6 +466,7 @@ int main(int argc, char** argv) {
       S.set("homogenised_vs_wall", mism);
       S.set("unbalanced", sim->unbalanced_force_ratio());
       S.set("max_overlap", sim->max_relative_overlap());
+      S.set("max_overlap_peak", sim->peak_relative_overlap());
       S.set("stress_error", std::max(rep.restabilise.max_stress_error, 0.0));
       S.set("steps", double(rs.prog.total_steps));
       S.set("growth_steps", double(growth_steps));

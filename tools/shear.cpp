@@ -134,15 +134,18 @@ int main(int argc, char** argv) {
           throw UsageError("--friction must be in [0, 90)");
         sim.set_friction(*friction);
       }
-      // METHODS 2.4: quasi-static when I < 1e-3; warn above, refuse above 1e-2 unless forced
+      // METHODS 2.4: quasi-static when I < 1e-3; warn above, refuse above 1e-2 unless forced.
+      // Under density scaling the integrated system is heavier: check its I (scaled masses).
       const double I = dem::inertia_number(sim, p->strain_rate, p->confining);
-      if (I > 1e-2 && !*force)
+      const double I_sim = dem::inertia_number(p->strain_rate, sim.mean_simulated_mass(),
+                                               sim.mean_diameter(), p->confining);
+      if (I_sim > 1e-2 && !*force)
         throw UsageError("--strain-rate " + std::to_string(p->strain_rate) +
-                         " gives inertia number I = " + std::to_string(I) +
+                         " gives inertia number I = " + std::to_string(I_sim) +
                          " > 1e-2 (not quasi-static); lower it or pass --force");
-      if (I > 1e-3)
-        std::fprintf(stderr,
-                     "shear: warning: inertia number I = %.3g > 1e-3 (quasi-static limit)\n", I);
+      if (I_sim > 1e-3)
+        std::fprintf(
+            stderr, "shear: warning: inertia number I = %.3g > 1e-3 (quasi-static limit)\n", I_sim);
       const bool tty = stderr_is_tty();
       double last_print = -1;
       auto progress = [&](const dem::Simulation& s, double eps1) {
@@ -173,6 +176,8 @@ int main(int argc, char** argv) {
       sf.summary.set("max_homogenised_mismatch", r.max_hom_mismatch);
       sf.summary.set("max_overlap", r.max_overlap);
       sf.summary.set("inertia_number", I);
+      sf.summary.set("inertia_number_simulated", I_sim);
+      sf.summary.set("max_overlap_peak", sim.peak_relative_overlap());
       sf.summary.set("density_scaling", *dscale);
       sf.summary.set("steps", double(r.steps));
       sf.summary.set("dt", sim.dt());

@@ -109,7 +109,7 @@ Simulation::Simulation(const State& s, const Options& opt) : opt_(opt) {
   }
 }
 
-void Simulation::update_particle_properties() {
+void Simulation::update_particle_properties(bool rescale_radius) {
   const std::size_t n = r_.size();
   m_.resize(n);
   inv_m_.resize(n);
@@ -123,8 +123,11 @@ void Simulation::update_particle_properties() {
     r_min_ = 0.0;
   // density scaling (METHODS 2.2, Options::density_scaling): sqrt(m/k_n) grows like the
   // radius, so particles below r_s = F r_min get the inertia of density rho (r_s/r)^2 and
-  // the critical time step of a particle of radius r_s
-  const double rs = opt_.density_scaling * r_min_;
+  // the critical time step of a particle of radius r_s. r_s is set from the radii given
+  // (construction, set_radii), not moved when particles are removed (erosion).
+  if (rescale_radius)
+    ds_radius_ = opt_.density_scaling * r_min_;
+  const double rs = ds_radius_;
   double msum = 0.0, dsum = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const double r = r_[i];
@@ -138,6 +141,10 @@ void Simulation::update_particle_properties() {
     kt_[i] = mat_.kt_over_kn * kn_[i];
   }
   m_mean_ = n > 0 ? msum / double(n) : 0.0; // true masses (inertia number)
+  double ssum = 0.0;
+  for (double m : m_)
+    ssum += m;
+  m_mean_sim_ = n > 0 ? ssum / double(n) : 0.0;
   d_mean_ = n > 0 ? dsum / double(n) : 0.0;
 }
 
@@ -240,8 +247,8 @@ void Simulation::maybe_rebuild(double dmax2) {
 // forces
 template <bool Friction> void Simulation::compute_forces() {
   const std::int64_t np = static_cast<std::int64_t>(pa_.size());
-  const double dt = dt_, tp = tan_phi_, lim = opt_.max_overlap;
-  double worst = -1.0;
+  const double dt = dt_, tp = tan_phi_;
+  double worst = 0.0; // largest relative overlap of this step
 #pragma omp parallel num_threads(nt_)
   {
 #pragma omp for schedule(static) reduction(max : worst)
@@ -271,7 +278,7 @@ template <bool Friction> void Simulation::compute_forces() {
         pla_[c] = pf.la;
         plb_[c] = pf.lb;
       }
-      worst = std::max(worst, pf.delta - lim * std::min(r_[a], r_[b]));
+      worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
     }
     const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
 #pragma omp for schedule(static) reduction(max : worst)
@@ -281,11 +288,12 @@ template <bool Friction> void Simulation::compute_forces() {
       const double delta = r_[i] - (w % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]);
       // METHODS 1.3: wall contact K_n = k_n/2, frictionless
       wfn_[e] = delta > 0.0 ? 0.5 * kn_[i] * delta : 0.0;
-      worst = std::max(worst, delta - lim * r_[i]);
+      worst = std::max(worst, delta / r_[i]);
     }
   }
   gather(Friction);
-  if (opt_.health_checks && worst > 0.0)
+  peak_overlap_ = std::max(peak_overlap_, worst);
+  if (opt_.health_checks && worst > opt_.max_overlap)
     check_health_forces();
 }
 
@@ -380,10 +388,10 @@ void Simulation::update_walls() {
       // target, or twice the fastest imposed strain rate (a servo must follow a shear)
       double cap = cap_step;
       const double sig = std::abs(box_.stress_target[k]);
-      if (opt_.servo_max_inertia > 0.0 && sig > 0.0 && m_mean_ > 0.0)
+      if (opt_.servo_max_inertia > 0.0 && sig > 0.0 && m_mean_sim_ > 0.0)
         cap = std::min(cap, 0.5 * size[k] * dt_ *
-                                std::max(strain_rate_for_inertia(opt_.servo_max_inertia, m_mean_,
-                                                                 d_mean_, sig),
+                                std::max(strain_rate_for_inertia(opt_.servo_max_inertia,
+                                                                 m_mean_sim_, d_mean_, sig),
                                          2.0 * imposed_rate));
       for (int side = 0; side < 2; ++side) {
         const int w = 2 * k + side;
@@ -797,7 +805,7 @@ void Simulation::remove_particles(std::vector<std::size_t> idx) {
     v->resize(k);
   pa_.resize(k);
   pb_.resize(k);
-  update_particle_properties();
+  update_particle_properties(false);
   rebuild();
   compute_forces_static();
   if (opt_.fixed_dt <= 0.0)

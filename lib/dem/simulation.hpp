@@ -61,7 +61,8 @@ struct Options {
   /// r < F r_min get their inertia scaled by (F r_min / r)^2, so that their critical time
   /// step sqrt(m/k_n), which grows like r, reaches the one of radius F r_min. Statics are
   /// unchanged; dynamics are not (`make accuracy` measures the effect). Kinetic energies
-  /// are those of the scaled system; the inertia number uses the true masses.
+  /// are those of the scaled system; the inertia number (METHODS 2.4) uses the true
+  /// masses, the servo cap the scaled ones. r_s is kept when particles are removed.
   double density_scaling = 1.0;
 };
 
@@ -119,6 +120,8 @@ public:
   /// largest overlap of a touching contact, as a fraction of the smaller radius (walls:
   /// of the particle's radius); 0 without contact. An accuracy indicator (METHODS 7).
   double max_relative_overlap() const;
+  /// largest relative overlap over every step this object ran (not carried by a resume)
+  double peak_relative_overlap() const { return peak_overlap_; }
 
   double dt() const { return dt_; }
   DtRule dt_rule() const { return dt_rule_; }
@@ -135,7 +138,11 @@ public:
   const std::vector<double>& radii() const { return r_; }
   const std::vector<Vec3>& forces() const { return f_; } ///< resultant contact force (N)
   double solid_volume() const;
-  double mean_mass() const { return m_mean_; }     ///< over particles (kg)
+  double mean_mass() const { return m_mean_; } ///< over particles (kg)
+  /// mean of the simulated masses (= mean_mass() without density scaling)
+  double mean_simulated_mass() const { return m_mean_sim_; }
+  /// per-particle simulated mass (kg): rho V, times (r_s/r)^2 under density scaling
+  const std::vector<double>& simulated_masses() const { return m_; }
   double mean_diameter() const { return d_mean_; } ///< over particles (m)
   std::size_t contact_count() const;               ///< touching particle-particle contacts
   std::size_t wall_contact_count() const;          ///< touching particle-wall contacts
@@ -156,7 +163,7 @@ private:
   double max_displacement2() const;
   template <bool Friction> void gather_particles();
   void rebuild();
-  void update_particle_properties();
+  void update_particle_properties(bool rescale_radius = true);
   void update_dt();
   struct Overlap {
     double rel = 0.0;          ///< overlap / smaller radius (walls: / the particle's radius)
@@ -207,7 +214,9 @@ private:
   double original_solid_mass_ = 0.0;
   double r_min_ = 0.0;
   double m_mean_ = 0.0, d_mean_ = 0.0;
-  mutable double max_overlap_seen_ = 0.0;
+  double peak_overlap_ = 0.0; // largest relative overlap of any step of this object
+  double ds_radius_ = 0.0;    // density scaling radius r_s = F r_min
+  double m_mean_sim_ = 0.0;   // mean simulated (scaled) mass
 };
 
 } // namespace erodem::dem

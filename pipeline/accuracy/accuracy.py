@@ -125,7 +125,7 @@ def main():
         return lambda: st.compact(smp, tag, extra)
 
     sweeps = [
-        ("compact --servo-inertia", "servo", ["1e-2", "1e-3", "1e-4"] if q else
+        ("compact --servo-inertia", "servo", ["3e-3", "1e-3", "1e-4"] if q else
          ["1e-2", "3e-3", "1e-3", "3e-4", "1e-4"], lambda v: comp(f"si{v}", ["--servo-inertia", v])),
         ("compact --growth-rate", "growth", ["1e-3", "1e-4"] if q else
          ["1e-3", "3e-4", "1e-4", "3e-5"], lambda v: comp(f"gr{v}", ["--growth-rate", v])),

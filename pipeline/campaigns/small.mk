@@ -11,6 +11,6 @@ COMPACT_OPTS ?=
 SHEAR_OPTS ?= --strain-rate 1 --final-strain 0.15 --record-every 2e-3
 PORENET_CRITERIA ?= new shire l1
 # A target e_c (DENSITIES += ec<e_c>) must lie between e_c(dense) and e_c(loose) at every fc of
-# the matrix; read them from a first run's report (the demo's: 1.23 to 1.39) before adding one.
+# the matrix; read them from a first run's report (the Gr = 3 demo: 1.23 to 1.26 at fc 0.2, 1.23 to 1.34 at fc 0.3) before adding one.
 JOBS ?= 2
 THREADS ?= 1

@@ -16,6 +16,6 @@ SHEAR_OPTS ?= --strain-rate 0.01 --final-strain 0.15 --record-every 1e-3 --snaps
   --checkpoint-every 500000 --resume
 PORENET_CRITERIA ?= new shire l1
 # A target e_c (DENSITIES += ec<e_c>) must lie between e_c(dense) and e_c(loose) at every fc of
-# the matrix; read them from a first run's report (the demo's: 1.23 to 1.39) before adding one.
+# the matrix; read them from a first run's report (the Gr = 3 demo: 1.23 to 1.26 at fc 0.2, 1.23 to 1.34 at fc 0.3) before adding one.
 JOBS ?= 64
 THREADS ?= 8
