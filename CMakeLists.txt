@@ -53,7 +53,9 @@ foreach(src ${ERODEM_TESTS})
   add_executable(${name} ${src} $<TARGET_OBJECTS:catch_main>)
   target_link_libraries(${name} PRIVATE erodem Catch2::Catch2)
   target_compile_definitions(${name} PRIVATE ERODEM_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-  catch_discover_tests(${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+  # --warn NoTests: a CTest entry whose filter matches no case fails instead of passing
+  # (a ';' in a case name splits it into two such entries: keep names free of ';')
+  catch_discover_tests(${name} EXTRA_ARGS --warn NoTests PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
 endforeach()
 # Python checks (files must open in h5py without our code); system python has h5py.
 file(GLOB ERODEM_PYTESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/py/test_*.py)

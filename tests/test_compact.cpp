@@ -71,7 +71,7 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
   CHECK(io::read_state_file(s).state.pos == f.state.pos); // input untouched
 }
 
-TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 %; resume is exact",
+TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 % and resumes exactly",
           "[compact]") {
   Dir d;
   const std::string s = sample(d), a = d / "a.h5", b = d / "b.h5";
@@ -102,11 +102,33 @@ TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 %; resume 
   CHECK(fb.state.vel == fa.state.vel);
   CHECK(fb.state.box.lo == fa.state.box.lo);
   CHECK(fb.summary.get("steps") == fa.summary.get("steps"));
+  CHECK(fb.summary.get("max_overlap_peak") == fa.summary.get("max_overlap_peak")); // carried
   REQUIRE(fb.state.contacts.size() == fa.state.contacts.size());
   bool same = true;
   for (std::size_t c = 0; c < fa.state.contacts.size(); ++c)
     same = same && fa.state.contacts[c].ft == fb.state.contacts[c].ft;
   CHECK(same);
+  // --relative-density: e_max/e_min files of another sample or other settings are refused
+  {
+    io::StateFile lo = fa, hi = fa;
+    hi.summary.set("e", fa.summary.get("e") + 0.1);
+    const std::string emax = d / "emax.h5", emin = d / "emin.h5", o = d / "dr.h5";
+    io::write_state_file(emin, lo);
+    const std::string dr =
+        s + " -o " + o + " --relative-density 0.5 --emax-file " + emax + " --emin-file " + emin;
+    hi.summary.set("stress_target", 50e3); // compacted at another stress
+    io::write_state_file(emax, hi);
+    CHECK(run(dr) == 3);
+    hi.summary.set("stress_target", 100e3);
+    hi.summary.set("servo_inertia", 0.0); // without the servo cap
+    io::write_state_file(emax, hi);
+    CHECK(run(dr) == 3);
+    hi.summary.set("servo_inertia", fa.summary.get("servo_inertia"));
+    hi.provenance.inputs[0].sha256 = std::string(64, '0'); // from another sample file
+    io::write_state_file(emax, hi);
+    CHECK(run(dr) == 3);
+    CHECK_FALSE(fs::exists(o));
+  }
   // the file passes the schema validator
   const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
                         "/data-schema/validate.py " + a + " >/dev/null 2>&1";

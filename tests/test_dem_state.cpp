@@ -83,7 +83,7 @@ TEST_CASE("export/import continues the same contacts bit-identically (resume)", 
   CHECK(same_bits(whole.state(), resumed.state()));
 }
 
-TEST_CASE("friction change scales f_t onto the new cone; friction 0 clears history", "[dem]") {
+TEST_CASE("friction change scales f_t onto the new cone, friction 0 clears history", "[dem]") {
   State s = sheared_scene();
   dem::Simulation sim(s);
   sim.step(2000);

@@ -128,4 +128,5 @@ TEST_CASE("an interrupted shear resumes from its checkpoint and ends in the same
   CHECK(a.state.vel == b.state.vel);
   CHECK(col(a, "q_over_p") == col(b, "q_over_p"));
   CHECK(a.summary.get("qp_max") == b.summary.get("qp_max"));
+  CHECK(a.summary.get("max_overlap_peak") == b.summary.get("max_overlap_peak")); // carried
 }

@@ -82,6 +82,7 @@ void write_checkpoint(const Config& c, const std::string& params, const std::str
   f.summary.set("checkpoint_total_steps", double(rs.prog.total_steps));
   f.summary.set("checkpoint_current_phi", rs.current_phi);
   f.summary.set("checkpoint_points", double(rs.points.size()));
+  f.summary.set("checkpoint_max_overlap_peak", sim.peak_relative_overlap());
   for (std::size_t i = 0; i < rs.points.size(); ++i) {
     f.summary.set("checkpoint_phi_" + std::to_string(i), rs.points[i].phi);
     f.summary.set("checkpoint_value_" + std::to_string(i), rs.points[i].value);
@@ -114,10 +115,12 @@ int main(int argc, char** argv) {
                                "target relative density Dr = (e_max - e)/(e_max - e_min), [0, 1]");
     auto o_ec = app.add_option("--target-ec", c->target_ec,
                                "target intergranular void ratio e_c (-): search on phi_c");
-    auto o_emax = app.add_option("--emax-file", c->emax_file,
-                                 "loosest compacted state of the same sample (summary e = e_max)");
-    auto o_emin = app.add_option("--emin-file", c->emin_file,
-                                 "densest compacted state of the same sample (summary e = e_min)");
+    auto o_emax = app.add_option(
+        "--emax-file", c->emax_file,
+        "loosest compacted state of the same input file and settings (summary e = e_max)");
+    auto o_emin = app.add_option(
+        "--emin-file", c->emin_file,
+        "densest compacted state of the same input file and settings (summary e = e_min)");
     app.add_option("--tol", c->tol, "search tolerance on e (or e_c), absolute (-)")
         ->capture_default_str();
     app.add_option("--max-evaluations", c->max_evaluations,
@@ -244,6 +247,12 @@ int main(int argc, char** argv) {
         throw InputError(cf.input + ": " + std::to_string(n) + " particles need about " +
                          std::to_string(need / 1e9) + " GB, more than this machine has");
 
+      auto num = [](double v) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.17g", v); // exact: a resume must match bit for bit
+        return std::string(b);
+      };
+
       // search setup
       dem::SearchSetup ss;
       ss.tol = cf.tol;
@@ -257,9 +266,29 @@ int main(int argc, char** argv) {
         rc.accept_kinds = {"compacted"};
         const io::StateFile fmax = io::read_state_file(cf.emax_file, rc);
         const io::StateFile fmin = io::read_state_file(cf.emin_file, rc);
-        for (const io::StateFile* f : {&fmax, &fmin})
+        // e_max and e_min mean something only for the same sample compacted the same way
+        // (same stress, final friction, equilibrium criteria, servo cap and density scaling)
+        const std::pair<const char*, double> same[] = {
+            {"stress_target", cf.stress},          {"phi_shear", cf.phi_shear},
+            {"unbalanced_tol", cf.unbalanced_tol}, {"stress_tol", cf.stress_tol},
+            {"servo_inertia", cf.servo_inertia},   {"density_scaling", cf.density_scaling}};
+        const struct {
+          const io::StateFile* f;
+          std::string opt, path;
+        } brackets[] = {{&fmax, "--emax-file", cf.emax_file}, {&fmin, "--emin-file", cf.emin_file}};
+        for (const auto& [f, opt, path] : brackets) {
           if (f->state.size() != n)
-            throw InputError("--emax-file/--emin-file: not the same sample (particle count)");
+            throw InputError(opt + " " + path + ": not the same sample (particle count)");
+          if (!f->provenance.inputs.empty() && f->provenance.inputs[0].sha256 != sha)
+            throw InputError(opt + " " + path + ": compacted from another file than " + cf.input +
+                             " (input SHA-256 differs)");
+          for (const auto& [key, v] : same)
+            if (f->summary.has(key) &&
+                !(std::abs(f->summary.get(key) - v) <= 1e-12 * std::max(std::abs(v), 1e-300)))
+              throw InputError(opt + " " + path + ": summary " + key + " = " +
+                               num(f->summary.get(key)) + " but this run uses " + num(v) +
+                               " (e_max/e_min must come from the same settings)");
+        }
         const double emax = fmax.summary.get("e"), emin = fmin.summary.get("e");
         if (!(emax > emin))
           throw InputError("--emax-file e must exceed --emin-file e");
@@ -275,11 +304,6 @@ int main(int argc, char** argv) {
       const bool searching = cf.phi < 0;
 
       // parameters that must match to resume (not the step budgets or checkpoint interval)
-      auto num = [](double v) {
-        char b[32];
-        std::snprintf(b, sizeof b, "%.17g", v); // exact: a resume must match bit for bit
-        return std::string(b);
-      };
       std::string params = "{\"phi\": " + num(cf.phi) + ", \"dr\": " + num(cf.dr) +
                            ", \"target_ec\": " + num(cf.target_ec) + ", \"tol\": " + num(cf.tol) +
                            ", \"phi_shear\": " + num(cf.phi_shear) +
@@ -322,8 +346,11 @@ int main(int argc, char** argv) {
           rs.points.push_back({ck.summary.get("checkpoint_phi_" + std::to_string(i)),
                                ck.summary.get("checkpoint_value_" + std::to_string(i))});
         rs.series = ck.series;
-        if (rs.current_phi >= 0)
+        if (rs.current_phi >= 0) {
           sim = std::make_unique<dem::Simulation>(ck.state, dopt);
+          if (ck.summary.has("checkpoint_max_overlap_peak"))
+            sim->carry_peak_relative_overlap(ck.summary.get("checkpoint_max_overlap_peak"));
+        }
         std::fprintf(stderr, "compact: resuming from %s (step %lld)\n", ckp.c_str(),
                      (long long)rs.prog.total_steps);
       } else if (cf.resume) {
@@ -472,6 +499,8 @@ int main(int argc, char** argv) {
       S.set("growth_steps", double(growth_steps));
       S.set("servo_steps", double(rep.servo.steps));
       S.set("servo_inertia", cf.servo_inertia);
+      S.set("unbalanced_tol", cf.unbalanced_tol);
+      S.set("stress_tol", cf.stress_tol);
       S.set("density_scaling", cf.density_scaling);
       S.set("restabilise_steps", double(rep.restabilise.steps));
       S.set("dt", sim->dt());

@@ -89,9 +89,12 @@ int main(int argc, char** argv) {
       const std::string ckp = checkpoint_path(*out);
       dem::TriaxialProgress prog;
       State start = src.state;
+      double carried_peak = 0.0; // max_overlap_peak of the steps before a resume
       if (*resume && std::filesystem::exists(ckp)) {
         io::StateFile ck = read_checkpoint(ckp, params, sha, true);
         start = ck.state;
+        if (ck.summary.has("checkpoint_max_overlap_peak"))
+          carried_peak = ck.summary.get("checkpoint_max_overlap_peak");
         prog.started = true;
         prog.eps0 = Vec3(ck.summary.get("checkpoint_eps0_1"), ck.summary.get("checkpoint_eps0_2"),
                          ck.summary.get("checkpoint_eps0_3"));
@@ -123,12 +126,14 @@ int main(int argc, char** argv) {
         f.summary.set("checkpoint_next_record", pr.next_record);
         f.summary.set("checkpoint_next_snap", double(pr.next_snap));
         f.summary.set("checkpoint_best_qp", pr.best_qp);
+        f.summary.set("checkpoint_max_overlap_peak", s.peak_relative_overlap());
         f.provenance.tool = "shear";
         f.provenance.command_line = io::join_argv(argc, argv);
         f.provenance.inputs.push_back({*in, sha});
         io::write_state_file(ckp, f);
       };
       dem::Simulation sim(start, dopt);
+      sim.carry_peak_relative_overlap(carried_peak);
       if (*friction >= 0) {
         if (!(*friction < 90))
           throw UsageError("--friction must be in [0, 90)");

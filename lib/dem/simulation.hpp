@@ -27,6 +27,7 @@
 // step(n) the kernel is chosen once from the scene: friction > 0 or not (tangential
 // history and rotations), damping > 0 or not. No feature branch in the inner loops.
 #include "core/state.hpp"
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -120,8 +121,10 @@ public:
   /// largest overlap of a touching contact, as a fraction of the smaller radius (walls:
   /// of the particle's radius); 0 without contact. An accuracy indicator (METHODS 7).
   double max_relative_overlap() const;
-  /// largest relative overlap over every step this object ran (not carried by a resume)
+  /// largest relative overlap over every step this object ran, or carried in with
+  /// carry_peak_relative_overlap (a resumed run: the checkpoint's value)
   double peak_relative_overlap() const { return peak_overlap_; }
+  void carry_peak_relative_overlap(double v) { peak_overlap_ = std::max(peak_overlap_, v); }
 
   double dt() const { return dt_; }
   DtRule dt_rule() const { return dt_rule_; }
