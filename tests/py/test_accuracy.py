@@ -11,17 +11,12 @@ import subprocess
 import sys
 import tempfile
 
+from checks import check, failed, summary
+
 here = os.path.dirname(os.path.abspath(__file__))
 script = os.path.join(here, "..", "..", "pipeline", "accuracy", "accuracy.py")
 bindir = sys.argv[1]
 d = tempfile.mkdtemp(prefix="erodem_acc_")
-fails = 0
-
-
-def check(cond, what):
-    global fails
-    print(("ok   " if cond else "FAIL ") + what)
-    fails += 0 if cond else 1
 
 
 r = subprocess.run([sys.executable, script, "--bin", bindir, "--out", d, "--coarse", "8",
@@ -42,7 +37,6 @@ for t in tables:
         check(all(math.isfinite(float(c)) and float(c) >= 0 for c in errs), f"finite error in '{l[:40]}'")
 runs = json.load(open(os.path.join(d, "accuracy.json"))) if r.returncode == 0 else {}
 check(all(row[1]["wall_time_s"] > 0 for v in runs.values() for row in v), "every run has a wall time")
-if fails == 0:
+if not failed:
     shutil.rmtree(d)
-print(f"{fails} failure(s)")
-sys.exit(1 if fails else 0)
+sys.exit(summary())

@@ -25,13 +25,7 @@ import tempfile
 import xml.etree.ElementTree as ET
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-passed, failed = [], []
-
-
-def check(cond, what):
-    (passed if cond else failed).append(what)
-    print(("PASS " if cond else "FAIL ") + what, flush=True)
-    return cond
+from checks import check, failed, summary
 
 
 def chromium():
@@ -141,8 +135,7 @@ def main(bin_dir):
             print("(kept", tmp, "for inspection)")
         else:
             shutil.rmtree(tmp, ignore_errors=True)
-    print(f"{len(passed)} passed, {len(failed)} failed")
-    return 1 if failed else 0
+    return summary()
 
 
 if __name__ == "__main__":

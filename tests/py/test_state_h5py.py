@@ -10,17 +10,12 @@ import tempfile
 import h5py
 import numpy as np
 
+from checks import check, summary
+
 here = os.path.dirname(os.path.abspath(__file__))
 validator = os.path.join(here, "..", "..", "data-schema", "validate.py")
 bindir = sys.argv[1]
 d = tempfile.mkdtemp(prefix="erodem_py_")
-fails = 0
-
-
-def check(cond, what):
-    global fails
-    print(("ok   " if cond else "FAIL ") + what)
-    fails += 0 if cond else 1
 
 
 f = os.path.join(d, "s.h5")
@@ -60,5 +55,4 @@ with h5py.File(g3, "a") as h:
 check(subprocess.run([sys.executable, validator, g3], stdout=subprocess.DEVNULL).returncode == 1,
       "validator rejects an inconsistent dimension N")
 shutil.rmtree(d)
-print(f"{8 - fails} passed, {fails} failed")
-sys.exit(1 if fails else 0)
+sys.exit(summary())
