@@ -161,6 +161,8 @@ TEST_CASE("extraction refuses bad input and writes nothing", "[extract]") {
   CHECK(run_tool("extract-random", "-i " + compacted() + o + " --mu-e 0.02 --delta-mu-e 0") == 2);
   CHECK(run_tool("extract-random", "-i " + compacted() + o + " --mu-e 0.02 --density-scaling 0") ==
         2);
+  CHECK(run_tool("extract-random", "-i " + compacted() + o + " --mu-e 0.02 --servo-inertia -1") ==
+        2);
   CHECK(run_tool("extract-forcechain", "-i " + compacted() + o + " --mu-e 0.02 --criterion nope") ==
         2);
   // a sample without fines

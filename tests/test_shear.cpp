@@ -57,6 +57,7 @@ TEST_CASE("a short triaxial run holds the lateral stress and the strain rate", "
   // q/p rises under compression
   CHECK(*std::max_element(qp.begin(), qp.end()) > 0.1);
   CHECK(f.summary.get("qp_max") == Approx(*std::max_element(qp.begin(), qp.end())));
+  CHECK(f.summary.get("servo_inertia") == 1e-3); // the default quasi-static cap, recorded
   // snapshots: the chosen strain, the peak and the end
   std::vector<std::string> labels;
   for (auto& s : f.snapshots)
@@ -89,6 +90,8 @@ TEST_CASE("shear refuses bad input with a clear error and writes nothing", "[she
         2); // I > 1e-2
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --target-eta 4") == 2);
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --density-scaling 0.5") == 2);
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --servo-inertia -0.1") == 2);
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --servo-inertia 1") == 2);
   CHECK_FALSE(fs::exists(d + "/x.h5"));
   // a sheared file where a compacted state is expected
   REQUIRE(run_tool("shear", "-i " + compacted() + " -o " + d +

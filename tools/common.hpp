@@ -120,6 +120,19 @@ inline CLI::Option* add_density_scaling(CLI::App& app, double& f) {
                   "density scaling F >= 1 (1: off): particles smaller than F x the smallest "
                   "radius get the inertia of that radius's time step (dt grows up to F x); "
                   "statics unchanged, dynamics not (see `make accuracy`)")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
+}
+
+/// --servo-inertia I (dem::Options::servo_max_inertia): the quasi-static cap on the servo
+/// walls' speed (METHODS 2.3, 2.4; README "DEM decisions")
+inline CLI::Option* add_servo_inertia(CLI::App& app, double& i) {
+  return app
+      .add_option("--servo-inertia", i,
+                  "quasi-static cap of the servo walls: their strain rate stays below the one "
+                  "of this inertia number at the target stress, or twice the fastest imposed "
+                  "strain rate (METHODS 2.4); 0: no cap (-)")
+      ->check(CLI::Range(0.0, 0.999999))
       ->capture_default_str();
 }
 

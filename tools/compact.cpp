@@ -148,10 +148,7 @@ int main(int argc, char** argv) {
     app.add_option("--stress-tol", c->stress_tol,
                    "equilibrium: servo stresses within this relative error of the target (-)")
         ->capture_default_str();
-    app.add_option("--servo-inertia", c->servo_inertia,
-                   "quasi-static cap of the servo walls: their strain rate stays below the "
-                   "one of this inertia number at --stress (METHODS 2.4); 0: no cap (-)")
-        ->capture_default_str();
+    add_servo_inertia(app, c->servo_inertia);
     add_density_scaling(app, c->density_scaling);
     app.add_option("--checkpoint-every", c->checkpoint_every,
                    "write <output>.checkpoint every this many DEM steps (0: never)")

@@ -61,6 +61,8 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
                  "accept an input that is not in equilibrium");
     app.add_option("--threads", *threads, "OpenMP threads (0: default)")->capture_default_str();
     add_density_scaling(app, *dscale);
+    auto servo_inertia = std::make_shared<double>(dem::Options{}.servo_max_inertia);
+    add_servo_inertia(app, *servo_inertia);
     return [=, &app]() -> int {
       WallTimer timer;
       h5::check_writable(*out, "--output");
@@ -76,6 +78,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
       dem::Options dopt;
       dopt.threads = *threads;
       dopt.density_scaling = *dscale;
+      dopt.servo_max_inertia = *servo_inertia;
       auto progress = [&](int k, double mu, const dem::EquilibriumReport& er) {
         std::fprintf(stderr,
                      "%s: step %d mu_e = %.4f, re-stabilised in %lld steps (unbalanced %.3g)%s\n",
@@ -99,6 +102,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
       sf.summary.set("mu_e_target", p->mu_target);
       sf.summary.set("delta_mu_e", p->dmu);
       sf.summary.set("density_scaling", *dscale);
+      sf.summary.set("servo_inertia", *servo_inertia);
       sf.summary.set("n_removed", double(r.removed_id.size()));
       sf.summary.set("mass_from_skeleton_fraction",
                      r.mu_e > 0 ? r.mass_from_skeleton / (r.mu_e * r.state.original_solid_mass)

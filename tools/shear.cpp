@@ -46,6 +46,8 @@ int main(int argc, char** argv) {
     app.add_option("--threads", *threads, "OpenMP threads (0: OMP_NUM_THREADS or all cores)")
         ->capture_default_str();
     add_density_scaling(app, *dscale);
+    auto servo_inertia = std::make_shared<double>(dem::Options{}.servo_max_inertia);
+    add_servo_inertia(app, *servo_inertia);
     auto ckpt_every = std::make_shared<std::int64_t>(0);
     auto resume = std::make_shared<bool>(false);
     app.add_option("--checkpoint-every", *ckpt_every,
@@ -75,6 +77,7 @@ int main(int argc, char** argv) {
       dem::Options dopt;
       dopt.threads = *threads;
       dopt.density_scaling = *dscale;
+      dopt.servo_max_inertia = *servo_inertia;
       if (*ckpt_every < 0)
         throw UsageError("--checkpoint-every must be >= 0");
       // parameters that must match to resume: everything but the checkpoint/resume/threads options
@@ -184,6 +187,7 @@ int main(int argc, char** argv) {
       sf.summary.set("inertia_number_simulated", I_sim);
       sf.summary.set("max_overlap_peak", sim.peak_relative_overlap());
       sf.summary.set("density_scaling", *dscale);
+      sf.summary.set("servo_inertia", *servo_inertia);
       sf.summary.set("steps", double(r.steps));
       sf.summary.set("dt", sim.dt());
       sf.summary.set("dt_rule", std::string(dem::dt_rule_name(sim.dt_rule())));
