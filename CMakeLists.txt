@@ -62,6 +62,8 @@ file(GLOB ERODEM_PYTESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/py/test_*.p
 foreach(src ${ERODEM_PYTESTS})
   get_filename_component(name ${src} NAME_WE)
   add_test(NAME py_${name} COMMAND /usr/bin/python3 ${src} ${CMAKE_BINARY_DIR}/bin)
+  # exit 77 (tests/py/checks.py SKIPPED): CTest reports "skipped", never "passed"
+  set_tests_properties(py_${name} PROPERTIES SKIP_RETURN_CODE 77)
 endforeach()
 
 # ---- benchmarks (not part of make test) ----------------------------------------

@@ -189,7 +189,9 @@ TEST_CASE("critical time step of a two-sphere system is sqrt(m/K) (METHODS 2.2)"
 }
 
 TEST_CASE("energy: conserved without damping over 1e5 steps, decays with damping", "[dem]") {
-  // small frictionless packing, compressed by a servo then walls fixed, random velocities
+  // small frictionless packing, compressed by a servo, then walls fixed and random
+  // velocities of up to 0.2 m/s: the kinetic energy is a fifth of the total, so that
+  // the check measures the integration of collisions, not only the stored elastic energy
   State s0 = random_cloud(4, 0.8e-3, 1.0e-3, 2.0e-3, 11);
   s0.material.damping = 0.3;
   dem::Options fast; // preparation only: close the cloud fast (no quasi-static cap)
@@ -202,30 +204,43 @@ TEST_CASE("energy: conserved without damping over 1e5 steps, decays with damping
   for (int k = 0; k < 3; ++k)
     s.box.control[k] = AxisControl::fixed;
   s.material.damping = 0.0;
-  // alpha = 0.5: the linear spring's kink at contact onset makes leapfrog gain a little
-  // energy per contact event, growing like dt^4 (measured over 1e5 steps here: 0.07 % at
-  // alpha 0.5, 0.8 % at 0.6, 1.8 % at 0.8); METHODS 7 reports this knob.
-  s.material.dt_safety = 0.5;
   Rng rng(3);
   for (auto& v : s.vel)
-    v = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)) * 0.002;
+    v = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)) * 0.2;
   auto energy = [](const dem::Simulation& sim) {
     return sim.kinetic_energy_synchronized() + sim.elastic_energy();
   };
-  dem::Simulation sim(s);
-  const double e0 = energy(sim);
-  REQUIRE(sim.contact_count() + sim.wall_contact_count() > 60);
-  double worst = 0.0;
-  for (int k = 0; k < 100; ++k) {
-    sim.step(1000);
-    worst = std::max(worst, std::abs(energy(sim) - e0) / e0);
-  }
-  CHECK(sim.steps_done() - prep.steps_done() == 100000);
-  CHECK(worst < 0.005); // total energy within 0.5 % over 1e5 steps
+  // largest |E - E0| over 1e5 steps (every 1000), as a fraction of the initial kinetic energy
+  auto drift = [&](double alpha) {
+    State t = s;
+    t.material.dt_safety = alpha;
+    dem::Simulation sim(t);
+    const double e0 = energy(sim), ke0 = sim.kinetic_energy_synchronized();
+    REQUIRE(sim.contact_count() + sim.wall_contact_count() > 60);
+    REQUIRE(ke0 > 0.1 * e0);
+    double worst = 0.0;
+    for (int k = 0; k < 100; ++k) {
+      sim.step(1000);
+      worst = std::max(worst, std::abs(energy(sim) - e0) / ke0);
+    }
+    CHECK(sim.steps_done() - prep.steps_done() == 100000);
+    return worst;
+  };
+  // Leapfrog gains energy at each contact onset (the linear spring's kink), an error that
+  // falls steeply with dt. Measured here over 1e5 steps, as a fraction of E0 = KE0 +
+  // elastic: alpha 0.5 +24 %, 0.25 0.75 %, 0.125 0.11 %; with velocities of 2 mm/s
+  // (near-static) 0.07 % at 0.5, 1.8 % at 0.8. Collisional scenes need small alpha or
+  // damping; METHODS 7 reports this knob.
+  const double d_fine = drift(0.125), d_coarse = drift(0.25);
+  INFO("energy drift / KE0: alpha 0.125 " << d_fine << ", alpha 0.25 " << d_coarse);
+  CHECK(d_fine < 0.01);           // conserved within 1 % of the kinetic energy
+  CHECK(d_coarse > 2.0 * d_fine); // and the drift is integration error: it falls with dt
+  // with damping: the total never grows and the kinetic energy decays
   s.material.damping = 0.3;
+  s.material.dt_safety = 0.5;
   dem::Simulation damped(s);
-  const double ke0 = damped.kinetic_energy_synchronized();
-  double last = energy(damped);
+  const double e0 = energy(damped), ke0 = damped.kinetic_energy_synchronized();
+  double last = e0;
   for (int k = 0; k < 20; ++k) {
     damped.step(1000);
     CHECK(energy(damped) <= last + 1e-6 * e0); // never grows (checked every 1000 steps)
@@ -324,9 +339,14 @@ TEST_CASE("health checks name the particle and the step", "[dem]") {
   try {
     dem::Simulation again(s);
     again.step(1);
+    FAIL("no health-check error");
   } catch (const NumericalError& e) {
-    CHECK(std::string(e.what()).find("particle id 4") != std::string::npos);
-    CHECK(std::string(e.what()).find("step") != std::string::npos);
+    // e.g. "dem: step 0: particle id 41 (index 0, ...): kinetic energy blow-up: ..."
+    const std::string m = e.what();
+    INFO(m);
+    CHECK((m.find("particle id 41 (") != std::string::npos ||
+           m.find("particle id 42 (") != std::string::npos));
+    CHECK(m.find("step 0:") != std::string::npos);
   }
   State t = empty_state(Vec3::Constant(-0.01), Vec3::Constant(0.01));
   add_particle(t, Vec3(0, 0, 0), 1e-3, Vec3(std::nan(""), 0, 0));
@@ -446,4 +466,16 @@ TEST_CASE("density scaling: fines get the time step of F r_min, larger particles
   for (int k = 0; k < 3; ++k)
     CHECK(scaled.wall_stress()[k] == Approx(100e3).epsilon(0.01));
   CHECK(scaled.unbalanced_force_ratio() < 0.01);
+  // the servo holds the wall stress whatever happens inside: check the inside too. The
+  // contact forces give the same homogenised stress tensor (METHODS 4) as the same 2000
+  // steps without scaling, every component within 1 % of p (measured 0.35 %), and stay
+  // within 2 % of the starting state, itself equilibrated to 1 % (measured 0.86 %)
+  plain.step(2000);
+  const Mat3 h0 = measure::homogenised_stress(eq).total;
+  const Mat3 hs = measure::homogenised_stress(scaled.state()).total;
+  const Mat3 hp = measure::homogenised_stress(plain.state()).total;
+  const double p = h0.trace() / 3;
+  INFO("sigma_h: equilibrium\n" << h0 << "\nscaled\n" << hs << "\nplain\n" << hp);
+  CHECK((hs - h0).cwiseAbs().maxCoeff() < 0.02 * p);
+  CHECK((hs - hp).cwiseAbs().maxCoeff() < 0.01 * p);
 }

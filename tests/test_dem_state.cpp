@@ -4,6 +4,7 @@
 #include "dem/stage.hpp"
 #include "test_dem_util.hpp"
 #include <catch2/catch.hpp>
+#include <map>
 
 using namespace erodem;
 using namespace erodem::test;
@@ -87,11 +88,36 @@ TEST_CASE("friction change scales f_t onto the new cone, friction 0 clears histo
   State s = sheared_scene();
   dem::Simulation sim(s);
   sim.step(2000);
+  const State before = sim.state();
   const double e_before = sim.elastic_energy();
   sim.set_friction(5.0);
   const double t = std::tan(5.0 * pi / 180.0);
-  for (const Contact& c : sim.state().contacts)
-    CHECK(c.ft.norm() <= c.fn * t * (1 + 1e-12));
+  const State after = sim.state();
+  // every contact keeps f_n; f_t above the new cone is scaled onto it (same direction),
+  // f_t inside it is unchanged
+  std::map<std::pair<std::int64_t, std::int64_t>, const Contact*> old;
+  for (const Contact& c : before.contacts)
+    old[{before.id[std::size_t(c.a)], c.b >= 0 ? before.id[std::size_t(c.b)] : c.b}] = &c;
+  REQUIRE(after.contacts.size() == before.contacts.size());
+  std::size_t scaled = 0, kept = 0;
+  for (const Contact& c : after.contacts) {
+    const auto it =
+        old.find({after.id[std::size_t(c.a)], c.b >= 0 ? after.id[std::size_t(c.b)] : c.b});
+    REQUIRE(it != old.end());
+    const Contact& o = *it->second;
+    CHECK(c.fn == o.fn);
+    const double cone = o.fn * t;
+    if (o.ft.norm() > cone) {
+      ++scaled;
+      CHECK(c.ft.norm() == Approx(cone).epsilon(1e-12));
+      CHECK((c.ft - o.ft * (cone / o.ft.norm())).norm() <= 1e-12 * o.ft.norm());
+    } else {
+      ++kept;
+      CHECK(c.ft == o.ft);
+    }
+  }
+  CHECK(scaled > 0); // the 5 deg cone is tighter than the shear's: some f_t were on it
+  INFO(scaled << " scaled, " << kept << " inside the new cone");
   CHECK(sim.elastic_energy() <= e_before); // never creates energy
   sim.set_friction(0.0);
   for (const Contact& c : sim.state().contacts)
@@ -110,17 +136,26 @@ TEST_CASE("remove_particles drops particles and their contacts", "[dem]") {
   CHECK(after.id[0] == before.id[1]);
   for (const Contact& c : after.contacts)
     CHECK(c.a < static_cast<std::int64_t>(after.size()));
-  // contacts between survivors keep their history
-  std::size_t kept = 0;
+  // contacts between survivors keep their history (f_n and f_t, matched by ids); the
+  // removed particles' contacts are gone
+  std::map<std::pair<std::int64_t, std::int64_t>, const Contact*> survivors;
   for (const Contact& c : before.contacts) {
     if (c.b < 0 || c.a == 0 || c.a == 5 || c.a == 7 || c.b == 0 || c.b == 5 || c.b == 7)
       continue;
-    ++kept;
+    survivors[{before.id[std::size_t(c.a)], before.id[std::size_t(c.b)]}] = &c;
   }
+  REQUIRE_FALSE(survivors.empty());
   std::size_t pp = 0;
-  for (const Contact& c : after.contacts)
-    pp += c.b >= 0;
-  CHECK(pp == kept);
+  for (const Contact& c : after.contacts) {
+    if (c.b < 0)
+      continue;
+    ++pp;
+    const auto it = survivors.find({after.id[std::size_t(c.a)], after.id[std::size_t(c.b)]});
+    REQUIRE(it != survivors.end());
+    CHECK(c.fn == it->second->fn);
+    CHECK(c.ft == it->second->ft);
+  }
+  CHECK(pp == survivors.size());
   sim.step(100);
 }
 

@@ -99,6 +99,7 @@ TEST_CASE("same seed removes the same ids and the criteria differ", "[extract]")
   std::map<std::int64_t, std::size_t> index;
   for (std::size_t i = 0; i < in.state.size(); ++i)
     index[in.state.id[i]] = i;
+  REQUIRE_FALSE(fc.removed_id.empty());
   for (auto id : fc.removed_id)
     CHECK(k.loose[index.at(id)] == 1);
   CHECK(fc.summary.get("mass_from_skeleton_fraction") == 0.0);
@@ -124,8 +125,15 @@ TEST_CASE("force-chain removal of floating fines leaves the skeleton forces unch
   std::map<std::int64_t, std::size_t> index;
   for (std::size_t i = 0; i < in.state.size(); ++i)
     index[in.state.id[i]] = i;
-  for (auto id : out.removed_id)
+  // fines were removed, about half the floating mass (to within one fine's mass)
+  REQUIRE_FALSE(out.removed_id.empty());
+  double removed_mass = 0, largest = 0;
+  for (auto id : out.removed_id) {
     CHECK(k.floating[index.at(id)] == 1);
+    removed_mass += erosion::particle_mass(in.state, index.at(id));
+    largest = std::max(largest, erosion::particle_mass(in.state, index.at(id)));
+  }
+  CHECK(std::abs(removed_mass - mu * in.state.original_solid_mass) <= largest);
   // contact forces of the remaining skeleton, matched by particle ids
   auto key = [](const State& s, const Contact& ct) {
     return std::make_pair(s.id[std::size_t(ct.a)], ct.b >= 0 ? s.id[std::size_t(ct.b)] : ct.b);

@@ -32,7 +32,9 @@ io::StateFile small_file() {
   s.fraction = {coarse, coarse, fine};
   s.box.lo = Vec3(0, 0, 0);
   s.box.hi = Vec3(0.01, 0.01, 0.01);
-  s.box.reference_size = s.box.size();
+  s.box.reference_size = Vec3(0.0101, 0.0102, 0.0103);
+  s.box.strain_rate = Vec3(0.5, 0, 0);
+  s.material = {2650.0, 1.5e8, 0.45, 22.5, 0.2, 0.6}; // every field off its default
   s.box.control = {AxisControl::strain, AxisControl::stress, AxisControl::stress};
   s.box.stress_target = Vec3(0, 1e5, 1e5);
   s.contacts.push_back({0, 1, 1.5, Vec3(0, 0.1, 0)});
@@ -76,19 +78,32 @@ TEST_CASE("state file round trip keeps every field", "[io]") {
   CHECK(b.box.hi == a.box.hi);
   CHECK(b.box.control == a.box.control);
   CHECK(b.box.stress_target == a.box.stress_target);
+  CHECK(b.box.reference_size == a.box.reference_size);
+  CHECK(b.box.strain_rate == a.box.strain_rate);
+  CHECK(b.material.density == a.material.density);
+  CHECK(b.material.kn_over_d == a.material.kn_over_d);
+  CHECK(b.material.kt_over_kn == a.material.kt_over_kn);
+  CHECK(b.material.friction_deg == a.material.friction_deg);
+  CHECK(b.material.damping == a.material.damping);
+  CHECK(b.material.dt_safety == a.material.dt_safety);
   REQUIRE(b.contacts.size() == 2);
-  CHECK(b.contacts[0].a == 0);
-  CHECK(b.contacts[0].b == 1);
-  CHECK(b.contacts[0].ft == a.contacts[0].ft);
+  for (std::size_t c = 0; c < 2; ++c) {
+    CHECK(b.contacts[c].a == a.contacts[c].a);
+    CHECK(b.contacts[c].b == a.contacts[c].b);
+    CHECK(b.contacts[c].fn == a.contacts[c].fn);
+    CHECK(b.contacts[c].ft == a.contacts[c].ft);
+  }
   CHECK(b.contacts[1].b == wall_code(5));
-  CHECK(b.contacts[1].fn == 0.25);
   CHECK(b.time == 1.25);
   CHECK(b.step == 42);
+  CHECK(b.dt == 1e-6);
   CHECK(b.original_solid_mass == 3.0);
   CHECK(rd.summary.get("e") == 0.5);
   CHECK(rd.summary.text.at("note") == "hello");
   CHECK(rd.series.columns[rd.series.column("q")] == std::vector<double>{1.0, 2.0});
+  CHECK(rd.series.columns[rd.series.column("eps_1")] == std::vector<double>{0.0, 0.01});
   CHECK(rd.provenance.tool == "test");
+  CHECK(rd.provenance.parameters_json == sf.provenance.parameters_json);
   CHECK(rd.provenance.seed == std::optional<std::uint64_t>(7));
 }
 

@@ -217,7 +217,8 @@ TEST_CASE("strong/weak contacts and skeleton of a hand-built chain (METHODS 4)",
   }
   SECTION("a force equal to the mean is weak (strict inequality)") {
     State e = s;
-    e.contacts[5].fn = 2.0; // pp forces 3,3,3,2,0.5 -> mean 2.3; 2 is weak
+    e.contacts[5].fn = 2.375; // pp forces 3,3,3,2.375,0.5 -> mean 2.375 (exact in binary)
+    REQUIRE(measure::mean_normal_force(e) == 2.375);
     const auto w = measure::strong_contacts(e);
     CHECK(w[5] == 0);
     e.contacts.assign({Contact{0, 1, 1.0, Vec3::Zero()}, Contact{1, 2, 1.0, Vec3::Zero()}});

@@ -2,6 +2,7 @@
 summary() prints "N passed, M failed" and returns the exit code (1 on any failure)."""
 
 passed, failed = [], []
+SKIPPED = 77  # exit code of a test that cannot run here: CTest shows it as skipped, not passed
 
 
 def check(cond, what):

@@ -25,7 +25,7 @@ import tempfile
 import time
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-from checks import check, failed, summary
+from checks import SKIPPED, check, failed, summary
 
 
 WRAPPER = r"""#!/bin/sh
@@ -120,7 +120,7 @@ def main(bin_dir):
     if missing:
         print(f"SKIP: tools not built in {bin_dir}: {' '.join(missing)} (the campaign test needs them)")
         print("0 passed, 0 failed (skipped)")
-        return 0
+        return SKIPPED
     tmp = tempfile.mkdtemp(prefix="campaign_test_")
     try:
         c = Campaign(tmp, bin_dir)

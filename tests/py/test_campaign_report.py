@@ -25,7 +25,7 @@ import tempfile
 import xml.etree.ElementTree as ET
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-from checks import check, failed, summary
+from checks import SKIPPED, check, failed, summary
 
 
 def chromium():
@@ -63,7 +63,7 @@ def main(bin_dir):
     if missing:
         print(f"SKIP: tools not built in {bin_dir}: {' '.join(missing)}")
         print("0 passed, 0 failed (skipped)")
-        return 0
+        return SKIPPED
     browser = chromium()
     tmp = tempfile.mkdtemp(prefix="campaign_report_")
     try:
