@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 
 using namespace erodem;
 using namespace erodem::test;
@@ -186,6 +187,48 @@ TEST_CASE("critical time step of a two-sphere system is sqrt(m/K) (METHODS 2.2)"
     CHECK(sim.critical_dt() == Approx(std::sqrt(m / kn)).epsilon(1e-12));
     CHECK(sim.dt_rule() == dem::DtRule::pwave);
   }
+}
+
+TEST_CASE("the rule's time step is stable: leapfrog's limit 2/omega is a factor 2 above it",
+          "[dem]") {
+  // a sphere pressed between two fixed walls, frictionless and undamped: a mass on two
+  // springs K_w = k_n/2 (the wall counts as a sphere of the same stiffness in series),
+  // omega = sqrt(k_n/m). Leapfrog is stable for dt < 2/omega = 2 sqrt(m/k_n); the rule
+  // (METHODS 2.2) gives sqrt(m / sum K) = sqrt(m/k_n), half of it.
+  const double R = 1e-3, delta = 1e-3 * R;
+  State s = empty_state(Vec3(-R + delta, -0.01, -0.01), Vec3(R - delta, 0.01, 0.01));
+  add_particle(s, Vec3::Zero(), R, Vec3(1e-4, 0, 0)); // amplitude << delta: always in contact
+  s.material.damping = 0.0;
+  s.material.friction_deg = 0.0;
+  const double m = sphere_mass(s, R), kn = s.material.kn_over_d * 2 * R;
+  const double limit = 2.0 * std::sqrt(m / kn);
+  CHECK(dem::Simulation(s).critical_dt() == Approx(0.5 * limit).epsilon(1e-12));
+  const double a0 = 1e-4 / std::sqrt(kn / m); // the amplitude v0/omega of the exact motion
+  // largest |x| over 2000 steps at dt = f * limit, as a multiple of a0 (inf: blew up)
+  auto amplitude = [&](double f) {
+    dem::Options o;
+    o.fixed_dt = f * limit;
+    dem::Simulation sim(s, o);
+    double worst = 0.0;
+    try {
+      for (int k = 0; k < 2000; ++k) {
+        sim.step(1);
+        worst = std::max(worst, std::abs(sim.positions()[0].x()) / a0);
+      }
+    } catch (const NumericalError&) {
+      return std::numeric_limits<double>::infinity();
+    }
+    return worst;
+  };
+  REQUIRE(s.material.dt_safety == 0.8);
+  const double rule = amplitude(0.4), below = amplitude(0.97), above = amplitude(1.03);
+  INFO("max |x|/a0: rule dt " << rule << ", 0.97 limit " << below << ", 1.03 limit " << above);
+  // leapfrog keeps a modified energy: its amplitude is a0 / sqrt(1 - (omega dt / 2)^2),
+  // omega dt / 2 = f (measured to 4 digits: 1.0911, 4.1135)
+  auto leapfrog = [](double f) { return 1.0 / std::sqrt(1.0 - f * f); };
+  CHECK(rule == Approx(leapfrog(0.4)).epsilon(0.01));   // the rule's step (alpha 0.8)
+  CHECK(below == Approx(leapfrog(0.97)).epsilon(0.01)); // bounded just below the limit
+  CHECK(above > 1e3);                                   // and unstable just above it
 }
 
 TEST_CASE("energy: conserved without damping over 1e5 steps, decays with damping", "[dem]") {
