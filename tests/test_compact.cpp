@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,10 +15,15 @@ namespace fs = std::filesystem;
 namespace {
 const std::string bin = ERODEM_BIN_DIR;
 
-int run(const std::string& args) {
-  const std::string cmd = bin + "/compact " + args + " >/dev/null 2>&1";
+int run(const std::string& args, const std::string& log = "/dev/null") {
+  const std::string cmd = bin + "/compact " + args + " >" + log + " 2>&1";
   const int st = std::system(cmd.c_str());
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  return std::string(std::istreambuf_iterator<char>(f), {});
 }
 
 struct Dir {
@@ -116,17 +122,23 @@ TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 % and resu
     io::write_state_file(emin, lo);
     const std::string dr =
         s + " -o " + o + " --relative-density 0.5 --emax-file " + emax + " --emin-file " + emin;
+    const std::string log = d / "dr.log";
     hi.summary.set("stress_target", 50e3); // compacted at another stress
     io::write_state_file(emax, hi);
-    CHECK(run(dr) == 3);
+    CHECK(run(dr, log) == 3);
+    CHECK(slurp(log).find("--emax-file " + emax + ": summary stress_target = 50000") !=
+          std::string::npos);
     hi.summary.set("stress_target", 100e3);
     hi.summary.set("servo_inertia", 0.0); // without the servo cap
     io::write_state_file(emax, hi);
-    CHECK(run(dr) == 3);
+    CHECK(run(dr, log) == 3);
+    CHECK(slurp(log).find("summary servo_inertia = 0 but this run uses 0.001") !=
+          std::string::npos);
     hi.summary.set("servo_inertia", fa.summary.get("servo_inertia"));
     hi.provenance.inputs[0].sha256 = std::string(64, '0'); // from another sample file
     io::write_state_file(emax, hi);
-    CHECK(run(dr) == 3);
+    CHECK(run(dr, log) == 3);
+    CHECK(slurp(log).find("input SHA-256 differs") != std::string::npos);
     CHECK_FALSE(fs::exists(o));
   }
   // the file passes the schema validator

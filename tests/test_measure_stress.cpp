@@ -98,7 +98,37 @@ TEST_CASE("homogenised stress identities on an unbalanced random state", "[measu
   const double scale = maxabs(h.total);
   REQUIRE(scale > 0.0);
   const double tol = 1e-12 * scale; // round-off over ~300 terms
-  // sigma = sigma^CC + sigma^CF + sigma^FF + sigma^wall
+  // sigma = sigma^CC + sigma^CF + sigma^FF + sigma^wall, each part against a reference
+  // computed here from the raw state: sigma = -(1/V) sum F_a (x) l (METHODS 4), F_a =
+  // -fn n + ft, l = x_b - x_a (wall: centre -> its projection on the face)
+  {
+    Mat3 ref[4] = {Mat3::Zero(), Mat3::Zero(), Mat3::Zero(), Mat3::Zero()};
+    for (const Contact& c : s.contacts) {
+      const Vec3 xa = s.pos[std::size_t(c.a)];
+      Vec3 l, n;
+      int cat;
+      if (c.b >= 0) {
+        l = s.pos[std::size_t(c.b)] - xa;
+        n = l.normalized();
+        const bool fa = s.fraction[std::size_t(c.a)] == fine,
+                   fb = s.fraction[std::size_t(c.b)] == fine;
+        cat = fa && fb ? 2 : (fa || fb ? 1 : 0);
+      } else {
+        const int w = int(-1 - c.b), ax = w / 2;
+        const double face = w % 2 ? s.box.hi[ax] : s.box.lo[ax];
+        l = Vec3::Zero();
+        l[ax] = face - xa[ax];
+        n = Vec3::Zero();
+        n[ax] = w % 2 ? 1.0 : -1.0;
+        cat = 3;
+      }
+      ref[cat] -= (-c.fn * n + c.ft) * l.transpose() / s.box.volume();
+    }
+    CHECK(maxabs(h.cc - ref[0]) <= tol);
+    CHECK(maxabs(h.cf - ref[1]) <= tol);
+    CHECK(maxabs(h.ff - ref[2]) <= tol);
+    CHECK(maxabs(h.wall - ref[3]) <= tol);
+  }
   CHECK(maxabs(h.total - (h.cc + h.cf + h.ff + h.wall)) <= tol);
   CHECK(maxabs(h.interior() + h.wall - h.total) <= tol);
   // every category is populated, so the identity is not trivially 0 = 0
