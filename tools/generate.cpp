@@ -73,7 +73,10 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_option("--damping", o->material.damping, "Cundall local damping zeta")
         ->capture_default_str();
-    app.add_option("--dt-safety", o->material.dt_safety, "time-step safety factor alpha")
+    app.add_option("--dt-safety", o->material.dt_safety,
+                   "time-step safety factor alpha (METHODS 2.2); 0.8 needs damping: an "
+                   "undamped binary collision at 0.8 gains 5 % energy on average (up to 44 %), "
+                   "keep alpha <= 0.2 for undamped collisions (README \"DEM decisions\")")
         ->capture_default_str();
     opsd->excludes(otext);
     return [=, &app]() -> int {
@@ -85,6 +88,12 @@ int main(int argc, char** argv) {
           !(m.dt_safety > 0 && m.dt_safety <= 1))
         throw UsageError("material: density, --kn-over-d > 0; --kt-over-kn >= 0; --friction in "
                          "[0,90); --damping in [0,1); --dt-safety in (0,1]");
+      if (m.damping < 0.05 && m.dt_safety > 0.3)
+        std::fprintf(stderr,
+                     "generate: warning: --damping %g with --dt-safety %g: collisions gain "
+                     "energy at this time step (README \"DEM decisions\"); use alpha <= 0.2 "
+                     "without damping\n",
+                     m.damping, m.dt_safety);
       if (onc->count())
         o->sizing.n_coarse = *nc;
       if (ont->count())
