@@ -509,16 +509,18 @@ TEST_CASE("density scaling: fines get the time step of F r_min, larger particles
   for (int k = 0; k < 3; ++k)
     CHECK(scaled.wall_stress()[k] == Approx(100e3).epsilon(0.01));
   CHECK(scaled.unbalanced_force_ratio() < 0.01);
-  // the servo holds the wall stress whatever happens inside: check the inside too. The
-  // contact forces give the same homogenised stress tensor (METHODS 4) as the same 2000
-  // steps without scaling, every component within 1 % of p (measured 0.35 %), and stay
-  // within 2 % of the starting state, itself equilibrated to 1 % (measured 0.86 %)
+  // the servo holds the wall stress, and near equilibrium the total homogenised stress
+  // equals it: check the inside instead. The particle-particle part of the homogenised
+  // stress (METHODS 4; the wall contacts left out) after 2000 scaled steps equals that of
+  // the same 2000 steps without scaling, every component within 1 % of p, and stays within
+  // 2 % of the starting state, itself equilibrated to 1 % (measured 0.43 % and 1.06 %)
   plain.step(2000);
-  const Mat3 h0 = measure::homogenised_stress(eq).total;
-  const Mat3 hs = measure::homogenised_stress(scaled.state()).total;
-  const Mat3 hp = measure::homogenised_stress(plain.state()).total;
+  const Mat3 h0 = measure::homogenised_stress(eq).interior();
+  const Mat3 hs = measure::homogenised_stress(scaled.state()).interior();
+  const Mat3 hp = measure::homogenised_stress(plain.state()).interior();
   const double p = h0.trace() / 3;
-  INFO("sigma_h: equilibrium\n" << h0 << "\nscaled\n" << hs << "\nplain\n" << hp);
+  REQUIRE(p > 0.5 * 100e3); // the particle contacts carry most of the stress
+  INFO("interior sigma_h: equilibrium\n" << h0 << "\nscaled\n" << hs << "\nplain\n" << hp);
   CHECK((hs - h0).cwiseAbs().maxCoeff() < 0.02 * p);
   CHECK((hs - hp).cwiseAbs().maxCoeff() < 0.01 * p);
 }

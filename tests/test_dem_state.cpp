@@ -116,8 +116,8 @@ TEST_CASE("friction change scales f_t onto the new cone, friction 0 clears histo
       CHECK(c.ft == o.ft);
     }
   }
-  CHECK(scaled > 0); // the 5 deg cone is tighter than the shear's: some f_t were on it
   INFO(scaled << " scaled, " << kept << " inside the new cone");
+  CHECK(scaled > 0); // the 5 deg cone is tighter than the shear's: some f_t were on it
   CHECK(sim.elastic_energy() <= e_before); // never creates energy
   sim.set_friction(0.0);
   for (const Contact& c : sim.state().contacts)

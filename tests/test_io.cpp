@@ -53,6 +53,7 @@ io::StateFile small_file() {
   sf.provenance.tool = "test";
   sf.provenance.seed = 7;
   sf.provenance.parameters_json = R"({"a": 1})";
+  sf.provenance.inputs.push_back({"in.h5", std::string(64, 'a')});
   return sf;
 }
 } // namespace
@@ -104,6 +105,9 @@ TEST_CASE("state file round trip keeps every field", "[io]") {
   CHECK(rd.series.columns[rd.series.column("eps_1")] == std::vector<double>{0.0, 0.01});
   CHECK(rd.provenance.tool == "test");
   CHECK(rd.provenance.parameters_json == sf.provenance.parameters_json);
+  REQUIRE(rd.provenance.inputs.size() == 1);
+  CHECK(rd.provenance.inputs[0].path == "in.h5");
+  CHECK(rd.provenance.inputs[0].sha256 == std::string(64, 'a'));
   CHECK(rd.provenance.seed == std::optional<std::uint64_t>(7));
 }
 

@@ -120,7 +120,7 @@ inline CLI::Option* add_density_scaling(CLI::App& app, double& f) {
                   "density scaling F >= 1 (1: off): particles smaller than F x the smallest "
                   "radius get the inertia of that radius's time step (dt grows up to F x); "
                   "statics unchanged, dynamics not (see `make accuracy`)")
-      ->check(CLI::Range(1.0, 1e6))
+      ->check(CLI::Range(1.0, 999999.0))
       ->capture_default_str();
 }
 

@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
           !(m.dt_safety > 0 && m.dt_safety <= 1))
         throw UsageError("material: density, --kn-over-d > 0; --kt-over-kn >= 0; --friction in "
                          "[0,90); --damping in [0,1); --dt-safety in (0,1]");
-      if (m.damping < 0.05 && m.dt_safety > 0.3)
+      if (m.damping < 0.05 && m.dt_safety > 0.2)
         std::fprintf(stderr,
                      "generate: warning: --damping %g with --dt-safety %g: collisions gain "
                      "energy at this time step (README \"DEM decisions\"); use alpha <= 0.2 "

@@ -86,6 +86,10 @@ int main(int argc, char** argv) {
         const std::string n = o->get_name(false, true);
         if (n == "--checkpoint-every" || n == "--resume" || n == "--threads" || n == "--help")
           continue;
+        // added later with the behaviour of before as its default: left out unless given,
+        // so that checkpoints written before it existed still resume
+        if (n == "--servo-inertia" && o->count() == 0)
+          continue;
         params += n + "=" + (o->count() ? o->as<std::string>() : o->get_default_str()) + ";";
       }
       const std::string sha = io::input_ref(*in).sha256;
