@@ -113,7 +113,7 @@ inline std::string params_json(const CLI::App& app) {
 }
 
 /// --density-scaling F (METHODS 2.2, dem::Options::density_scaling), one text for every
-/// DEM tool; the tool checks F >= 1 (dem::Simulation throws UsageError otherwise).
+/// DEM tool; F outside [1, 1e6) is refused when the options are parsed (exit code 2).
 inline CLI::Option* add_density_scaling(CLI::App& app, double& f) {
   return app
       .add_option("--density-scaling", f,
