@@ -97,12 +97,11 @@ TEST_CASE("friction change scales f_t onto the new cone, friction 0 clears histo
   // f_t inside it is unchanged
   std::map<std::pair<std::int64_t, std::int64_t>, const Contact*> old;
   for (const Contact& c : before.contacts)
-    old[{before.id[std::size_t(c.a)], c.b >= 0 ? before.id[std::size_t(c.b)] : c.b}] = &c;
+    old[contact_key(before, c)] = &c;
   REQUIRE(after.contacts.size() == before.contacts.size());
   std::size_t scaled = 0, kept = 0;
   for (const Contact& c : after.contacts) {
-    const auto it =
-        old.find({after.id[std::size_t(c.a)], c.b >= 0 ? after.id[std::size_t(c.b)] : c.b});
+    const auto it = old.find(contact_key(after, c));
     REQUIRE(it != old.end());
     const Contact& o = *it->second;
     CHECK(c.fn == o.fn);
@@ -142,7 +141,7 @@ TEST_CASE("remove_particles drops particles and their contacts", "[dem]") {
   for (const Contact& c : before.contacts) {
     if (c.b < 0 || c.a == 0 || c.a == 5 || c.a == 7 || c.b == 0 || c.b == 5 || c.b == 7)
       continue;
-    survivors[{before.id[std::size_t(c.a)], before.id[std::size_t(c.b)]}] = &c;
+    survivors[contact_key(before, c)] = &c;
   }
   REQUIRE_FALSE(survivors.empty());
   std::size_t pp = 0;
@@ -150,7 +149,7 @@ TEST_CASE("remove_particles drops particles and their contacts", "[dem]") {
     if (c.b < 0)
       continue;
     ++pp;
-    const auto it = survivors.find({after.id[std::size_t(c.a)], after.id[std::size_t(c.b)]});
+    const auto it = survivors.find(contact_key(after, c));
     REQUIRE(it != survivors.end());
     CHECK(c.fn == it->second->fn);
     CHECK(c.ft == it->second->ft);

@@ -5,6 +5,7 @@
 #include "dem/simulation.hpp"
 #include "dem/stage.hpp"
 #include <cmath>
+#include <utility>
 
 namespace erodem::test {
 
@@ -67,6 +68,12 @@ inline dem::CompactionReport compact_small(dem::Simulation& sim) {
   p.max_steps = 200000;
   dem::CompactionProgress prog;
   return dem::compact_isotropic(sim, r0, rt, p, prog);
+}
+
+/// A contact's identity across states (particle indices change on removal): the ids of
+/// its two particles, or the particle's id and the wall code.
+inline std::pair<std::int64_t, std::int64_t> contact_key(const State& s, const Contact& c) {
+  return {s.id[std::size_t(c.a)], c.b >= 0 ? s.id[std::size_t(c.b)] : c.b};
 }
 
 } // namespace erodem::test

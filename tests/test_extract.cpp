@@ -3,6 +3,7 @@
 #include "io/state_io.hpp"
 #include "measure/skeleton.hpp"
 #include "measure/void_ratio.hpp"
+#include "test_dem_util.hpp"
 #include "tool_runner.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -135,20 +136,17 @@ TEST_CASE("force-chain removal of floating fines leaves the skeleton forces unch
   }
   CHECK(std::abs(removed_mass - mu * in.state.original_solid_mass) <= largest);
   // contact forces of the remaining skeleton, matched by particle ids
-  auto key = [](const State& s, const Contact& ct) {
-    return std::make_pair(s.id[std::size_t(ct.a)], ct.b >= 0 ? s.id[std::size_t(ct.b)] : ct.b);
-  };
   std::map<std::pair<std::int64_t, std::int64_t>, double> before;
   double mean = 0;
   for (auto& ct : in.state.contacts) {
-    before[key(in.state, ct)] = ct.fn;
+    before[test::contact_key(in.state, ct)] = ct.fn;
     mean += ct.fn;
   }
   mean /= double(in.state.contacts.size());
   double worst = 0;
   std::size_t matched = 0;
   for (auto& ct : out.state.contacts) {
-    auto it = before.find(key(out.state, ct));
+    auto it = before.find(test::contact_key(out.state, ct));
     if (it == before.end())
       continue;
     ++matched;

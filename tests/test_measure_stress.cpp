@@ -114,7 +114,7 @@ TEST_CASE("homogenised stress identities on an unbalanced random state", "[measu
                    fb = s.fraction[std::size_t(c.b)] == fine;
         cat = fa && fb ? 2 : (fa || fb ? 1 : 0);
       } else {
-        const int w = int(-1 - c.b), ax = w / 2;
+        const int w = wall_of_code(c.b), ax = w / 2;
         const double face = w % 2 ? s.box.hi[ax] : s.box.lo[ax];
         l = Vec3::Zero();
         l[ax] = face - xa[ax];

@@ -33,7 +33,7 @@ struct Config {
   // 0.002, not the METHODS 2.4 default 0.01: at 0.01 a loose compaction stops while it
   // still settles (e 0.03-0.06 above the slow-servo limit on 7,900 particles; README)
   double unbalanced_tol = 0.002, stress_tol = 0.01;
-  double servo_inertia = 1e-3, density_scaling = 1.0;
+  double servo_inertia = dem::Options{}.servo_max_inertia, density_scaling = 1.0;
   std::int64_t checkpoint_every = 0;
   bool resume = false;
   int max_evaluations = 12;
@@ -186,10 +186,6 @@ int main(int argc, char** argv) {
         throw UsageError("--growth-rate must be in (0, 0.1)");
       if (!(cf.unbalanced_tol > 0) || !(cf.stress_tol > 0))
         throw UsageError("--unbalanced-tol and --stress-tol must be > 0");
-      if (!(cf.servo_inertia >= 0 && cf.servo_inertia < 1))
-        throw UsageError("--servo-inertia must be in [0, 1)");
-      if (!(cf.density_scaling >= 1 && cf.density_scaling < 1e6))
-        throw UsageError("--density-scaling must be in [1, 1e6)");
       if (cf.checkpoint_every < 0)
         throw UsageError("--checkpoint-every must be >= 0");
       if (cf.max_evaluations < 3)
