@@ -133,3 +133,72 @@ TEST_CASE("an interrupted shear resumes from its checkpoint and ends in the same
   CHECK(a.summary.get("qp_max") == b.summary.get("qp_max"));
   CHECK(a.summary.get("max_overlap_peak") == b.summary.get("max_overlap_peak")); // carried
 }
+
+TEST_CASE("shear counts strains from the input's box and moves the wall at rate x that length",
+          "[shear]") {
+  auto d = test::temp_dir("shear5");
+  const double rate = 0.5;
+  REQUIRE(run_tool("shear",
+                   "-i " + compacted() + " -o " + d +
+                       "/sh.h5 --strain-rate 0.5 --final-strain 0.05 --record-every 0.005",
+                   d + "/log") == 0);
+  auto in = io::read_state_file(compacted());
+  auto f = io::read_state_file(d + "/sh.h5", {true, {"sheared"}});
+  const double L0 = in.state.box.size()[0], L = f.state.box.size()[0];
+  // the input's box is the reference of every strain written, not the generated cloud's
+  CHECK(in.state.box.reference_size != in.state.box.size()); // (compaction moved the walls)
+  for (int k = 0; k < 3; ++k)
+    CHECK(f.state.box.reference_size[k] == in.state.box.size()[k]);
+  // shortened by 5 % of the input's length, to 1e-6 (the last step overshoots by rate dt)
+  CHECK(std::abs(L / L0 - 0.95) < 1e-6);
+  // strain rate from the box history: (L0 - L)/L0 over the simulated time of the stage
+  const double t = f.state.time - in.state.time;
+  CHECK((L0 - L) / L0 / t == Approx(rate).epsilon(0.01));
+  const auto& e1 = col(f, "eps_1");
+  CHECK(e1.back() == Approx((L0 - L) / L0).epsilon(1e-12));
+}
+
+TEST_CASE("a dense dilatant drained shear holds sigma_2 and sigma_3 within 2 % at every row",
+          "[shear][dilatant]") {
+  // 40 coarse, fc 0.3, densest compaction (phi_c = 0), 2 /s (I ~ 6e-4) to 8 %: its shear band
+  // dilates one lateral axis at up to 8x the axial rate. The proportional servo with the
+  // quasi-static cap let sigma_3 reach 156 kPa on this sample (56 %).
+  auto d = test::temp_dir("shear_dilatant");
+  REQUIRE(run_tool("generate", "-o " + d + "/s.h5 --coarse 40 --fc 0.3 --seed 3") == 0);
+  REQUIRE(run_tool("compact", d + "/s.h5 -o " + d + "/c.h5 --phi 0 --threads 2",
+                   d + "/compact.log") == 0);
+  REQUIRE(run_tool("shear",
+                   "-i " + d + "/c.h5 -o " + d +
+                       "/sh.h5 --strain-rate 2 --final-strain 0.08 --record-every 1e-3 "
+                       "--threads 2",
+                   d + "/shear.log") == 0);
+  auto f = io::read_state_file(d + "/sh.h5", {false, {"sheared"}});
+  const auto &e1 = col(f, "eps_1"), &s2 = col(f, "s2"), &s3 = col(f, "s3"), &ev = col(f, "eps_v");
+  REQUIRE(e1.size() >= 80);
+  for (std::size_t i = 0; i < e1.size(); ++i) {
+    INFO("row " << i << " eps_1 = " << e1[i]);
+    CHECK(std::abs(s2[i] - 1e5) / 1e5 < 0.02);
+    CHECK(std::abs(s3[i] - 1e5) / 1e5 < 0.02);
+  }
+  CHECK(ev.back() < -0.03);                    // it is dilatant
+  CHECK(f.summary.get("max_dilatancy") > 1.0); // strongly
+  CHECK(f.summary.get("max_lateral_stress_error") < 0.02);
+  CHECK(f.summary.get("max_lateral_inertia_number") < 1e-2); // the walls stay quasi-static
+}
+
+TEST_CASE("shear stops when the lateral stress strays beyond --max-lateral-error", "[shear]") {
+  auto d = test::temp_dir("shear6");
+  // a limit no real servo meets: the first row after the start exceeds it
+  CHECK(run_tool("shear",
+                 "-i " + compacted() + " -o " + d +
+                     "/x.h5 --strain-rate 0.5 --final-strain 0.01 --max-lateral-error 1e-9",
+                 d + "/log") == 5);
+  CHECK(test::slurp(d + "/log").find("the lateral stress is not held") != std::string::npos);
+  CHECK_FALSE(fs::exists(d + "/x.h5"));
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --max-lateral-error -1") == 2);
+  // --force keeps the run going (and writes it)
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d +
+                              "/x.h5 --strain-rate 0.5 --final-strain 0.002 "
+                              "--max-lateral-error 1e-9 --force") == 0);
+  CHECK(fs::exists(d + "/x.h5"));
+}

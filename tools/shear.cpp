@@ -56,8 +56,13 @@ int main(int argc, char** argv) {
     app.add_flag("--resume", *resume,
                  "continue from <output>.checkpoint when present (same input and options); ends in "
                  "the same state");
+    app.add_option("--max-lateral-error", p->max_lateral_error,
+                   "stop (exit 5, nothing written) when a row's |s2,3 - confining|/confining "
+                   "exceeds this: the run is not a drained test (0: never)")
+        ->capture_default_str();
     app.add_flag("--force", *force,
-                 "run even when the inertia number exceeds the quasi-static limit 1e-2");
+                 "run even when the inertia number exceeds the quasi-static limit 1e-2 or the "
+                 "lateral stress error exceeds --max-lateral-error");
     return [=, &app]() -> int {
       WallTimer timer;
       h5::check_writable(*out, "--output");
@@ -68,6 +73,10 @@ int main(int argc, char** argv) {
       }
       if (!(p->confining > 0))
         throw UsageError("--confining must be > 0");
+      if (!(p->max_lateral_error >= 0))
+        throw UsageError("--max-lateral-error must be >= 0");
+      if (*force)
+        p->max_lateral_error = 0;
       io::ReadOptions ro;
       ro.snapshots = false;
       ro.accept_kinds = {"compacted", "eroded"};
@@ -90,8 +99,13 @@ int main(int argc, char** argv) {
         // so that checkpoints written before it existed still resume
         if (n == "--servo-inertia" && o->count() == 0)
           continue;
+        if (n == "--max-lateral-error" && o->count() == 0)
+          continue;
         params += n + "=" + (o->count() ? o->as<std::string>() : o->get_default_str()) + ";";
       }
+      // checkpoints of before 2026-12-16 counted strains from the generated cloud's box and
+      // capped the lateral relief: they do not resume into this servo
+      params += "strain_origin=input;servo_relief=step_cap;";
       const std::string sha = io::input_ref(*in).sha256;
       const std::string ckp = checkpoint_path(*out);
       dem::TriaxialProgress prog;
@@ -186,6 +200,7 @@ int main(int argc, char** argv) {
       sf.summary.set("max_dilatancy", r.max_dilatancy);
       sf.summary.set("max_lateral_stress_error", r.max_lateral_error);
       sf.summary.set("max_homogenised_mismatch", r.max_hom_mismatch);
+      sf.summary.set("max_lateral_inertia_number", r.max_lateral_inertia);
       sf.summary.set("max_overlap", r.max_overlap);
       sf.summary.set("inertia_number", I);
       sf.summary.set("inertia_number_simulated", I_sim);
@@ -209,8 +224,13 @@ int main(int argc, char** argv) {
       std::printf("(q/p)_max = %.4f at eps_1 = %.4f; residual %.4f; max dilatancy %.3f\n", r.qp_max,
                   r.eps_at_peak, r.qp_residual, r.max_dilatancy);
       std::printf("indicators: lateral stress error max %.2g, homogenised vs wall p mismatch max "
-                  "%.2g, I = %.2g\n",
-                  r.max_lateral_error, r.max_hom_mismatch, I);
+                  "%.2g, I = %.2g, lateral walls' I max %.2g\n",
+                  r.max_lateral_error, r.max_hom_mismatch, I, r.max_lateral_inertia);
+      if (r.max_lateral_error > 0.02)
+        std::fprintf(stderr,
+                     "shear: warning: the lateral stress strayed %.1f %% from the target (more "
+                     "than 2 %%): not a drained test at this strain rate\n",
+                     100 * r.max_lateral_error);
       std::printf("wrote %s: %lld steps, %zu rows, %zu snapshots, %.1f s\n", out->c_str(),
                   (long long)r.steps, r.series.rows(), r.snapshots.size(), timer.seconds());
       return 0;

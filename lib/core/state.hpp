@@ -45,6 +45,9 @@ struct Box {
   std::array<AxisControl, 3> control{AxisControl::fixed, AxisControl::fixed, AxisControl::fixed};
   Vec3 strain_rate = Vec3::Zero();   ///< imposed eps_dot_i (1/s, compression positive)
   Vec3 stress_target = Vec3::Zero(); ///< servo goal sigma_i (Pa, compression positive)
+  /// integral term of each servo wall w (outward speed, m/s; METHODS 2.3): the servo's
+  /// memory, carried in files so that a resumed run continues exactly
+  std::array<double, 6> servo_velocity{};
   Vec3 size() const { return hi - lo; }
   double volume() const {
     Vec3 s = size();

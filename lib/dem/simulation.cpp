@@ -385,22 +385,43 @@ void Simulation::update_walls() {
       const double area = size[(k + 1) % 3] * size[(k + 2) % 3];
       // quasi-static speed cap (Options::servo_max_inertia): each wall moves at most
       // L_k eps_dot_max dt / 2, eps_dot_max the rate of inertia number I_max at the
-      // target, or twice the fastest imposed strain rate (a servo must follow a shear)
-      double cap = cap_step;
+      // target, or twice the fastest imposed strain rate (a servo must follow a shear).
       const double sig = std::abs(box_.stress_target[k]);
+      double cap_qs = cap_step;
       if (opt_.servo_max_inertia > 0.0 && sig > 0.0 && m_mean_sim_ > 0.0)
-        cap = std::min(cap, 0.5 * size[k] * dt_ *
-                                std::max(strain_rate_for_inertia(opt_.servo_max_inertia,
-                                                                 m_mean_sim_, d_mean_, sig),
-                                         2.0 * imposed_rate));
+        cap_qs = std::min(cap_qs, 0.5 * size[k] * dt_ *
+                                      std::max(strain_rate_for_inertia(opt_.servo_max_inertia,
+                                                                       m_mean_sim_, d_mean_, sig),
+                                               2.0 * imposed_rate));
+      const bool shear = imposed_rate > 0.0;
       for (int side = 0; side < 2; ++side) {
         const int w = 2 * k + side;
-        const double err = wall_force_[w] - box_.stress_target[k] * area; // > 0: too much force
-        // stiffness-scaled servo (YADE TriaxialStressController): move outward by
-        // gain * error / K_wall, at most `cap` per step; a wall without contact advances.
-        const double out = wall_stiff_[w] > 0.0
-                               ? std::clamp(opt_.servo_gain * err / wall_stiff_[w], -cap, cap)
-                               : -cap;
+        const double target_force = box_.stress_target[k] * area;
+        const double err = wall_force_[w] - target_force; // > 0: too much force, move out
+        double& vi = box_.servo_velocity[w];
+        double out = -cap_qs; // a wall without contact advances (and forgets its speed)
+        if (wall_stiff_[w] <= 0.0) {
+          vi = 0.0;
+        } else if (!shear) {
+          // all-servo stage (compaction, erosion, holding eta): the stiffness-scaled
+          // proportional servo of YADE's TriaxialStressController, gain * error / K_wall,
+          // at most cap_qs per step; it comes to rest, so it has no speed to learn
+          vi = 0.0;
+          out = std::clamp(opt_.servo_gain * err / wall_stiff_[w], -cap_qs, cap_qs);
+        } else {
+          // lateral walls of a shear (drained test: hold sigma_2, sigma_3). A dilating
+          // shear band asks for lateral rates of 2-8x the axial one (dense fc 0.3, 40
+          // coarse, 2 /s: sigma_3 rose to 156 kPa under cap_qs alone). A PI servo: the
+          // integral term vi learns the wall's steady speed (it removes the proportional
+          // lag speed dt K_wall / gain, 2-4 % of sigma_3 there) and the cap admits the
+          // learned speed. vi integrates even while the move is capped (freezing it there
+          // kept the error at 2 %), bounded by cap_step. Symmetric in both directions:
+          // a relief faster than the loading lets a small sample drift sideways.
+          const double cap = std::min(cap_step, std::max(cap_qs, std::abs(vi) * dt_));
+          const double u = opt_.servo_gain * err / wall_stiff_[w];
+          out = std::clamp(u + vi * dt_, -cap, cap);
+          vi = std::clamp(vi + opt_.servo_integral * u / dt_, -cap_step / dt_, cap_step / dt_);
+        }
         if (side == 0)
           box_.lo[k] -= out;
         else
@@ -630,13 +651,17 @@ void Simulation::set_damping(double zeta) {
 void Simulation::set_strain_rate(int axis, double rate) {
   box_.control.at(axis) = AxisControl::strain;
   box_.strain_rate[axis] = rate;
+  box_.servo_velocity[2 * axis] = box_.servo_velocity[2 * axis + 1] = 0.0;
 }
 void Simulation::set_stress_target(int axis, double sigma) {
+  if (box_.control.at(axis) != AxisControl::stress) // a new servo starts without memory
+    box_.servo_velocity[2 * axis] = box_.servo_velocity[2 * axis + 1] = 0.0;
   box_.control.at(axis) = AxisControl::stress;
   box_.stress_target[axis] = sigma;
 }
 void Simulation::fix_axis(int axis) {
   box_.control.at(axis) = AxisControl::fixed;
+  box_.servo_velocity[2 * axis] = box_.servo_velocity[2 * axis + 1] = 0.0;
 }
 
 Vec3 Simulation::wall_stress() const {

@@ -36,12 +36,17 @@
 namespace erodem::dem {
 
 struct Options {
-  int threads = 0;              ///< OpenMP threads (<= 0: OpenMP default)
-  int serial_below = 1000;      ///< scenes with fewer particles run on one thread
-  double skin = 0.5;            ///< Verlet skin as a fraction of the smallest radius
-  int dt_interval = 100;        ///< steps between critical time step updates (METHODS 2.2)
-  double fixed_dt = 0.0;        ///< > 0: use this time step (s) instead of the rule
-  double servo_gain = 0.5;      ///< fraction of the wall force error closed per step (METHODS 2.3)
+  int threads = 0;         ///< OpenMP threads (<= 0: OpenMP default)
+  int serial_below = 1000; ///< scenes with fewer particles run on one thread
+  double skin = 0.5;       ///< Verlet skin as a fraction of the smallest radius
+  int dt_interval = 100;   ///< steps between critical time step updates (METHODS 2.2)
+  double fixed_dt = 0.0;   ///< > 0: use this time step (s) instead of the rule
+  double servo_gain = 0.5; ///< fraction of the wall force error closed per step (METHODS 2.3)
+  /// integral gain of the servo of a stress-controlled wall while another axis is
+  /// strain-controlled (a shear's lateral walls, METHODS 2.3): each step the wall's
+  /// learned speed (Box::servo_velocity) grows by this fraction of the proportional move;
+  /// 0: proportional only. All-servo stages (compaction, erosion) are proportional only.
+  double servo_integral = 0.05;
   double servo_max_step = 1e-3; ///< cap of a servo wall's move per step, fraction of r_min
   /// quasi-static cap of a servo wall's speed: the axis strain rate never exceeds the one
   /// of inertia number servo_max_inertia at the target stress (METHODS 2.3, 2.4), or twice
@@ -105,8 +110,12 @@ public:
   Vec3 wall_stress() const;
   /// per wall w total normal force (N)
   const std::array<double, 6>& wall_force() const { return wall_force_; }
-  /// eps_i = (L_i0 - L_i)/L_i0
+  /// eps_i = (L_i0 - L_i)/L_i0, L_i0 = box().reference_size (METHODS 2.3)
   Vec3 strain() const;
+  /// Strains count from the current box from now on (L_i0 := L_i): every stage calls it
+  /// on the state it starts from, so its strains and its imposed wall speeds
+  /// (eps_dot L_i0) are those of the sample it loads, not of the generated cloud.
+  void set_strain_origin() { box_.reference_size = box_.size(); }
 
   // ---- indicators (METHODS 2.4) ----
   /// mean over particles of |resultant force| / mean contact force magnitude

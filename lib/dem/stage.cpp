@@ -74,6 +74,7 @@ CompactionReport compact_isotropic(Simulation& sim, const std::vector<double>& r
   // 1. radius expansion, walls fixed, friction phi_c
   if (prog.phase == 0) {
     if (prog.phase_steps == 0) {
+      sim.set_strain_origin(); // compaction strains of the input's box
       if (sim.friction() != p.phi_c_deg)
         sim.set_friction(p.phi_c_deg);
       for (int k = 0; k < 3; ++k)

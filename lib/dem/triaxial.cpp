@@ -24,6 +24,16 @@ void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& e
   const measure::VoidRatios vr = measure::void_ratios(st);
   const measure::Coordination z = measure::coordination(st);
   const Mat3 hom = measure::homogenised_stress(st).total; // METHODS 4, the one formula
+  // inertia number of the lateral walls (METHODS 2.4 with their strain rate since the
+  // previous row): shows whether holding sigma_2, sigma_3 made the test dynamic
+  double lat_rate = 0.0;
+  if (s.rows() > 0) {
+    const auto last = [&](const char* n) { return s.columns[s.column(n)].back(); };
+    const double dt_row = sim.time() - last("time");
+    if (dt_row > 0)
+      lat_rate =
+          std::max(std::abs(eps[1] - last("eps_2")), std::abs(eps[2] - last("eps_3"))) / dt_row;
+  }
   s.push("step", double(sim.steps_done()));
   s.push("time", sim.time());
   s.push("eps_1", eps[0]);
@@ -47,6 +57,7 @@ void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& e
   s.push("Z", z.Z);
   s.push("unbalanced", sim.unbalanced_force_ratio());
   s.push("inertia_number", inertia_number(sim, std::abs(strain_rate), std::max(p, 1e-30)));
+  s.push("inertia_number_lateral", inertia_number(sim, lat_rate, std::max(p, 1e-30)));
   s.push("kinetic_energy", sim.kinetic_energy());
   s.push("dt", sim.dt());
   s.push("max_overlap", sim.max_relative_overlap());
@@ -101,21 +112,44 @@ run_triaxial(Simulation& sim, const TriaxialParams& p,
   };
   if (!prog.started) {
     prog.started = true;
-    prog.eps0 = sim.strain();
+    sim.set_strain_origin();  // strains of the sheared sample: L_i0 = the input's box
+    prog.eps0 = sim.strain(); // zero; kept for the stage-origin convention of record_row
     prog.step0 = sim.steps_done();
     take_record(0.0);
     prog.next_record = p.record_every;
   }
-  // Step in chunks small enough to hit each record strain within one chunk's strain.
+  // Step in chunks of at most 10 steps, fewer near the next record or the final strain
+  // (the axial strain grows by strain_rate dt per step): each is reached within one step.
   const std::int64_t chunk = 10;
   std::int64_t since_checkpoint = 0;
   while (true) {
-    sim.step(chunk);
-    since_checkpoint += chunk;
+    const double to_go =
+        std::min(prog.next_record, p.final_strain) - (sim.strain()[0] - prog.eps0[0]);
+    const double per_step = p.strain_rate * sim.dt();
+    const std::int64_t n =
+        per_step > 0 && to_go < chunk * per_step
+            ? std::max<std::int64_t>(1, static_cast<std::int64_t>(to_go / per_step))
+            : chunk;
+    sim.step(n);
+    since_checkpoint += n;
     const double eps1 = sim.strain()[0] - prog.eps0[0];
     if (eps1 + 1e-12 >= prog.next_record || eps1 >= p.final_strain) {
       const double qp = take_record(eps1);
       prog.next_record += p.record_every;
+      if (p.max_lateral_error > 0) {
+        const Vec3 sig = sim.wall_stress();
+        const double err =
+            std::max(std::abs(sig[1] - lat_target), std::abs(sig[2] - lat_target)) / lat_target;
+        if (err > p.max_lateral_error) {
+          char b[256];
+          std::snprintf(b, sizeof b,
+                        "the lateral stress is not held at eps_1 = %.4f: |s_lat - target|/target "
+                        "= %.3g > %.3g (s2 = %.4g Pa, s3 = %.4g Pa): not a drained test at "
+                        "strain rate %.3g 1/s; lower the strain rate",
+                        eps1, err, p.max_lateral_error, sig[1], sig[2], p.strain_rate);
+          throw NumericalError(b);
+        }
+      }
       if (p.target_eta && qp >= *p.target_eta) {
         // hold: servo the axial wall to the stress that gives eta with the lateral stress
         sim.set_stress_target(0, axial_stress_for_eta(*p.target_eta, p.confining));
@@ -138,6 +172,8 @@ run_triaxial(Simulation& sim, const TriaxialParams& p,
   const auto& pc = col(prog.series, "p");
   const auto& phc = col(prog.series, "p_homogenised");
   const auto& ovc = col(prog.series, "max_overlap");
+  for (double v : col(prog.series, "inertia_number_lateral"))
+    res.max_lateral_inertia = std::max(res.max_lateral_inertia, v);
   for (double v : ovc)
     res.max_overlap = std::max(res.max_overlap, v);
   for (std::size_t i = 0; i < pc.size(); ++i) {

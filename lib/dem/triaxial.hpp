@@ -21,6 +21,9 @@ struct TriaxialParams {
   EquilibriumCriteria hold;             ///< equilibrium while holding eta
   std::int64_t hold_max_steps = 2000000;
   double residual_window = 0.02; ///< (q/p)_residual = mean over the last 2 % of strain
+  /// a drained test holds sigma_2 and sigma_3: stop with NumericalError as soon as a row's
+  /// |s_lat - target|/target exceeds this (0: never; shear --force)
+  double max_lateral_error = 0.1;
 };
 
 struct TriaxialSnapshot {
@@ -32,9 +35,10 @@ struct TriaxialResult {
   Series series;                           ///< METHODS 3.3 columns, one row per record
   std::vector<TriaxialSnapshot> snapshots; ///< chosen strains, "peak", "end"
   double qp_max = 0, eps_at_peak = 0, qp_residual = 0, max_dilatancy = 0;
-  double max_lateral_error = 0; ///< worst |s_lat - target|/target over the records
-  double max_hom_mismatch = 0;  ///< worst |p_hom - p_wall|/p_wall over the records
-  double max_overlap = 0;       ///< largest relative overlap over the records
+  double max_lateral_error = 0;   ///< worst |s_lat - target|/target over the records
+  double max_lateral_inertia = 0; ///< largest inertia number of the lateral walls (rows)
+  double max_hom_mismatch = 0;    ///< worst |p_hom - p_wall|/p_wall over the records
+  double max_overlap = 0;         ///< largest relative overlap over the records
   bool reached_eta = false;
   std::int64_t steps = 0;
 };

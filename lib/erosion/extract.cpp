@@ -85,6 +85,7 @@ run_extraction(const State& in, const ExtractParams& p, const dem::Options& dopt
   }
   res.hold = hold;
   Rng rng(p.seed);
+  sim.set_strain_origin(); // strains produced by the removal, of the input's box
   const Vec3 eps0 = sim.strain();
   State st = sim.state();
   record(res.series, sim, st, eps0, 0, mu_before, 0, 0, er0);

@@ -83,6 +83,8 @@ void write_state_group(h5::File& f, const std::string& root, const State& s) {
                                                     static_cast<std::uint8_t>(s.box.control[2])});
   f.write(w + "/strain_rate", v3(s.box.strain_rate));
   f.write(w + "/stress_target", v3(s.box.stress_target));
+  f.write(w + "/servo_velocity",
+          std::vector<double>(s.box.servo_velocity.begin(), s.box.servo_velocity.end()));
 
   const std::string c = root + "/contacts";
   f.group(c);
@@ -138,6 +140,14 @@ State read_state_group(const h5::File& f, const std::string& root) {
     s.box.control[k] = static_cast<AxisControl>(ctl[k]);
     s.box.strain_rate[k] = sr[k];
     s.box.stress_target[k] = tg[k];
+  }
+  if (f.exists(w + "/servo_velocity")) { // absent in files of before 2026-12-16: 0
+    auto sv = f.read_double(w + "/servo_velocity", {6});
+    for (int i = 0; i < 6; ++i) {
+      if (!std::isfinite(sv[i]))
+        f.fail(w + "/servo_velocity", "value " + std::to_string(i) + " is not finite");
+      s.box.servo_velocity[i] = sv[i];
+    }
   }
 
   const std::string c = root + "/contacts";

@@ -149,7 +149,7 @@ def main():
                   "--force"], f"shear-r{v}.h5"))) for v in rates])
     results["strain_rate"] = rows
     md.append(table("shear --strain-rate (1/s), to 5 % axial strain", rows, ["qp_max"],
-                    rel=("qp_max",), info=("inertia_number",)))
+                    rel=("qp_max",), info=("inertia_number", "max_lateral_stress_error")))
     # density scaling (METHODS 2.2): compaction and shear (2 /s) at F = 4, 2 against 1
     fs = ["4", "1"] if q else ["4", "2", "1"]
     rows = st.sweep([(v, comp(f"ds{v}", ["--density-scaling", v])) for v in fs])
@@ -157,10 +157,10 @@ def main():
     md.append(table("compact --density-scaling F", rows, ck))
     rows = st.sweep([(v, (lambda v=v: st.tool(
         "shear", ["-i", base, "--strain-rate", "2", "--final-strain", "0.05", "--threads", "1",
-                  "--density-scaling", v], f"shear-ds{v}.h5"))) for v in fs])
+                  "--density-scaling", v, "--force"], f"shear-ds{v}.h5"))) for v in fs])
     results["density_scaling_shear"] = rows
     md.append(table("shear --density-scaling F (2 /s, to 5 %)", rows, ["qp_max"],
-                    rel=("qp_max",), info=("steps",)))
+                    rel=("qp_max",), info=("steps", "max_lateral_stress_error")))
     # extraction rate
     dmus = ["0.05", "0.01"] if q else ["0.05", "0.02", "0.01", "0.005"]
     rows = st.sweep([(v, (lambda v=v: st.tool(
