@@ -1,7 +1,7 @@
 # erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
 JOBS ?= 2
 BUILD ?= build
-.PHONY: all bootstrap build build-tools test demo bench accuracy format clean
+.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium format clean
 all: build
 bootstrap:
 	@scripts/bootstrap.sh
@@ -19,6 +19,8 @@ bench: build
 	pipeline/bench/run_bench.sh $(BUILD)
 accuracy: build-tools
 	/usr/bin/python3 pipeline/accuracy/accuracy.py --bin $(BUILD)/bin --out runs/accuracy --jobs $(JOBS) $(ACCURACY_OPTS)
+equilibrium: build-tools
+	/usr/bin/python3 pipeline/equilibrium/equilibrium.py --bin $(BUILD)/bin --out runs/equilibrium $(EQUILIBRIUM_OPTS)
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
 clean:

@@ -524,3 +524,43 @@ TEST_CASE("density scaling: fines get the time step of F r_min, larger particles
   CHECK((hs - h0).cwiseAbs().maxCoeff() < 0.02 * p);
   CHECK((hs - hp).cwiseAbs().maxCoeff() < 0.01 * p);
 }
+
+TEST_CASE("unbalanced force ratio: over particles with two or more contacts (rattlers and "
+          "floating fines left out)",
+          "[dem]") {
+  // wall x_lo | A - B - C (a rattler: one contact), D floating. Counts: A 2 (wall, B),
+  // B 2, C 1, D 0. Resultants along x: A fw - f1, B f1 - f2, C f2, D 0.
+  const double R = 1e-3;
+  State s = empty_state(Vec3(0, -0.01, -0.01), Vec3(0.02, 0.01, 0.01));
+  s.material.friction_deg = 0;
+  add_particle(s, Vec3(0.9990 * R, 0, 0), R);            // A: overlaps the wall by 1e-3 R
+  add_particle(s, Vec3((0.9990 + 1.9970) * R, 0, 0), R); // B: A-B overlap 3e-3 R
+  add_particle(s, Vec3((0.9990 + 3.9930) * R, 0, 0), R); // C: B-C overlap 4e-3 R
+  add_particle(s, Vec3(0.015, 0.005, 0.005), 0.5 * R);   // D: floating
+  dem::Simulation sim(s);
+  const State st = sim.state();
+  double fw = 0, f1 = 0, f2 = 0;
+  for (const Contact& c : st.contacts) {
+    if (c.b < 0)
+      fw = c.fn;
+    else if (std::min(c.a, c.b) == 0)
+      f1 = c.fn;
+    else
+      f2 = c.fn;
+  }
+  REQUIRE(st.contacts.size() == 3);
+  REQUIRE(fw > 0);
+  REQUIRE(f2 > f1); // the overlaps differ: no particle is balanced
+  const double mean_contact = (fw + f1 + f2) / 3;
+  const double active = (std::abs(fw - f1) + std::abs(f1 - f2)) / 2 / mean_contact;
+  const double all = (std::abs(fw - f1) + std::abs(f1 - f2) + f2) / 4 / mean_contact;
+  CHECK(sim.unbalanced_force_ratio() == Approx(active).epsilon(1e-12));
+  CHECK(sim.unbalanced_force_ratio_all() == Approx(all).epsilon(1e-12)); // METHODS 2.4 literal
+  // adding floating fines dilutes the literal measure, not the equilibrium measure
+  State s2 = s;
+  for (int k = 0; k < 6; ++k)
+    add_particle(s2, Vec3(0.012 + 0.0012 * k, -0.005, 0.0), 0.5 * R);
+  dem::Simulation sim2(s2);
+  CHECK(sim2.unbalanced_force_ratio() == Approx(active).epsilon(1e-12));
+  CHECK(sim2.unbalanced_force_ratio_all() == Approx(all * 4 / 10).epsilon(1e-12));
+}

@@ -77,7 +77,8 @@ TEST_CASE("random extraction: mass accounting and recomputed void ratios", "[ext
   }
 }
 
-TEST_CASE("same seed removes the same ids and the criteria differ", "[extract]") {
+TEST_CASE("same seed removes the same ids and force-chain takes the least connected loose fines",
+          "[extract]") {
   auto d = test::temp_dir("extract2");
   const std::string a = "-i " + compacted() + " --mu-e 0.02 --delta-mu-e 0.02 ";
   REQUIRE(run_tool("extract-random", a + "-o " + d + "/r1.h5 --seed 7") == 0);
@@ -91,12 +92,33 @@ TEST_CASE("same seed removes the same ids and the criteria differ", "[extract]")
   CHECK(r1.removed_id == r2.removed_id);
   CHECK(r1.state.pos == r2.state.pos); // and the whole re-stabilised state
   CHECK(removed(r1) != removed(r3));
-  CHECK(removed(r1) != removed(fc));
   CHECK(fc.summary.text.at("criterion") == "forcechain");
   CHECK(mo.summary.text.at("criterion") == "moment");
   // the force-chain removal took loose fines only (enough of them in this sample)
   auto in = io::read_state_file(compacted());
   auto k = measure::classify_skeleton(in.state);
+  // force-chain ranks loose fines by contact count (METHODS 5; ties by the seeded draw):
+  // no removed fine has more contacts than a loose fine it left. (On this converged
+  // 4-coarse sample the fines it removed all float, and so did random's draw with the same
+  // seed: the two sets coincide, so no "they differ" check here.)
+  std::vector<int> ncontacts(in.state.size(), 0);
+  for (const Contact& c : in.state.contacts)
+    if (c.fn > 0) {
+      ++ncontacts[c.a];
+      if (c.b >= 0)
+        ++ncontacts[c.b];
+    }
+  std::set<std::int64_t> gone(fc.removed_id.begin(), fc.removed_id.end());
+  int most_removed = 0, least_kept = 1 << 30;
+  for (std::size_t i = 0; i < in.state.size(); ++i) {
+    if (in.state.fraction[i] != fine || !k.loose[i])
+      continue;
+    if (gone.count(in.state.id[i]))
+      most_removed = std::max(most_removed, ncontacts[i]);
+    else
+      least_kept = std::min(least_kept, ncontacts[i]);
+  }
+  CHECK(most_removed <= least_kept);
   std::map<std::int64_t, std::size_t> index;
   for (std::size_t i = 0; i < in.state.size(); ++i)
     index[in.state.id[i]] = i;

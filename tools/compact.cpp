@@ -20,6 +20,9 @@
 
 using namespace erodem;
 
+/// 2: the unbalanced force ratio over particles with >= 2 contacts (1: every particle)
+constexpr double unbalanced_measure_version = 2;
+
 namespace {
 
 struct Config {
@@ -30,8 +33,9 @@ struct Config {
   int threads = 0;
   std::int64_t max_steps = 2000000, growth_steps = 0;
   double growth_rate = 1e-4;
-  // 0.002, not the METHODS 2.4 default 0.01: at 0.01 a loose compaction stops while it
-  // still settles (e 0.03-0.06 above the slow-servo limit on 7,900 particles; README)
+  // 0.002 on the measure over particles with >= 2 contacts (README "Equilibrium"): the
+  // last e within 1e-4 of the converged one on 7,938 loose and 19,603 dense particles;
+  // 0.01 (METHODS 2.4) left a loose e 0.019 high
   double unbalanced_tol = 0.002, stress_tol = 0.01;
   double servo_inertia = dem::Options{}.servo_max_inertia, density_scaling = 1.0;
   std::int64_t checkpoint_every = 0;
@@ -51,10 +55,13 @@ struct Progress {
     last = now;
     static const char* names[] = {"growth", "servo", "re-stabilise", "done"};
     const Vec3 sg = s.wall_stress();
-    std::fprintf(stderr,
-                 "%sphi_c %.3f  %-12s step %9lld  p %.4g kPa  unbalanced %.3g  dt %.3g s  %.0f s%s",
-                 tty ? "\r" : "", phi, names[std::min(p.phase, 3)], (long long)p.total_steps,
-                 (sg.sum() / 3) / 1e3, s.unbalanced_force_ratio(), s.dt(), now, tty ? "   " : "\n");
+    std::fprintf(
+        stderr,
+        "%sphi_c %.3f  %-12s step %9lld  p %.4g kPa  unbalanced %.3g (all particles %.3g)  dt "
+        "%.3g s  %.0f s%s",
+        tty ? "\r" : "", phi, names[std::min(p.phase, 3)], (long long)p.total_steps,
+        (sg.sum() / 3) / 1e3, s.unbalanced_force_ratio(), s.unbalanced_force_ratio_all(), s.dt(),
+        now, tty ? "   " : "\n");
     std::fflush(stderr);
   }
   void end_line() {
@@ -142,8 +149,9 @@ int main(int argc, char** argv) {
                    "at most this many DEM steps per equilibrium phase (servo, re-stabilise)")
         ->capture_default_str();
     app.add_option("--unbalanced-tol", c->unbalanced_tol,
-                   "equilibrium: unbalanced force ratio below this (-); tighter than the "
-                   "METHODS 2.4 default 0.01, which leaves e of a loose state 0.03-0.06 high")
+                   "equilibrium: unbalanced force ratio below this (-): mean |resultant| over "
+                   "the particles with two or more contacts / mean contact force (METHODS 2.4, "
+                   "rattlers and floating fines left out)")
         ->capture_default_str();
     app.add_option("--stress-tol", c->stress_tol,
                    "equilibrium: servo stresses within this relative error of the target (-)")
@@ -270,6 +278,12 @@ int main(int argc, char** argv) {
           std::string opt, path;
         } brackets[] = {{&fmax, "--emax-file", cf.emax_file}, {&fmin, "--emin-file", cf.emin_file}};
         for (const auto& [f, opt, path] : brackets) {
+          // before 2026-12-16 the unbalanced force ratio was the all-particle mean (no key)
+          if (!f->summary.has("unbalanced_measure") ||
+              f->summary.get("unbalanced_measure") != unbalanced_measure_version)
+            throw InputError(opt + " " + path +
+                             ": compacted with the older all-particle unbalanced force measure "
+                             "(its equilibrium is not this run's): compact it again");
           if (f->state.size() != n)
             throw InputError(opt + " " + path + ": not the same sample (particle count)");
           if (!f->provenance.inputs.empty() && f->provenance.inputs[0].sha256 != sha)
@@ -306,7 +320,8 @@ int main(int argc, char** argv) {
                            ", \"unbalanced_tol\": " + num(cf.unbalanced_tol) +
                            ", \"stress_tol\": " + num(cf.stress_tol) +
                            ", \"servo_inertia\": " + num(cf.servo_inertia) +
-                           ", \"density_scaling\": " + num(cf.density_scaling) + "}";
+                           ", \"density_scaling\": " + num(cf.density_scaling) +
+                           ", \"unbalanced_measure\": " + num(unbalanced_measure_version) + "}";
 
       dem::Options dopt;
       dopt.threads = cf.threads;
@@ -391,6 +406,7 @@ int main(int argc, char** argv) {
           col("e", v.e);
           col("p", sg.sum() / 3);
           col("unbalanced", s.unbalanced_force_ratio());
+          col("unbalanced_all", s.unbalanced_force_ratio_all());
           progress.report(s, p, phi, false);
           if (ck_every > 0 && p.total_steps - last_ck >= ck_every) {
             write_checkpoint(cf, params, sha, s, rs);
@@ -485,6 +501,8 @@ int main(int argc, char** argv) {
         mism = std::max(mism, std::abs(hs.total(k, k) - sw[k]) / (sw.sum() / 3));
       S.set("homogenised_vs_wall", mism);
       S.set("unbalanced", sim->unbalanced_force_ratio());
+      S.set("unbalanced_all", sim->unbalanced_force_ratio_all());
+      S.set("unbalanced_measure", unbalanced_measure_version);
       S.set("max_overlap", sim->max_relative_overlap());
       S.set("max_overlap_peak", sim->peak_relative_overlap());
       S.set("stress_error", std::max(rep.restabilise.max_stress_error, 0.0));

@@ -118,9 +118,13 @@ public:
   void set_strain_origin() { box_.reference_size = box_.size(); }
 
   // ---- indicators (METHODS 2.4) ----
-  /// mean over particles of |resultant force| / mean contact force magnitude
-  /// (particle and wall contacts); 0 when there is no contact.
+  /// the equilibrium measure: mean of |resultant force| over the particles with two or
+  /// more touching contacts (walls included) / mean contact force magnitude (particle and
+  /// wall contacts); 0 when there is none. Floating fines and one-contact rattlers are left
+  /// out, as usual (they made the literal METHODS 2.4 mean depend on fc and size).
   double unbalanced_force_ratio() const;
+  /// METHODS 2.4 literally (= YADE's unbalancedForce): the mean over every particle
+  double unbalanced_force_ratio_all() const;
   /// translational + rotational kinetic energy from the stored (half-step) velocities (J)
   double kinetic_energy() const;
   /// kinetic energy with velocities synchronised to the positions, v + a dt/2 (J)
