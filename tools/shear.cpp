@@ -104,8 +104,8 @@ int main(int argc, char** argv) {
         params += n + "=" + (o->count() ? o->as<std::string>() : o->get_default_str()) + ";";
       }
       // checkpoints of before 2026-12-16 counted strains from the generated cloud's box and
-      // capped the lateral relief: they do not resume into this servo
-      params += "strain_origin=input;servo_relief=step_cap;";
+      // had the proportional lateral servo: they do not resume into this one
+      params += "strain_origin=input;lateral_servo=pi;";
       const std::string sha = io::input_ref(*in).sha256;
       const std::string ckp = checkpoint_path(*out);
       dem::TriaxialProgress prog;
