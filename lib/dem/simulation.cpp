@@ -677,60 +677,45 @@ Vec3 Simulation::strain() const {
   return (box_.reference_size - box_.size()).cwiseQuotient(box_.reference_size);
 }
 
-namespace {
-/// sum of |F_i| over the particles with at least `min_contacts` touching contacts, their
-/// count, and the sum and count of the contact force magnitudes (METHODS 2.4)
-struct UnbalancedSums {
-  double res = 0.0, contact = 0.0;
-  std::size_t particles = 0, contacts = 0;
-};
-} // namespace
-
-static UnbalancedSums unbalanced_sums(const std::vector<Vec3>& f,
-                                      const std::vector<std::int32_t>& pa,
-                                      const std::vector<std::int32_t>& pb,
-                                      const std::vector<Vec3>& pf, const std::vector<double>& pfn,
-                                      const std::vector<std::int32_t>& wp,
-                                      const std::vector<double>& wfn, int min_contacts) {
-  UnbalancedSums u;
-  std::vector<std::int32_t> nc(f.size(), 0);
-  for (std::size_t c = 0; c < pf.size(); ++c)
-    if (pfn[c] > 0.0) {
-      u.contact += pf[c].norm();
-      ++u.contacts;
-      ++nc[pa[c]];
-      ++nc[pb[c]];
+double Simulation::unbalanced_ratio(int min_contacts) const {
+  // METHODS 2.4: mean |resultant| over the particles with >= min_contacts touching contacts
+  // (walls included) / mean contact force magnitude (particle and wall contacts)
+  std::vector<std::int32_t> nc(f_.size(), 0);
+  double sum_c = 0.0, sum_res = 0.0;
+  std::size_t n_c = 0, n_p = 0;
+  for (std::size_t c = 0; c < pf_.size(); ++c)
+    if (pfn_[c] > 0.0) {
+      sum_c += pf_[c].norm();
+      ++n_c;
+      ++nc[pa_[c]];
+      ++nc[pb_[c]];
     }
-  for (std::size_t e = 0; e < wfn.size(); ++e)
-    if (wfn[e] > 0.0) {
-      u.contact += wfn[e];
-      ++u.contacts;
-      ++nc[wp[e]];
+  for (std::size_t e = 0; e < wfn_.size(); ++e)
+    if (wfn_[e] > 0.0) {
+      sum_c += wfn_[e];
+      ++n_c;
+      ++nc[wp_[e]];
     }
-  for (std::size_t i = 0; i < f.size(); ++i)
+  for (std::size_t i = 0; i < f_.size(); ++i)
     if (nc[i] >= min_contacts) {
-      u.res += f[i].norm();
-      ++u.particles;
+      sum_res += f_[i].norm();
+      ++n_p;
     }
-  return u;
+  if (n_c == 0 || sum_c == 0.0 || n_p == 0)
+    return 0.0;
+  return (sum_res / double(n_p)) / (sum_c / double(n_c));
 }
 
 double Simulation::unbalanced_force_ratio() const {
-  // METHODS 2.4 over the mechanically active particles (>= 2 contacts, walls included):
-  // floating fines (no contact) diluted the mean of the literal definition by the floating
-  // fraction (86-88 % of the particles of a dense fc 0.3 sample), and a rattler's single
-  // contact force is all resultant (10-20 % of the sum); both change with fc and size.
-  const UnbalancedSums u = unbalanced_sums(f_, pa_, pb_, pf_, pfn_, wp_, wfn_, 2);
-  if (u.contacts == 0 || u.contact == 0.0 || u.particles == 0)
-    return 0.0;
-  return (u.res / double(u.particles)) / (u.contact / double(u.contacts));
+  // over the mechanically active particles (>= 2 contacts): floating fines (no contact)
+  // diluted the literal mean by the floating fraction (86-92 % of the particles of dense
+  // fc 0.2-0.3 samples), and a rattler's single contact force is all resultant (10-20 % of
+  // the sum); both change with fc and size (README "Equilibrium")
+  return unbalanced_ratio(2);
 }
 
 double Simulation::unbalanced_force_ratio_all() const {
-  const UnbalancedSums u = unbalanced_sums(f_, pa_, pb_, pf_, pfn_, wp_, wfn_, 0);
-  if (u.contacts == 0 || u.contact == 0.0 || f_.empty())
-    return 0.0;
-  return (u.res / double(f_.size())) / (u.contact / double(u.contacts));
+  return unbalanced_ratio(0);
 }
 
 double Simulation::kinetic_energy() const {

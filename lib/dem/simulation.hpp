@@ -175,6 +175,7 @@ private:
   void compute_forces_static();
   void gather(bool friction);
   void update_walls();
+  double unbalanced_ratio(int min_contacts) const; ///< METHODS 2.4 over >= min_contacts
   void maybe_rebuild(double dmax2);
   double max_displacement2() const;
   template <bool Friction> void gather_particles();
