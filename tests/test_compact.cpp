@@ -135,6 +135,12 @@ TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 % and resu
     CHECK(slurp(log).find("summary servo_inertia = 0 but this run uses 0.001") !=
           std::string::npos);
     hi.summary.set("servo_inertia", fa.summary.get("servo_inertia"));
+    CHECK(fa.summary.get("unbalanced_measure") == 2.0);
+    hi.summary.values.erase("unbalanced_measure"); // an e file of the all-particle measure
+    io::write_state_file(emax, hi);
+    CHECK(run(dr, log) == 3);
+    CHECK(slurp(log).find("older all-particle unbalanced force measure") != std::string::npos);
+    hi.summary.set("unbalanced_measure", 2.0);
     hi.provenance.inputs[0].sha256 = std::string(64, '0'); // from another sample file
     io::write_state_file(emax, hi);
     CHECK(run(dr, log) == 3);
