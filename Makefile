@@ -1,7 +1,7 @@
 # erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
 JOBS ?= 2
 BUILD ?= build
-.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium format clean
+.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium peer-check format clean
 all: build
 bootstrap:
 	@scripts/bootstrap.sh
@@ -21,6 +21,8 @@ accuracy: build-tools
 	/usr/bin/python3 pipeline/accuracy/accuracy.py --bin $(BUILD)/bin --out runs/accuracy --jobs $(JOBS) $(ACCURACY_OPTS)
 equilibrium: build-tools
 	/usr/bin/python3 pipeline/equilibrium/equilibrium.py --bin $(BUILD)/bin --out runs/equilibrium $(EQUILIBRIUM_OPTS)
+peer-check: build-tools
+	pipeline/peer/peer_check.sh $(BUILD)
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
 clean:
