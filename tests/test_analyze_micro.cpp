@@ -206,11 +206,13 @@ TEST_CASE("analyze-micro bad inputs: clear errors, no output", "[analyze-micro]"
   const std::string in = d + "/c.h5";
   CHECK(run_tool("analyze-micro", in) == 2); // no --output
   CHECK(run_tool("analyze-micro", in + o + " --pdf-bins 0") == 2);
+  CHECK(run_tool("analyze-micro", in + o + " --pdf-bins 1000000000") == 2); // GSL aborted
   CHECK(run_tool("analyze-micro", in + o + " --pdf-xmax -1") == 2);
   CHECK(run_tool("analyze-micro", in + o + " --floating-share 2") == 2);
   CHECK(run_tool("analyze-micro", in + o + " --final-only --snapshot x") == 2);
   CHECK(run_tool("analyze-micro", in + o + " --no-such-option") == 2);
-  CHECK(run_tool("analyze-micro", in + " -o /nonexistent_dir_q/x.h5") == 2);
+  CHECK(run_tool("analyze-micro", in + " -o /nonexistent_dir_q/x.h5") == 4); // I/O
+  CHECK(run_tool("analyze-micro", in + " -o " + d) == 4);                    // a directory
   CHECK(run_tool("analyze-micro", in + " -o " + in) == 2); // would overwrite the input
   CHECK(run_tool("analyze-micro", "--help") == 0);
   CHECK(no_leftovers(d, keep));

@@ -100,9 +100,20 @@ TEST_CASE("build-porenet: bad input gives a clear error, an exit code and no fil
     bad(p, "", 3);
   }
   SECTION("overlapping duplicates") {
-    p.pos.push_back(p.pos[1]);
-    p.radius.push_back(R);
-    bad(p, "", 3);
+    // erodem never writes such a state (io::validate_state): write a valid one, then put
+    // particle 4 on particle 1's centre with h5py, as a damaged or foreign file would
+    const std::string in = (d / "in.h5").string();
+    porenet_fixtures::Packing q = p;
+    q.pos.push_back(p.pos[1] + erodem::Vec3(0, 0, 3 * R));
+    q.radius.push_back(R);
+    porenet_fixtures::close_box(q);
+    io::write_state_file(in, state_of(q));
+    const std::string py = "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + in +
+                           "', 'r+'); x = f['particles/all/position']; v = x[()]; v[4] = v[1]; "
+                           "x[...] = v\"";
+    REQUIRE(std::system(py.c_str()) == 0);
+    CHECK(run("-i " + in + " -o " + out) == 3);
+    CHECK_FALSE(fs::exists(out));
   }
   SECTION("--skeleton-only without contacts") {
     bad(p, "--skeleton-only", 3);

@@ -50,12 +50,19 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
   CHECK(run(s + " -o " + out + " --phi 10 --target-ec 0.8") == 2); // two modes
   CHECK(run(s + " -o " + out + " --phi 10 --bogus 1") == 2);       // unknown option
   CHECK(run(s + " -o " + out + " --phi 95") == 2);                 // out of range
-  CHECK(run(s + " -o " + out + " --relative-density 0.5") == 2);   // needs the e files
+  {
+    // a negative phi_c is named as such (it was taken for "no mode given")
+    const std::string log = d / "phi.log";
+    CHECK(run(s + " -o " + out + " --phi -1", log) == 2);
+    CHECK(slurp(log).find("--phi -1") != std::string::npos);
+    std::filesystem::remove(log);
+  }
+  CHECK(run(s + " -o " + out + " --relative-density 0.5") == 2); // needs the e files
   CHECK(run(s + " -o " + out + " --phi 10 --stress -5") == 2);
   CHECK(run(s + " -o " + out + " --phi 10 --servo-inertia -1") == 2);
   CHECK(run(s + " -o " + out + " --phi 10 --density-scaling 0.5") == 2);
-  CHECK(run(s + " -o " + (d / "missing_dir/out.h5") + " --phi 10") == 2);
-  CHECK(run((d / "nothing.h5") + " -o " + out + " --phi 10") == 4); // missing input
+  CHECK(run(s + " -o " + (d / "missing_dir/out.h5") + " --phi 10") == 4); // I/O failure
+  CHECK(run((d / "nothing.h5") + " -o " + out + " --phi 10") == 4);       // missing input
   {
     std::ofstream(d / "text.h5") << "not an HDF5 file\n";
     CHECK(run((d / "text.h5") + " -o " + out + " --phi 10") == 3);

@@ -84,6 +84,19 @@ TEST_CASE("export/import continues the same contacts bit-identically (resume)", 
   CHECK(same_bits(whole.state(), resumed.state()));
 }
 
+TEST_CASE("a state's dt far above the time-step rule is not used", "[dem]") {
+  State s = sheared_scene();
+  REQUIRE(s.step % 100 == 0);
+  const double rule = dem::Simulation(s).dt(); // at an interval: recomputed by the rule
+  s.step += 50;                                // mid-interval: a resume takes the file's dt
+  s.dt = 1.01 * rule;
+  CHECK(dem::Simulation(s).dt() == s.dt);
+  s.dt = 1.0; // a damaged file (or another density scaling): blew up on the first step
+  dem::Simulation sim(s);
+  CHECK(sim.dt() == rule);
+  CHECK_NOTHROW(sim.step(200));
+}
+
 TEST_CASE("friction change scales f_t onto the new cone, friction 0 clears history", "[dem]") {
   State s = sheared_scene();
   dem::Simulation sim(s);

@@ -46,8 +46,12 @@ TEST_CASE("bad options give exit code 2 and no file", "[generate]") {
   CHECK(run_tool("generate", "--total 0" + o) == 2);
   CHECK(run_tool("generate", "--coarse 5 --total 10" + o) == 2); // two sizings
   CHECK(run_tool("generate", "--coarse 5 --no-such-option" + o) == 2);
-  CHECK(run_tool("generate", "--coarse 5 -o /nonexistent_dir_q/x.h5") == 2);
+  CHECK(run_tool("generate", "--coarse 5 -o /nonexistent_dir_q/x.h5") == 4); // I/O failure
   CHECK(run_tool("generate", "--coarse 5 --friction 95" + o) == 2);
+  // too large: refused from the size estimate, before any particle is drawn (it took
+  // 6 minutes and 9.4 GB before); the test would time out otherwise
+  CHECK(run_tool("generate", "--total 50000000" + o) == 2);
+  CHECK(run_tool("generate", "--coarse 30000000" + o) == 2);
   CHECK(fs::is_empty(d));
 }
 

@@ -3,8 +3,10 @@
 #include "io/h5.hpp"
 #include "io/state_io.hpp"
 #include <catch2/catch.hpp>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <sys/wait.h>
 #include <unistd.h>
 
 using namespace erodem;
@@ -156,6 +158,30 @@ TEST_CASE("invalid particle data is rejected", "[io]") {
   sf = small_file();
   sf.state.pos[2] = Vec3(1, 0, 0);
   CHECK_THROWS_WITH(io::validate_state(sf.state, "x"), Catch::Contains("outside the box"));
+  // impossible states (issue 13): two particles at one centre, one deep inside another,
+  // a particle larger than the box, a time step that is not a number or negative
+  sf = small_file();
+  sf.state.pos[2] = sf.state.pos[0];
+  CHECK_THROWS_WITH(io::validate_state(sf.state, "x"), Catch::Contains("id 10 and id 12 overlap"));
+  sf = small_file();
+  sf.state.pos[1] = Vec3(0.0029, 0.002, 0.002); // overlap 2.1 mm > the smaller radius 1 mm
+  CHECK_THROWS_AS(io::validate_state(sf.state, "x"), InputError);
+  sf = small_file();
+  sf.state.pos[1] = Vec3(0.0039, 0.002, 0.002); // overlap 1.1 mm >= the smaller radius 1 mm
+  CHECK_THROWS_AS(io::validate_state(sf.state, "x"), InputError);
+  sf = small_file();
+  sf.state.pos[1] = Vec3(0.0041, 0.002, 0.002); // overlap 0.9 mm: a (deep) contact, accepted
+  CHECK_NOTHROW(io::validate_state(sf.state, "x"));
+  sf = small_file();
+  sf.state.radius[2] = 1.0;
+  CHECK_THROWS_WITH(io::validate_state(sf.state, "x"), Catch::Contains("larger than the box"));
+  sf = small_file();
+  sf.state.dt = std::nan("");
+  CHECK_THROWS_WITH(io::validate_state(sf.state, "x"), Catch::Contains("/stage@dt"));
+  sf.state.dt = -1e-6;
+  CHECK_THROWS_WITH(io::validate_state(sf.state, "x"), Catch::Contains("/stage@dt"));
+  sf.state.dt = 0.0; // a fresh sample: no step taken yet
+  CHECK_NOTHROW(io::validate_state(sf.state, "x"));
 }
 
 TEST_CASE("atomic output leaves nothing when not committed", "[io]") {
@@ -168,7 +194,65 @@ TEST_CASE("atomic output leaves nothing when not committed", "[io]") {
   }
   CHECK_FALSE(fs::exists(path));
   CHECK_FALSE(fs::exists(path + ".tmp-" + std::to_string(::getpid())));
-  CHECK_THROWS_AS(h5::check_writable("/nonexistent_dir_xyz/out.h5"), UsageError);
+  CHECK_THROWS_AS(h5::check_writable("/nonexistent_dir_xyz/out.h5"), IoError);
+}
+
+namespace {
+// forks a child that makes an AtomicOutput for `final_path`, writes its temporary file and
+// stops itself with `sig`; returns the child's pid after it ended by that signal
+pid_t child_stopped_while_writing(const std::string& final_path, int sig) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    // a plain process: without the test framework's own fatal-signal handlers
+    for (int s : {SIGTERM, SIGINT, SIGHUP, SIGQUIT})
+      std::signal(s, SIG_DFL);
+    h5::AtomicOutput out(final_path);
+    std::ofstream(out.temp_path()) << "half a file";
+    std::raise(sig);
+    ::_exit(0); // not reached
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  REQUIRE(WIFSIGNALED(status));
+  CHECK(WTERMSIG(status) == sig);
+  return pid;
+}
+} // namespace
+
+TEST_CASE("a stopped or killed writer leaves no temporary file", "[io]") {
+  const std::string d = tmpdir() + "/signals";
+  fs::create_directories(d);
+  const std::string fin = d + "/out.h5";
+  // SIGTERM, SIGINT: the handler unlinks the temporary, then the signal ends the process
+  for (int sig : {SIGTERM, SIGINT, SIGHUP}) {
+    const pid_t pid = child_stopped_while_writing(fin, sig);
+    CHECK_FALSE(fs::exists(fin + ".tmp-" + std::to_string(pid)));
+    CHECK_FALSE(fs::exists(fin));
+  }
+  // SIGKILL cannot be handled: the next writer of the same name sweeps the debris of a
+  // process that is gone, and leaves a live process's temporary alone
+  const pid_t pid = child_stopped_while_writing(fin, SIGKILL);
+  const std::string debris = fin + ".tmp-" + std::to_string(pid);
+  CHECK(fs::exists(debris));
+  const std::string live = fin + ".tmp-1"; // pid 1 exists
+  std::ofstream(live) << "someone else's";
+  {
+    h5::AtomicOutput again(fin);
+    CHECK_FALSE(fs::exists(debris));
+    CHECK(fs::exists(live));
+  }
+  fs::remove(live);
+  // two outputs committed together
+  {
+    h5::AtomicOutput a(d + "/a.h5"), b(d + "/b.h5");
+    std::ofstream(a.temp_path()) << "a";
+    std::ofstream(b.temp_path()) << "b";
+    h5::commit_together(a, b);
+  }
+  CHECK(fs::exists(d + "/a.h5"));
+  CHECK(fs::exists(d + "/b.h5"));
+  CHECK(std::distance(fs::directory_iterator(d), fs::directory_iterator()) == 2);
+  fs::remove_all(d);
 }
 
 TEST_CASE("sha256 of a known string", "[io]") {

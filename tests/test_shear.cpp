@@ -92,6 +92,12 @@ TEST_CASE("shear refuses bad input with a clear error and writes nothing", "[she
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --density-scaling 0.5") == 2);
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --servo-inertia -0.1") == 2);
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --servo-inertia 1") == 2);
+  // refused, not ignored or dropped (issue 13)
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --friction -5") == 2);
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --friction 90") == 2);
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --snapshot-at -1") == 2);
+  CHECK(run_tool("shear", "-i " + compacted() + " -o " + d +
+                              "/x.h5 --final-strain 0.05 --snapshot-at 0.02 0.06") == 2);
   CHECK_FALSE(fs::exists(d + "/x.h5"));
   // a sheared file where a compacted state is expected
   REQUIRE(run_tool("shear", "-i " + compacted() + " -o " + d +

@@ -24,10 +24,6 @@ std::string default_summary_path(const std::string& out) {
   }
   return base + ".summary.json";
 }
-bool same_file(const std::string& a, const std::string& b) {
-  std::error_code ec;
-  return std::filesystem::equivalent(a, b, ec);
-}
 } // namespace
 
 int main(int argc, char** argv) {
@@ -77,8 +73,8 @@ int main(int argc, char** argv) {
       WallTimer timer;
       if (*final_only && !snaps->empty())
         throw UsageError("--final-only and --snapshot exclude each other");
-      if (opt->pdf_bins < 1 || !(opt->pdf_x_max > 0))
-        throw UsageError("--pdf-bins must be >= 1 and --pdf-xmax > 0");
+      if (opt->pdf_bins < 1 || opt->pdf_bins > 1'000'000 || !(opt->pdf_x_max > 0))
+        throw UsageError("--pdf-bins must be in [1, 1000000] and --pdf-xmax > 0");
       if (!(opt->category.fines_floating_share >= 0 && opt->category.fines_floating_share <= 1))
         throw UsageError("--floating-share must be in [0, 1]");
       if (!(opt->category.isotropic_q_over_p >= 0))
@@ -87,10 +83,7 @@ int main(int argc, char** argv) {
       const std::string sum_path = summary->empty() ? default_summary_path(*out) : *summary;
       h5::check_writable(*out, "--output");
       h5::check_writable(sum_path, "--summary");
-      if (same_file(*in, *out) || same_file(*in, sum_path))
-        throw UsageError("the output would overwrite the input " + *in);
-      if (*out == sum_path)
-        throw UsageError("--summary and --output name the same file");
+      check_distinct_files({{"input", *in}}, {{"--output", *out}, {"--summary", sum_path}});
 
       io::ReadOptions ro;
       ro.snapshots = !*final_only;

@@ -73,6 +73,7 @@ int main(int argc, char** argv) {
       o.gamma_th = *gamma;
       o.tol = *tol;
       o.walls = !*nowalls;
+      check_distinct_files({{"--input", *in}}, {{"--output", *out}});
       h5::check_writable(*out, "--output");
       io::ReadOptions ro;
       ro.snapshots = false;

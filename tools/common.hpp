@@ -10,10 +10,12 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <iostream>
 #include <string>
 #include <unistd.h>
+#include <vector>
 
 namespace erodem {
 
@@ -45,6 +47,51 @@ inline int tool_main(const std::string& name, int argc, char** argv,
   } catch (const std::exception& e) {
     std::cerr << name << ": internal error: " << e.what() << "\n";
     return static_cast<int>(Exit::internal);
+  }
+}
+
+/// A file named on the command line: the option that named it, and the name.
+struct PathArg {
+  std::string option, path;
+};
+
+/// Whether two names denote the same file: the same inode when both exist (hard or symbolic
+/// links, `./x`, `d/../x`), else the same normalised absolute path (an output not written yet).
+inline bool same_file(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ea, eb;
+  if (fs::exists(a, ea) && fs::exists(b, eb)) {
+    std::error_code ec;
+    if (fs::equivalent(a, b, ec))
+      return true;
+  }
+  // weakly_canonical leaves a name relative when no prefix of it exists: absolute first
+  const fs::path pa = fs::absolute(a, ea), pb = fs::absolute(b, eb);
+  if (ea || eb)
+    return fs::path(a).lexically_normal() == fs::path(b).lexically_normal();
+  const fs::path ca = fs::weakly_canonical(pa, ea), cb = fs::weakly_canonical(pb, eb);
+  if (!ea && !eb)
+    return ca == cb;
+  return pa.lexically_normal() == pb.lexically_normal();
+}
+
+/// Refuse, before any work (UsageError, exit 2), a run whose outputs would overwrite one of
+/// its inputs or each other: a tool never modifies an input and never loses one of its own
+/// outputs (issue 13). Empty names (options not given) are skipped.
+inline void check_distinct_files(const std::vector<PathArg>& inputs,
+                                 const std::vector<PathArg>& outputs) {
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    const PathArg& o = outputs[i];
+    if (o.path.empty())
+      continue;
+    for (const PathArg& in : inputs)
+      if (!in.path.empty() && same_file(o.path, in.path))
+        throw UsageError(o.option + " " + o.path + " is the input " + in.option + " " + in.path +
+                         ": an output must not overwrite an input (choose another name)");
+    for (std::size_t j = 0; j < i; ++j)
+      if (!outputs[j].path.empty() && same_file(o.path, outputs[j].path))
+        throw UsageError(outputs[j].option + " and " + o.option + " name the same file " + o.path +
+                         ": one of the two outputs would be lost");
   }
 }
 

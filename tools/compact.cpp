@@ -172,10 +172,10 @@ int main(int argc, char** argv) {
     return [=, &app]() -> int {
       WallTimer timer;
       const Config& cf = *c;
-      if (cf.phi < 0 && cf.dr < 0 && cf.target_ec < 0)
-        throw UsageError("one of --phi, --relative-density, --target-ec is required");
       if (o_phi->count() && !(cf.phi >= 0 && cf.phi < 90))
-        throw UsageError("--phi must be in [0, 90) deg");
+        throw UsageError("--phi " + std::to_string(cf.phi) + ": must be in [0, 90) deg");
+      if (!o_phi->count() && !o_dr->count() && !o_ec->count())
+        throw UsageError("one of --phi, --relative-density, --target-ec is required");
       if (o_dr->count() && !(cf.dr >= 0 && cf.dr <= 1))
         throw UsageError("--relative-density must be in [0, 1]");
       if (o_ec->count() && !(cf.target_ec > 0))
@@ -198,9 +198,11 @@ int main(int argc, char** argv) {
         throw UsageError("--checkpoint-every must be >= 0");
       if (cf.max_evaluations < 3)
         throw UsageError("--max-evaluations must be >= 3");
-      if (std::filesystem::weakly_canonical(cf.input) ==
-          std::filesystem::weakly_canonical(cf.output))
-        throw UsageError("--output must differ from the input file");
+      check_distinct_files(
+          {{"input", cf.input}, {"--emax-file", cf.emax_file}, {"--emin-file", cf.emin_file}},
+          {{"--output", cf.output},
+           {"--checkpoint-every",
+            cf.checkpoint_every > 0 || cf.resume ? cf.output + ".checkpoint" : std::string()}});
       h5::check_writable(cf.output, "--output");
 
       io::ReadOptions ro;

@@ -65,6 +65,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
     add_servo_inertia(app, *servo_inertia);
     return [=, &app]() -> int {
       WallTimer timer;
+      check_distinct_files({{"--input", *in}}, {{"--output", *out}});
       h5::check_writable(*out, "--output");
       if (choose)
         p->criterion =

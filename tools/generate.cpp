@@ -81,6 +81,8 @@ int main(int argc, char** argv) {
     opsd->excludes(otext);
     return [=, &app]() -> int {
       WallTimer timer;
+      check_distinct_files({{"--psd", *psd_file}, {"--from-text", *text_file}},
+                           {{"--output", *out}});
       h5::check_writable(*out, "--output");
       const Material& m = o->material;
       if (!(m.density > 0) || !(m.kn_over_d > 0) || !(m.kt_over_kn >= 0) ||

@@ -65,6 +65,11 @@ int main(int argc, char** argv) {
       for (const auto& s : *sets)
         if (s.size() < 2)
           throw UsageError("--set needs at least 2 replicate files");
+      std::vector<PathArg> inputs;
+      for (const auto& s : *sets)
+        for (const auto& f : s)
+          inputs.push_back({"--set", f});
+      check_distinct_files(inputs, {{"--output", *out}});
       if (!out->empty())
         h5::check_writable(*out, "--output");
 

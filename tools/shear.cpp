@@ -41,8 +41,8 @@ int main(int argc, char** argv) {
                    "axial strains of full snapshots (-), e.g. 0.02 0.05");
     auto oeta = app.add_option("--target-eta", *eta,
                                "stop when q/p reaches this value and hold it (servo on s1)");
-    app.add_option("--friction", *friction,
-                   "inter-particle friction during shear (deg; default: the input's)");
+    auto ofric = app.add_option("--friction", *friction,
+                                "inter-particle friction during shear (deg; default: the input's)");
     app.add_option("--threads", *threads, "OpenMP threads (0: OMP_NUM_THREADS or all cores)")
         ->capture_default_str();
     add_density_scaling(app, *dscale);
@@ -65,6 +65,18 @@ int main(int argc, char** argv) {
                  "lateral stress error exceeds --max-lateral-error");
     return [=, &app]() -> int {
       WallTimer timer;
+      // options first, before the input is read (issue 13)
+      if (ofric->count() && !(*friction >= 0 && *friction < 90))
+        throw UsageError("--friction " + std::to_string(*friction) + ": must be in [0, 90) deg");
+      for (double s : p->snapshot_strains)
+        if (!(s >= 0 && s <= p->final_strain))
+          throw UsageError("--snapshot-at " + std::to_string(s) +
+                           ": must be in [0, --final-strain " + std::to_string(p->final_strain) +
+                           "]");
+      check_distinct_files({{"--input", *in}},
+                           {{"--output", *out},
+                            {"--checkpoint-every",
+                             *ckpt_every > 0 || *resume ? *out + ".checkpoint" : std::string()}});
       h5::check_writable(*out, "--output");
       if (oeta->count()) {
         if (!(*eta > 0 && *eta < 3))
@@ -155,11 +167,8 @@ int main(int argc, char** argv) {
       };
       dem::Simulation sim(start, dopt);
       sim.carry_peak_relative_overlap(carried_peak);
-      if (*friction >= 0) {
-        if (!(*friction < 90))
-          throw UsageError("--friction must be in [0, 90)");
+      if (ofric->count())
         sim.set_friction(*friction);
-      }
       // METHODS 2.4: quasi-static when I < 1e-3; warn above, refuse above 1e-2 unless forced.
       // Under density scaling the integrated system is heavier: check its I (scaled masses).
       const double I = dem::inertia_number(sim, p->strain_rate, p->confining);

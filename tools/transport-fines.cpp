@@ -74,6 +74,8 @@ int main(int argc, char** argv) {
         throw UsageError("--direction must be -1 or +1");
       if (*weight != "area" && *weight != "size2")
         throw UsageError("--weight must be area or size2");
+      check_distinct_files({{"--input", *in}, {"--network", *netf}},
+                           {{"--output", *out}, {"--fates", *fates}});
       h5::check_writable(*out, "--output");
       h5::check_writable(*fates, "--fates");
       io::ReadOptions ro;
@@ -170,8 +172,12 @@ int main(int argc, char** argv) {
       ef.provenance.inputs = meta.provenance.inputs;
       ef.summary = sm;
       meta.provenance.wall_time_s = ef.provenance.wall_time_s = timer.seconds();
-      io::write_transport_file(*fates, res, place, s, sm, meta);
-      io::write_state_file(*out, ef);
+      // both files complete under temporary names, then renamed together (signals
+      // blocked between the renames): a stop never leaves fates without their state
+      h5::AtomicOutput fates_out(*fates), state_out(*out);
+      io::write_transport_file(fates_out.temp_path(), res, place, s, sm, meta);
+      io::write_state_file(state_out.temp_path(), ef);
+      h5::commit_together(fates_out, state_out);
       std::printf("skeleton %ld particles, %zu pores; detachable loose fines %ld\n", nskel,
                   g.pores.size(), nd);
       std::printf("eroded %ld, blocked %ld (%ld in their first pore; moved %ld, flagged %ld); "

@@ -104,8 +104,11 @@ Simulation::Simulation(const State& s, const Options& opt) : opt_(opt) {
     dt_rule_ = DtRule::fixed;
   } else {
     update_dt();
-    if (s.dt > 0.0 && step_ % opt_.dt_interval != 0)
-      dt_ = s.dt; // resume mid-interval
+    // resume mid-interval: the file's dt, computed by the same rule a few steps earlier
+    // (within 1 % of update_dt's); a larger one is not this scene's (another density
+    // scaling, a damaged file: 1.0 s blew up on the first step) and is not used
+    if (s.dt > 0.0 && step_ % opt_.dt_interval != 0 && s.dt <= 1.25 * dt_)
+      dt_ = s.dt;
   }
 }
 

@@ -300,8 +300,7 @@ void write_analysis_file(const std::string& path, const std::string& summary_jso
     if (!o)
       throw IoError(summary_json_path + ": cannot write");
   }
-  out.commit();
-  js.commit();
+  h5::commit_together(out, js);
 }
 
 AnalysisScalars read_analysis_scalars(const std::string& path) {

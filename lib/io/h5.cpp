@@ -1,10 +1,12 @@
 #include "io/h5.hpp"
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <openssl/evp.h>
+#include <signal.h>
 #include <sstream>
 #include <unistd.h>
 
@@ -434,17 +436,119 @@ std::vector<std::string> File::attr_names(const std::string& obj) const {
   return out;
 }
 
+namespace {
+// Temporaries to unlink on a stop signal: fixed storage, written only outside the handler
+// (a slot's path is complete before its flag is set), read by the handler with unlink(2)
+// only, which is async-signal-safe.
+constexpr int n_slots = 16;
+constexpr std::size_t slot_len = 4096;
+char slot_path[n_slots][slot_len];
+volatile std::sig_atomic_t slot_used[n_slots];
+constexpr int stop_signals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT};
+constexpr int n_stop = 4;
+struct sigaction previous_action[n_stop]; // restored (and so chained to) by the handler
+
+extern "C" void unlink_temporaries(int sig) {
+  for (int i = 0; i < n_slots; ++i)
+    if (slot_used[i])
+      ::unlink(slot_path[i]);
+  for (int k = 0; k < n_stop; ++k)
+    if (stop_signals[k] == sig)
+      ::sigaction(sig, &previous_action[k], nullptr);
+  ::raise(sig); // pending until this handler returns, then the previous action takes it
+}
+
+// installs the handler where it is not the current one (once per process in a tool; again
+// after someone else replaced it), keeping the previous action to chain to; a signal the
+// caller ignores (nohup: SIGHUP) stays ignored
+void install_stop_handler() {
+  for (int k = 0; k < n_stop; ++k) {
+    struct sigaction cur {};
+    if (::sigaction(stop_signals[k], nullptr, &cur) != 0)
+      continue;
+    if (cur.sa_handler == SIG_IGN || cur.sa_handler == unlink_temporaries)
+      continue;
+    struct sigaction sa {};
+    sa.sa_handler = unlink_temporaries;
+    sigemptyset(&sa.sa_mask);
+    for (int t : stop_signals)
+      sigaddset(&sa.sa_mask, t);
+    previous_action[k] = cur;
+    ::sigaction(stop_signals[k], &sa, nullptr);
+  }
+}
+
+int register_temporary(const std::string& path) {
+  install_stop_handler();
+  if (path.size() >= slot_len)
+    return -1;
+  for (int i = 0; i < n_slots; ++i)
+    if (!slot_used[i]) {
+      std::memcpy(slot_path[i], path.c_str(), path.size() + 1);
+      slot_used[i] = 1;
+      return i;
+    }
+  return -1; // more than n_slots live outputs: the destructor still cleans up
+}
+
+void release_temporary(int slot) {
+  if (slot >= 0)
+    slot_used[slot] = 0;
+}
+
+// "<final>.tmp-<pid>" files of processes that are gone (killed with SIGKILL)
+void sweep_stale_temporaries(const std::string& final_path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path p(final_path);
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  const std::string prefix = p.filename().string() + ".tmp-";
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0)
+      continue;
+    const std::string pid = name.substr(prefix.size());
+    if (pid.find_first_not_of("0123456789") != std::string::npos || pid.size() > 9)
+      continue;
+    const long v = std::stol(pid);
+    if (v > 0 && ::kill(pid_t(v), 0) != 0 && errno == ESRCH)
+      fs::remove(it->path(), ec);
+  }
+}
+} // namespace
+
 AtomicOutput::AtomicOutput(std::string final_path) : final_(std::move(final_path)) {
   tmp_ = final_ + ".tmp-" + std::to_string(::getpid());
+  sweep_stale_temporaries(final_);
+  slot_ = register_temporary(tmp_);
 }
 AtomicOutput::~AtomicOutput() {
   if (!done_)
     std::remove(tmp_.c_str());
+  release_temporary(slot_);
 }
 void AtomicOutput::commit() {
   if (std::rename(tmp_.c_str(), final_.c_str()) != 0)
     throw IoError(final_ + ": cannot rename temporary file into place: " + std::strerror(errno));
   done_ = true;
+  release_temporary(slot_);
+  slot_ = -1;
+}
+
+void commit_together(AtomicOutput& a, AtomicOutput& b) {
+  sigset_t block, old;
+  sigemptyset(&block);
+  for (int s : stop_signals)
+    sigaddset(&block, s);
+  ::sigprocmask(SIG_BLOCK, &block, &old);
+  try {
+    a.commit();
+    b.commit();
+  } catch (...) {
+    ::sigprocmask(SIG_SETMASK, &old, nullptr);
+    throw;
+  }
+  ::sigprocmask(SIG_SETMASK, &old, nullptr);
 }
 
 void check_writable(const std::string& path, const std::string& option) {
@@ -454,12 +558,13 @@ void check_writable(const std::string& path, const std::string& option) {
   fs::path p(path);
   fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
   std::error_code ec;
+  // an output that cannot be written is an I/O failure (exit 4, README "Exit codes")
   if (!fs::is_directory(dir, ec))
-    throw UsageError(option + " " + path + ": directory " + dir.string() + " does not exist");
+    throw IoError(option + " " + path + ": directory " + dir.string() + " does not exist");
   if (fs::is_directory(p, ec))
-    throw UsageError(option + " " + path + ": is a directory");
+    throw IoError(option + " " + path + ": is a directory");
   if (::access(dir.c_str(), W_OK) != 0)
-    throw UsageError(option + " " + path + ": directory " + dir.string() + " is not writable");
+    throw IoError(option + " " + path + ": directory " + dir.string() + " is not writable");
 }
 
 std::string sha256_file(const std::string& path) {

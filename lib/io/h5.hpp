@@ -105,7 +105,11 @@ private:
 
 /// Writes to "<final>.tmp-<pid>" and renames onto the final name in commit();
 /// destroyed without commit (error, exception) it deletes the temporary file,
-/// so a crash never leaves a half file under the final name.
+/// so a crash never leaves a half file under the final name. The temporary name is
+/// also removed when the process is stopped by SIGINT, SIGTERM, SIGHUP or SIGQUIT (a
+/// handler unlinks every live temporary, then the signal takes its default action), and
+/// the temporaries "<final>.tmp-<pid>" of processes that no longer exist (SIGKILL, power
+/// loss) are swept when a new AtomicOutput for the same final name is made.
 class AtomicOutput {
 public:
   explicit AtomicOutput(std::string final_path);
@@ -117,9 +121,16 @@ public:
   void commit(); ///< rename temp -> final (IoError on failure)
 
 private:
+  friend void commit_together(AtomicOutput&, AtomicOutput&);
   std::string final_, tmp_;
+  int slot_ = -1; ///< in the signal-cleanup registry
   bool done_ = false;
 };
+
+/// Commits two outputs of one run with SIGINT, SIGTERM, SIGHUP and SIGQUIT blocked between
+/// the two renames, so that a stop never leaves one of the pair without the other (a
+/// SIGKILL between the two renames still can).
+void commit_together(AtomicOutput& a, AtomicOutput& b);
 
 /// Fails early (UsageError naming the option) if `path` cannot be created:
 /// missing directory or no write permission. Call before any long work.

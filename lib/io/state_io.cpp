@@ -1,9 +1,12 @@
 #include "io/state_io.hpp"
 #include "core/version.hpp"
+#include "dem/neighbour.hpp"
 #include "io/h5.hpp"
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <limits>
 #include <unordered_map>
 
 namespace erodem::io {
@@ -242,16 +245,25 @@ void validate_state(const State& s, const std::string& where) {
   if (s.id.size() != n || s.pos.size() != n || s.vel.size() != n || s.angvel.size() != n ||
       s.fraction.size() != n)
     bad("per-particle arrays differ in length");
+  double edge = std::numeric_limits<double>::infinity();
   for (int k = 0; k < 3; ++k) {
     if (!std::isfinite(s.box.lo[k]) || !std::isfinite(s.box.hi[k]) || !(s.box.hi[k] > s.box.lo[k]))
       bad("walls: box is empty or not finite on axis " + std::to_string(k + 1));
+    edge = std::min(edge, s.box.hi[k] - s.box.lo[k]);
   }
+  if (!std::isfinite(s.dt) || s.dt < 0)
+    bad("/stage@dt = " + std::to_string(s.dt) + " (must be finite and >= 0)");
   for (std::size_t i = 0; i < n; ++i) {
     const std::string who =
         "particle id " + std::to_string(s.id[i]) + " (index " + std::to_string(i) + ")";
     if (!std::isfinite(s.radius[i]) || !(s.radius[i] > 0))
       bad("/particles/all/radius: " + who + " has radius " + std::to_string(s.radius[i]) +
           " (must be finite and > 0)");
+    // a radius above the smallest edge overlaps both walls of that axis by more than
+    // half of it (the health check stops at half): no DEM state, and no cloud
+    if (s.radius[i] > edge)
+      bad("/particles/all/radius: " + who + " has radius " + std::to_string(s.radius[i]) +
+          " m, larger than the box (smallest edge " + std::to_string(edge) + " m)");
     if (!s.pos[i].allFinite())
       bad("/particles/all/position: " + who + " is not finite");
     if (!s.vel[i].allFinite() || !s.angvel[i].allFinite())
@@ -263,6 +275,21 @@ void validate_state(const State& s, const std::string& where) {
       if (s.pos[i][k] < s.box.lo[k] || s.pos[i][k] > s.box.hi[k])
         bad("/particles/all/position: " + who + " lies outside the box on axis " +
             std::to_string(k + 1));
+  }
+  // impossible overlaps: a pair overlapping by the smaller radius or more (two particles
+  // at one centre, one inside the other). The DEM's health check stops far below this
+  // (dem::Options::max_overlap, half the smaller radius), so no erodem run writes one.
+  {
+    const dem::PairList pl = dem::find_pairs(s.pos, s.radius, 0.0, 0);
+    for (std::size_t k = 0; k < pl.a.size(); ++k) {
+      const std::int32_t a = pl.a[k], b = pl.b[k];
+      const double delta = s.radius[a] + s.radius[b] - (s.pos[b] - s.pos[a]).norm();
+      if (delta >= std::min(s.radius[a], s.radius[b]))
+        bad("/particles/all/position: particles id " + std::to_string(s.id[a]) + " and id " +
+            std::to_string(s.id[b]) + " overlap by " + std::to_string(delta) +
+            " m, at least the smaller radius (" +
+            std::to_string(std::min(s.radius[a], s.radius[b])) + " m): not a packing");
+    }
   }
   for (std::size_t k = 0; k < s.contacts.size(); ++k) {
     const Contact& c = s.contacts[k];

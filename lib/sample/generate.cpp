@@ -61,8 +61,10 @@ void draw_diameters(const Psd& psd, const GenerateOptions& opt, double rho,
     else
       fine_mass_target = solid * rho;
   }
-  if (n_c > 50'000'000)
-    throw UsageError("sample too large: " + std::to_string(n_c) + " coarse particles");
+  if (n_c > max_particles)
+    throw UsageError("sample too large: " + std::to_string(n_c) +
+                     " coarse particles, above the limit of " + std::to_string(max_particles) +
+                     " of one erodem run");
 
   Rng rng(opt.seed);
   diameter.clear();
@@ -79,8 +81,14 @@ void draw_diameters(const Psd& psd, const GenerateOptions& opt, double rho,
       fine_mass_target = fc / (1 - fc) * mass_c;
     // add fines while it brings the fine mass closer to the target: |m_F - target| <= m_last/2
     const double est = fine_mass_target / mF;
-    if (est > 200'000'000)
-      throw UsageError("sample too large: about " + std::to_string(std::llround(est)) + " fines");
+    // refused before any particle is drawn (a 50M-particle request used to run 6 minutes
+    // and 9.4 GB before failing in the placement)
+    if (double(n_c) + est > double(max_particles))
+      throw UsageError("sample too large: about " +
+                       std::to_string(std::llround(double(n_c) + est)) + " particles (" +
+                       std::to_string(n_c) + " coarse, about " + std::to_string(std::llround(est)) +
+                       " fines), above the limit of " + std::to_string(max_particles) +
+                       " of one erodem run");
     while (true) {
       double d = psd.draw(fine, rng);
       double m = sphere_mass(d, rho);

@@ -7,6 +7,11 @@
 
 namespace erodem::sample {
 
+/// Largest sample one run generates: the DEM indexes particles and pairs with 32-bit integers
+/// and needs about 1 kB of memory per particle (compact, study-size runs), so 20 million
+/// particles is about 20 GB; requests above are refused before any particle is drawn.
+inline constexpr std::int64_t max_particles = 20'000'000;
+
 /// How the sample size is given (exactly one of the three, METHODS 1.1).
 struct Sizing {
   std::optional<std::int64_t> n_coarse; ///< number of coarse particles N_c
