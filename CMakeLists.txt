@@ -25,6 +25,15 @@ find_path(CLI11_INCLUDE CLI/CLI.hpp REQUIRED)
 file(GLOB_RECURSE ERODEM_LIB_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/lib/*.cpp)
 add_library(erodem STATIC ${ERODEM_LIB_SRC})
 target_include_directories(erodem PUBLIC ${CMAKE_SOURCE_DIR}/lib ${HDF5_INCLUDE_DIRS})
+# the version written into provenance and printed by --version: the project version and the
+# commit ("0.1.0+g<12 hex>[-dirty]"), regenerated at every build (cmake/git_version.cmake)
+set(ERODEM_GEN ${CMAKE_BINARY_DIR}/generated)
+add_custom_target(erodem_git_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DBASE=${PROJECT_VERSION}
+          -DOUT=${ERODEM_GEN}/erodem_git_version.h -P ${CMAKE_SOURCE_DIR}/cmake/git_version.cmake
+  BYPRODUCTS ${ERODEM_GEN}/erodem_git_version.h)
+add_dependencies(erodem erodem_git_version)
+target_include_directories(erodem PRIVATE ${ERODEM_GEN})
 target_compile_definitions(erodem PUBLIC ERODEM_VERSION="${PROJECT_VERSION}"
   ERODEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" CGAL_DISABLE_ROUNDING_MATH_CHECK)
 target_link_libraries(erodem PUBLIC Eigen3::Eigen ${HDF5_C_LIBRARIES} GSL::gsl NLopt::nlopt

@@ -90,3 +90,25 @@ TEST_CASE("every tool refuses an output that is one of its inputs or another out
   expect_refused(d, "rev-stats", "--set s.h5 t.h5 --set t.h5 s.h5 -o t.h5", all);
   fs::remove_all(d);
 }
+
+TEST_CASE("every tool answers --version with the version its files carry", "[cli]") {
+  const auto d = temp_dir("cli_version");
+  REQUIRE(run_in(d, "generate", "-o s.h5 --coarse 2 --seed 1") == 0);
+  const std::string py = "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + d +
+                         "/s.h5', 'r'); print(f['provenance'].attrs['project_version'])\" > " + d +
+                         "/v.txt";
+  REQUIRE(std::system(py.c_str()) == 0);
+  std::string written = slurp(d + "/v.txt");
+  while (!written.empty() && (written.back() == '\n' || written.back() == ' '))
+    written.pop_back();
+  CHECK(written.rfind("0.1.0", 0) == 0); // project version, then +g<commit> in a checkout
+  for (const char* tool : {"generate", "compact", "shear", "extract-random", "extract-forcechain",
+                           "analyze-micro", "build-porenet", "transport-fines", "rev-stats"}) {
+    INFO(tool);
+    const std::string cmd =
+        std::string(ERODEM_BIN_DIR) + "/" + tool + " --version > " + d + "/" + tool + ".txt 2>&1";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    CHECK(slurp(d + "/" + tool + ".txt") == std::string(tool) + " (erodem) " + written + "\n");
+  }
+  fs::remove_all(d);
+}

@@ -7,6 +7,7 @@
 //     });
 //   }
 #include "core/error.hpp"
+#include "core/version.hpp"
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -24,6 +25,7 @@ inline int tool_main(const std::string& name, int argc, char** argv,
                      const std::function<std::function<int()>(CLI::App&)>& setup) {
   CLI::App app;
   app.name(name);
+  app.set_version_flag("--version", std::string(name) + " (erodem) " + version());
   std::function<int()> work;
   try {
     work = setup(app);
@@ -31,6 +33,8 @@ inline int tool_main(const std::string& name, int argc, char** argv,
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
