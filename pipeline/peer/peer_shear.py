@@ -46,7 +46,8 @@ def main():
     print("| input | code | (q/p)_max | eps_1 at peak | eps_v at end | max lateral error |")
     print("|---|---|---|---|---|---|")
     for inp in a.inputs:
-        tag = os.path.splitext(os.path.basename(inp))[0]
+        # the folder and the file name: peer_check.sh passes compact/g<seed>_phi0/erodem.h5
+        tag = "_".join(os.path.splitext(os.path.normpath(inp))[0].split(os.sep)[-2:])
         d = os.path.join(a.out, tag)
         os.makedirs(d, exist_ok=True)
         sh = os.path.join(d, "erodem.shear.h5")
