@@ -1,7 +1,7 @@
 # erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
 JOBS ?= 2
 BUILD ?= build
-.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium peer-check format clean
+.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium peer-check rate format clean
 all: build
 bootstrap:
 	@scripts/bootstrap.sh
@@ -23,6 +23,8 @@ equilibrium: build-tools
 	/usr/bin/python3 pipeline/equilibrium/equilibrium.py --bin $(BUILD)/bin --out runs/equilibrium $(EQUILIBRIUM_OPTS)
 peer-check: build-tools
 	pipeline/peer/peer_check.sh $(BUILD)
+rate: build-tools
+	pipeline/rate/rate.sh $(BUILD) $(JOBS)
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
 clean:

@@ -7,10 +7,14 @@ The file's root attribute `schema` (e.g. "erodem.state") selects
 data-schema/<kind>.schema.json (any *.schema.json whose "schema" matches).
 Checks: every required object exists (required = whenever its parent exists),
 dtypes and shapes match (symbols like "N" bind one value per wildcard instance),
-and nothing in the file is undescribed. Exit 0 valid, 1 invalid, 2 usage/IO.
+and nothing in the file is undescribed; first of all, the content checksum that erodem
+writes in the 512-byte user block ("erodem-sha256 v1 <hex>": SHA-256 of every byte after
+it; data-schema/README.md), so a damaged file is reported before h5py parses it.
+Exit 0 valid, 1 invalid, 2 usage/IO.
 Needs only h5py and numpy (no erodem code).
 """
 import glob
+import hashlib
 import json
 import os
 import sys
@@ -54,7 +58,30 @@ def dtype_ok(want, dt):
     return False
 
 
+def checksum_problem(path):
+    """None when the file has no erodem user block or its checksum matches, else the problem."""
+    with open(path, "rb") as f:
+        head = f.read(520)
+        if len(head) < 520 or head[512:520] != b"\x89HDF\r\n\x1a\n" or not any(head[:512]):
+            return None  # no user block, or an empty one: nothing to check
+        magic = b"erodem-sha256 v1 "
+        line = head[:len(magic) + 65]
+        if (not line.startswith(magic) or line[-1:] != b"\n" or any(head[len(line):512])
+                or any(c not in b"0123456789abcdef" for c in line[len(magic):-1])):
+            return "user block: no valid erodem checksum (damaged)"
+        h = hashlib.sha256()
+        f.seek(512)
+        for chunk in iter(lambda: f.read(1 << 16), b""):
+            h.update(chunk)
+        if h.hexdigest().encode() != line[len(magic):-1]:
+            return "content does not match its SHA-256 (damaged, or edited outside erodem)"
+    return None
+
+
 def validate(path, schemas):
+    problem = checksum_problem(path)
+    if problem:
+        return ["/: " + problem]
     errs = []
     with h5py.File(path, "r") as f:
         kind = f.attrs.get("schema")

@@ -100,8 +100,9 @@ TEST_CASE("build-porenet: bad input gives a clear error, an exit code and no fil
     bad(p, "", 3);
   }
   SECTION("overlapping duplicates") {
-    // erodem never writes such a state (io::validate_state): write a valid one, then put
-    // particle 4 on particle 1's centre with h5py, as a damaged or foreign file would
+    // erodem never writes such a state (io::validate_state): write a valid one, put
+    // particle 4 on particle 1's centre with h5py, as a foreign program would, and clear
+    // the content checksum (else that refuses the file first: h5::verify_checksum)
     const std::string in = (d / "in.h5").string();
     porenet_fixtures::Packing q = p;
     q.pos.push_back(p.pos[1] + erodem::Vec3(0, 0, 3 * R));
@@ -110,7 +111,8 @@ TEST_CASE("build-porenet: bad input gives a clear error, an exit code and no fil
     io::write_state_file(in, state_of(q));
     const std::string py = "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + in +
                            "', 'r+'); x = f['particles/all/position']; v = x[()]; v[4] = v[1]; "
-                           "x[...] = v\"";
+                           "x[...] = v; f.close(); b = open('" +
+                           in + "', 'r+b'); b.write(bytes(512))\"";
     REQUIRE(std::system(py.c_str()) == 0);
     CHECK(run("-i " + in + " -o " + out) == 3);
     CHECK_FALSE(fs::exists(out));

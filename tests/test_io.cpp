@@ -2,10 +2,12 @@
 #include "core/error.hpp"
 #include "io/h5.hpp"
 #include "io/state_io.hpp"
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -252,6 +254,46 @@ TEST_CASE("a stopped or killed writer leaves no temporary file", "[io]") {
   CHECK(fs::exists(d + "/a.h5"));
   CHECK(fs::exists(d + "/b.h5"));
   CHECK(std::distance(fs::directory_iterator(d), fs::directory_iterator()) == 2);
+  fs::remove_all(d);
+}
+
+TEST_CASE("a damaged file is refused by its content checksum, before HDF5 reads it", "[io]") {
+  const std::string d = tmpdir() + "/checksum";
+  fs::create_directories(d);
+  const std::string good = d + "/good.h5";
+  io::write_state_file(good, small_file());
+  const std::string bytes = [&] {
+    std::ifstream in(good, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }();
+  REQUIRE(bytes.size() > 2048);
+  CHECK(bytes.compare(0, 17, "erodem-sha256 v1 ") == 0);
+  CHECK(bytes.compare(512, 4, "\x89HDF") == 0);
+  // the stamp is the SHA-256 of everything after the 512-byte user block
+  {
+    std::ofstream(d + "/tail") << bytes.substr(512);
+    CHECK(bytes.substr(17, 64) == h5::sha256_file(d + "/tail"));
+  }
+  CHECK_NOTHROW(io::read_state_file(good));
+  // one flipped bit anywhere: user block, superblock, object headers, heaps, raw data
+  const std::string bad = d + "/bad.h5";
+  int refused = 0, n = 0;
+  for (std::size_t i = 0; i < bytes.size(); i += 37, ++n) {
+    std::string m = bytes;
+    m[i] = static_cast<char>(m[i] ^ (1 << (i % 8)));
+    std::ofstream(bad, std::ios::binary | std::ios::trunc) << m;
+    try {
+      io::read_state_file(bad);
+    } catch (const InputError&) {
+      ++refused;
+    }
+  }
+  CHECK(refused == n);
+  // a file whose user block was cleared (or one from another program) is read unchecked
+  std::string cleared = bytes;
+  std::fill(cleared.begin(), cleared.begin() + 512, '\0');
+  std::ofstream(bad, std::ios::binary | std::ios::trunc) << cleared;
+  CHECK(io::read_state_file(bad).state.size() == 3);
   fs::remove_all(d);
 }
 

@@ -138,6 +138,7 @@ TEST_CASE("an interrupted shear resumes from its checkpoint and ends in the same
   CHECK(col(a, "q_over_p") == col(b, "q_over_p"));
   CHECK(a.summary.get("qp_max") == b.summary.get("qp_max"));
   CHECK(a.summary.get("max_overlap_peak") == b.summary.get("max_overlap_peak")); // carried
+  CHECK(a.series.names == b.series.names); // the columns in the same order (issue 13)
 }
 
 TEST_CASE("shear counts strains from the input's box and moves the wall at rate x that length",

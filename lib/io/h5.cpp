@@ -1,10 +1,12 @@
 #include "io/h5.hpp"
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <openssl/evp.h>
 #include <signal.h>
 #include <sstream>
@@ -108,8 +110,109 @@ void put_attr(File& f, const std::string& obj, const std::string& name, hid_t ft
 
 } // namespace
 
+namespace {
+// Content checksum (issue 13): every file erodem writes has a 512-byte HDF5 user block; when
+// the output is committed, "erodem-sha256 v1 <64 hex>\n" is written there, the SHA-256 of
+// every byte after the user block. Readers check it before HDF5 parses anything, so a
+// damaged file is refused (exit 3) instead of crashing libhdf5 (a flipped bit in an object
+// header or in the global heap of a string killed every reader with SIGSEGV) or being read
+// with changed values. h5py and h5dump skip the user block.
+constexpr std::size_t user_block = 512;
+constexpr char hdf5_signature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
+const std::string stamp_magic = "erodem-sha256 v1 ";
+
+std::string hex_of(const unsigned char* md, unsigned len) {
+  static const char* hex = "0123456789abcdef";
+  std::string s;
+  for (unsigned i = 0; i < len; ++i) {
+    s += hex[md[i] >> 4];
+    s += hex[md[i] & 15];
+  }
+  return s;
+}
+
+// SHA-256 of the bytes of `path` from `offset` to the end
+std::string sha256_from(const std::string& path, std::size_t offset) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw IoError(path + ": cannot open for hashing");
+  in.seekg(static_cast<std::streamoff>(offset));
+  std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+  EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr);
+  std::vector<char> buf(1 << 16);
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    if (in.gcount() > 0)
+      EVP_DigestUpdate(ctx.get(), buf.data(), static_cast<std::size_t>(in.gcount()));
+  }
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_DigestFinal_ex(ctx.get(), md, &len);
+  return hex_of(md, len);
+}
+
+enum class Block { none, empty, stamped, damaged };
+
+// what the first bytes of a file say: no user block before the HDF5 signature, an empty
+// (all-zero) one, our stamp (with its hash), or anything else (a damaged stamp)
+Block read_block(const std::string& path, std::string& hash) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> b(user_block + sizeof hdf5_signature, 0);
+  in.read(b.data(), static_cast<std::streamsize>(b.size()));
+  if (in.gcount() < static_cast<std::streamsize>(b.size()) ||
+      std::memcmp(b.data() + user_block, hdf5_signature, sizeof hdf5_signature) != 0)
+    return Block::none;
+  if (std::all_of(b.begin(), b.begin() + user_block, [](char c) { return c == 0; }))
+    return Block::empty;
+  const std::string head(b.data(), stamp_magic.size() + 65);
+  if (head.compare(0, stamp_magic.size(), stamp_magic) != 0 || head.back() != '\n')
+    return Block::damaged;
+  hash = head.substr(stamp_magic.size(), 64);
+  if (hash.find_first_not_of("0123456789abcdef") != std::string::npos)
+    return Block::damaged;
+  for (std::size_t i = stamp_magic.size() + 65; i < user_block; ++i)
+    if (b[i] != 0)
+      return Block::damaged;
+  return Block::stamped;
+}
+} // namespace
+
+void stamp_checksum(const std::string& path) {
+  std::string unused;
+  if (read_block(path, unused) != Block::empty)
+    return; // not one of our HDF5 files (a JSON or CSV output), or stamped already
+  const std::string line = stamp_magic + sha256_from(path, user_block) + "\n";
+  std::fstream f(path, std::ios::binary | std::ios::in | std::ios::out);
+  f.seekp(0);
+  f.write(line.data(), static_cast<std::streamsize>(line.size()));
+  f.flush();
+  if (!f)
+    throw IoError(path + ": cannot write the content checksum");
+}
+
+void verify_checksum(const std::string& path) {
+  std::string want;
+  switch (read_block(path, want)) {
+  case Block::none:
+  case Block::empty:
+    return; // written before 2026-12-16 or by another program: nothing to check
+  case Block::damaged:
+    throw InputError(path + ": damaged file: the user block before the HDF5 data holds no "
+                            "valid erodem checksum");
+  case Block::stamped:
+    if (sha256_from(path, user_block) != want)
+      throw InputError(path + ": damaged file: its content does not match the SHA-256 "
+                              "written with it (a changed byte: corrupted in storage or "
+                              "transfer, or edited outside erodem; `h5repack` makes an "
+                              "unchecked copy)");
+  }
+}
+
 File File::create(const std::string& path) {
-  Id f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  Id fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  if (!fcpl.valid() || H5Pset_userblock(fcpl.get(), user_block) < 0)
+    throw IoError(path + ": cannot set up the file creation properties");
+  Id f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
   if (!f.valid())
     throw IoError(path + ": cannot create file: " + std::strerror(errno));
   return File(std::move(f), path);
@@ -126,6 +229,7 @@ File File::open_read(const std::string& path) {
     if (!probe)
       throw IoError(path + ": cannot open for reading");
   }
+  verify_checksum(path); // before HDF5 parses a byte of it
   if (H5Fis_hdf5(path.c_str()) <= 0)
     throw InputError(path + ": not an HDF5 file (or truncated/corrupt)");
   Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
@@ -528,6 +632,7 @@ AtomicOutput::~AtomicOutput() {
   release_temporary(slot_);
 }
 void AtomicOutput::commit() {
+  stamp_checksum(tmp_); // HDF5 outputs: the content checksum in the user block
   if (std::rename(tmp_.c_str(), final_.c_str()) != 0)
     throw IoError(final_ + ": cannot rename temporary file into place: " + std::strerror(errno));
   done_ = true;
@@ -568,27 +673,7 @@ void check_writable(const std::string& path, const std::string& option) {
 }
 
 std::string sha256_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw IoError(path + ": cannot open for hashing");
-  std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
-  EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr);
-  std::vector<char> buf(1 << 16);
-  while (in) {
-    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    if (in.gcount() > 0)
-      EVP_DigestUpdate(ctx.get(), buf.data(), static_cast<std::size_t>(in.gcount()));
-  }
-  unsigned char md[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  EVP_DigestFinal_ex(ctx.get(), md, &len);
-  static const char* hex = "0123456789abcdef";
-  std::string s;
-  for (unsigned i = 0; i < len; ++i) {
-    s += hex[md[i] >> 4];
-    s += hex[md[i] & 15];
-  }
-  return s;
+  return sha256_from(path, 0);
 }
 
 } // namespace erodem::h5

@@ -439,7 +439,18 @@ StateFile read_state_file(const std::string& path, const ReadOptions& opt) {
   if (f.is_group("/observables")) {
     std::vector<std::int64_t> steps;
     std::vector<double> times;
-    for (auto& name : f.children("/observables")) {
+    // in writing order (the columns attribute), so that a resumed run writes its columns in
+    // the order of an uninterrupted one; children() would be alphabetical
+    std::vector<std::string> names = f.children("/observables");
+    if (f.has_attr("/observables", "columns")) {
+      std::vector<std::string> cols = f.attr_strings("/observables", "columns");
+      std::vector<std::string> a = cols, b = names;
+      std::sort(a.begin(), a.end());
+      std::sort(b.begin(), b.end());
+      if (a == b)
+        names = std::move(cols);
+    }
+    for (auto& name : names) {
       const std::string g = "/observables/" + name;
       auto v = f.read_double(g + "/value", {0});
       if (steps.empty()) {

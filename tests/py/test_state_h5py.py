@@ -35,16 +35,31 @@ with h5py.File(f, "r") as h:
     check(abs(fc - 0.25) < 0.01, "fc near the target 0.25")
 check(subprocess.run([sys.executable, validator, f]).returncode == 0, "validator accepts the file")
 
+
+
+def unstamp(path):
+    """clear erodem's content checksum (the 512-byte user block): an edited file is then read
+    as one from another program, so the schema checks below are what rejects it"""
+    with open(path, "r+b") as b:
+        b.write(bytes(512))
+
+
+with open(f, "rb") as b:
+    check(b.read(17) == b"erodem-sha256 v1 ", "the file carries its content checksum")
 g = os.path.join(d, "extra.h5")
 shutil.copy(f, g)
 with h5py.File(g, "a") as h:
     h["particles/all/undocumented"] = np.zeros(3)
+r = subprocess.run([sys.executable, validator, g], capture_output=True, text=True)
+check(r.returncode == 1 and "SHA-256" in r.stdout, "validator rejects an edited file by its checksum")
+unstamp(g)
 check(subprocess.run([sys.executable, validator, g], stdout=subprocess.DEVNULL).returncode == 1,
       "validator rejects an undescribed dataset")
 g2 = os.path.join(d, "missing.h5")
 shutil.copy(f, g2)
 with h5py.File(g2, "a") as h:
     del h["particles/all/velocity"]
+unstamp(g2)
 check(subprocess.run([sys.executable, validator, g2], stdout=subprocess.DEVNULL).returncode == 1,
       "validator rejects a missing required dataset")
 g3 = os.path.join(d, "shape.h5")
@@ -52,6 +67,7 @@ shutil.copy(f, g3)
 with h5py.File(g3, "a") as h:
     del h["particles/all/radius"]
     h["particles/all/radius"] = np.ones(3)
+unstamp(g3)
 check(subprocess.run([sys.executable, validator, g3], stdout=subprocess.DEVNULL).returncode == 1,
       "validator rejects an inconsistent dimension N")
 shutil.rmtree(d)
