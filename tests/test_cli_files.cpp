@@ -1,4 +1,4 @@
-// Every tool refuses outputs that would overwrite one of its inputs or each other (issue 13;
+// Every tool refuses outputs that would overwrite one of its inputs or each other (README "Exit codes";
 // tools/common.hpp check_distinct_files): exit 2 (usage), the input byte for byte unchanged,
 // nothing new in the directory. Names that differ but denote the same file (./x, d/../x, a
 // symbolic or a hard link) are caught too.

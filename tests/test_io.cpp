@@ -160,7 +160,7 @@ TEST_CASE("invalid particle data is rejected", "[io]") {
   sf = small_file();
   sf.state.pos[2] = Vec3(1, 0, 0);
   CHECK_THROWS_WITH(io::validate_state(sf.state, "x"), Catch::Contains("outside the box"));
-  // impossible states (issue 13): two particles at one centre, one deep inside another,
+  // impossible states (data-schema/state.md): two particles at one centre, one deep inside another,
   // a particle larger than the box, a time step that is not a number or negative
   sf = small_file();
   sf.state.pos[2] = sf.state.pos[0];

@@ -92,7 +92,7 @@ TEST_CASE("shear refuses bad input with a clear error and writes nothing", "[she
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --density-scaling 0.5") == 2);
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --servo-inertia -0.1") == 2);
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --servo-inertia 1") == 2);
-  // refused, not ignored or dropped (issue 13)
+  // refused, not ignored or dropped
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --friction -5") == 2);
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --friction 90") == 2);
   CHECK(run_tool("shear", "-i " + compacted() + " -o " + d + "/x.h5 --snapshot-at -1") == 2);
@@ -138,7 +138,7 @@ TEST_CASE("an interrupted shear resumes from its checkpoint and ends in the same
   CHECK(col(a, "q_over_p") == col(b, "q_over_p"));
   CHECK(a.summary.get("qp_max") == b.summary.get("qp_max"));
   CHECK(a.summary.get("max_overlap_peak") == b.summary.get("max_overlap_peak")); // carried
-  CHECK(a.series.names == b.series.names); // the columns in the same order (issue 13)
+  CHECK(a.series.names == b.series.names); // the columns in the same order
 }
 
 TEST_CASE("shear counts strains from the input's box and moves the wall at rate x that length",

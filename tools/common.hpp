@@ -81,7 +81,7 @@ inline bool same_file(const std::string& a, const std::string& b) {
 
 /// Refuse, before any work (UsageError, exit 2), a run whose outputs would overwrite one of
 /// its inputs or each other: a tool never modifies an input and never loses one of its own
-/// outputs (issue 13). Empty names (options not given) are skipped.
+/// outputs. Empty names (options not given) are skipped.
 inline void check_distinct_files(const std::vector<PathArg>& inputs,
                                  const std::vector<PathArg>& outputs) {
   for (std::size_t i = 0; i < outputs.size(); ++i) {

@@ -129,7 +129,6 @@ int main(int argc, char** argv) {
         } else {
           psd = sample::binary_psd(*fc, *gr, *fmin * 1e-3, *fw, *cw);
         }
-        o->sizing.porosity = o->sizing.porosity;
         sample::GenerateReport rep;
         sf.state = sample::generate_cloud(psd, *o, rep);
         sf.provenance.seed = o->seed;

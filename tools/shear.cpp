@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
                  "lateral stress error exceeds --max-lateral-error");
     return [=, &app]() -> int {
       WallTimer timer;
-      // options first, before the input is read (issue 13)
+      // options first, before the input is read
       if (ofric->count() && !(*friction >= 0 && *friction < 90))
         throw UsageError("--friction " + std::to_string(*friction) + ": must be in [0, 90) deg");
       for (double s : p->snapshot_strains)

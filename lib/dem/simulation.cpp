@@ -756,13 +756,6 @@ double Simulation::elastic_energy() const {
   return e;
 }
 
-double Simulation::solid_volume() const {
-  double v = 0.0;
-  for (double r : r_)
-    v += 4.0 / 3.0 * pi * r * r * r;
-  return v;
-}
-
 std::size_t Simulation::contact_count() const {
   return static_cast<std::size_t>(
       std::count_if(pfn_.begin(), pfn_.end(), [](double f) { return f > 0.0; }));
@@ -873,13 +866,6 @@ void Simulation::set_radii(const std::vector<double>& r) {
   for (std::size_t i = 0; i < r_.size(); ++i)
     dr_max_ = std::max(dr_max_, r_[i] - r_build_[i]);
   maybe_rebuild(max_displacement2());
-}
-
-void Simulation::scale_radii(double factor) {
-  std::vector<double> r = r_;
-  for (double& v : r)
-    v *= factor;
-  set_radii(r);
 }
 
 } // namespace erodem::dem

@@ -153,7 +153,6 @@ public:
   const std::vector<Vec3>& velocities() const { return v_; }
   const std::vector<double>& radii() const { return r_; }
   const std::vector<Vec3>& forces() const { return f_; } ///< resultant contact force (N)
-  double solid_volume() const;
   double mean_mass() const { return m_mean_; } ///< over particles (kg)
   /// mean of the simulated masses (= mean_mass() without density scaling)
   double mean_simulated_mass() const { return m_mean_sim_; }
@@ -166,8 +165,6 @@ public:
   void remove_particles(std::vector<std::size_t> indices);
   /// Set every radius (m); mass, inertia and stiffness follow (radius expansion).
   void set_radii(const std::vector<double>& r);
-  /// Multiply every radius by `factor`.
-  void scale_radii(double factor);
 
 private:
   template <bool Friction, bool Damping> void run(std::int64_t n);

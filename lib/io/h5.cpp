@@ -111,7 +111,7 @@ void put_attr(File& f, const std::string& obj, const std::string& name, hid_t ft
 } // namespace
 
 namespace {
-// Content checksum (issue 13): every file erodem writes has a 512-byte HDF5 user block; when
+// Content checksum (data-schema/README.md): every file erodem writes has a 512-byte HDF5 user block; when
 // the output is committed, "erodem-sha256 v1 <64 hex>\n" is written there, the SHA-256 of
 // every byte after the user block. Readers check it before HDF5 parses anything, so a
 // damaged file is refused (exit 3) instead of crashing libhdf5 (a flipped bit in an object

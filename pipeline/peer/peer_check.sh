@@ -1,5 +1,5 @@
 #!/bin/sh
-# make peer-check (issue 11 item 7): erodem and YADE side by side on the same generated clouds
+# make peer-check (README "Drained shear"): erodem and YADE side by side on the same generated clouds
 # (fc 0.3, 40 coarse, seeds 1-3):
 #   1. compaction: both codes compact each cloud dense (phi_c 0) and loose (phi_c 35 deg) with
 #      the same protocol (pipeline/peer/peer_compact.py, yade_compact.py);

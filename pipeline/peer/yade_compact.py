@@ -1,4 +1,4 @@
-# YADE side of the compaction peer check (issue 11 item 7, METHODS 3.2 and Appendix A). Run as
+# YADE side of the compaction peer check (README "Drained shear", METHODS 3.2 and Appendix A). Run as
 #   yade -n -x -j1 yade_compact.py <dir>
 # <dir> holds cloud.txt ("x y z r" per line, m: a generated erodem cloud, radii reduced) and
 # scene.json (written by peer_compact.py): box, material, phi_c, phi_shear, stress,

@@ -1,4 +1,4 @@
-# YADE side of the drained-shear peer check (issue 11 item 7, METHODS Appendix A). Run as
+# YADE side of the drained-shear peer check (README "Drained shear", METHODS Appendix A). Run as
 #   yade -n -x -j1 yade_shear.py <dir>
 # <dir> holds packing.txt ("x y z r" per line, m; the compacted erodem state) and scene.json
 # (box lo/hi, material, dt, confining stress, strain rate, final strain), both written by

@@ -1,5 +1,5 @@
 #!/bin/sh
-# make rate (issue 11 item 4): the study-size dense fc 0.2 sample (1,273 coarse, 69,352
+# make rate (README "Strain rate at study size"): the study-size dense fc 0.2 sample (1,273 coarse, 69,352
 # particles, L/D_max 7.5) compacted (phi_c 0, resumable) and sheared to 15 % at each rate
 # (resumable: each shear checkpoints every 20,000 steps). Hours on 2 cores: run it in pieces,
 # it continues where it stopped. Table: runs/rate/rate.md.

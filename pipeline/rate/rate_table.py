@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Rate convergence of the drained shear (issue 11 item 4): one compacted sample sheared at
+"""Rate convergence of the drained shear (README "Strain rate at study size"): one compacted sample sheared at
 several strain rates (and density scalings); prints per run the strain rate, inertia number,
 (q/p)_max, its strain, eps_v at the final strain, the largest lateral stress error, steps and
 wall time, and (q/p)_max relative to the slowest run of the table.

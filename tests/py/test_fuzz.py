@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Damaged files are refused, never crash (issue 13): seeded bit flips and truncations of a
+"""Damaged files are refused, never crash (data-schema/README.md, content checksum): seeded bit flips and truncations of a
 small file of each kind that a tool reads (a compacted state, an analysis, a pore network),
 fed to every reader of that kind: only exit 3 (bad input) or 4 (I/O), no signal, no hang
 (60 s each), nothing written; and the validator calls every mutant invalid.
