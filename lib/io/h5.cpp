@@ -600,7 +600,10 @@ void release_temporary(int slot) {
     slot_used[slot] = 0;
 }
 
-// "<final>.tmp-<pid>" files of processes that are gone (killed with SIGKILL)
+// "<final>.tmp-<pid>" files of processes that are gone (killed with SIGKILL). The pid is
+// tested on this host: on a shared file system a writer of the same final name on another
+// node would look gone, but two runs writing one output at once is already a clash (the
+// campaign's make never does it).
 void sweep_stale_temporaries(const std::string& final_path) {
   namespace fs = std::filesystem;
   std::error_code ec;
