@@ -22,22 +22,16 @@
 # (1 - stressDamping) t + 0.8 previous), max_vel is erodem's quasi-static wall speed cap.
 # Writes <dir>/yade_final.txt (x y z r), <dir>/yade_contacts.txt (i j |f_n|, 0-based sphere
 # indices in cloud order) and <dir>/yade_result.json (box, steps per phase, unbalanced).
-import json, math, sys, time
+import json, math, os, sys, time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), ".."))
+from yade_common import build_scene, set_engines  # noqa: E402
 
 d = sys.argv[-1]
 p = json.load(open(d + "/scene.json"))
 t_start = time.time()
-E, nu = p["young"], p["poisson"]  # FrictMat young = k_n/D, poisson = k_t/k_n (Appendix A)
-mat = O.materials.append(FrictMat(young=E, poisson=nu, frictionAngle=math.radians(p["phi_c"]),
-                                  density=p["density"], label="spheres"))
-O.materials.append(FrictMat(young=E, poisson=nu, frictionAngle=0.0, density=0.0, label="walls"))
-lo, hi = Vector3(*p["lo"]), Vector3(*p["hi"])
-thick = 0.1 * min(hi - lo)
-walls = O.bodies.append(aabbWalls([lo, hi], thickness=thick, material="walls"))
-ids = []
-for line in open(d + "/cloud.txt"):
-    x, y, z, r = map(float, line.split())
-    ids.append(O.bodies.append(sphere((x, y, z), r, material="spheres")))
+E = p["young"]
+mat, walls, ids, thick = build_scene(p, p["phi_c"], d + "/cloud.txt")
 first = ids[0]
 
 N = int(p["growth_steps"])
@@ -63,26 +57,20 @@ stepper = GlobalStiffnessTimeStepper(timestepSafetyCoefficient=p["dt_safety"] / 
 growth = PyRunner(iterPeriod=1, command="grow()")
 
 
+def pwave_dt():
+    """alpha min sqrt(m / k_n), k_n = (k_n/D) D (METHODS 2.2)"""
+    return p["dt_safety"] * min(math.sqrt(O.bodies[i].state.mass / (E * 2 * O.bodies[i].shape.radius))
+                                for i in ids)
+
+
 def cap_dt():
-    stepper.maxDt = p["dt_safety"] * min(
-        math.sqrt(O.bodies[i].state.mass / (E * 2 * O.bodies[i].shape.radius)) for i in ids)
+    stepper.maxDt = pwave_dt()
 
 
-O.engines = [
-    growth,
-    PyRunner(iterPeriod=100, initRun=True, command="cap_dt()"),
-    ForceResetter(),
-    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()]),
-    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
-                    [Ip2_FrictMat_FrictMat_FrictPhys()],
-                    [Law2_ScGeom_FrictPhys_CundallStrack()]),
-    stepper,
-    triax,
-    NewtonIntegrator(damping=p["damping"]),
-]
+set_engines(p["damping"], [stepper, triax],
+            before=[growth, PyRunner(iterPeriod=100, initRun=True, command="cap_dt()")])
 # P-wave estimate before contacts exist (METHODS 2.2)
-O.dt = p["dt_safety"] * min(math.sqrt(O.bodies[i].state.mass / (E * 2 * O.bodies[i].shape.radius))
-                            for i in ids)
+O.dt = pwave_dt()
 
 
 def box_size():

@@ -6,32 +6,18 @@
 # is first re-stabilised at the confining stress (friction 35 deg, servo on all axes), then
 # sheared (axis 1 strain-controlled, axes 2-3 servo). Writes <dir>/yade_series.txt:
 # eps_1 s1 s2 s3 eps_v.
-import json, math, sys
+import json, os, sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), ".."))
+from yade_common import build_scene, set_engines  # noqa: E402
 
 d = sys.argv[-1]
 p = json.load(open(d + "/scene.json"))
-E, nu = p["young"], p["poisson"]  # FrictMat young = k_n/D, poisson = k_t/k_n (Appendix A)
-O.materials.append(FrictMat(young=E, poisson=nu, frictionAngle=math.radians(p["friction_deg"]),
-                            density=p["density"], label="spheres"))
-O.materials.append(FrictMat(young=E, poisson=nu, frictionAngle=0.0, density=0.0, label="walls"))
-lo, hi = Vector3(*p["lo"]), Vector3(*p["hi"])
-thick = 0.1 * min(hi - lo)
-O.bodies.append(aabbWalls([lo, hi], thickness=thick, material="walls"))
-for line in open(d + "/packing.txt"):
-    x, y, z, r = map(float, line.split())
-    O.bodies.append(sphere((x, y, z), r, material="spheres"))
+mat, walls, ids, thick = build_scene(p, p["friction_deg"], d + "/packing.txt")
 s0 = p["stress"]
 triax = TriaxialStressController(thickness=thick, stressMask=7, internalCompaction=False,
                                  goal1=-s0, goal2=-s0, goal3=-s0)
-O.engines = [
-    ForceResetter(),
-    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()]),
-    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
-                    [Ip2_FrictMat_FrictMat_FrictPhys()],
-                    [Law2_ScGeom_FrictPhys_CundallStrack()]),
-    triax,
-    NewtonIntegrator(damping=p["damping"]),
-]
+set_engines(p["damping"], [triax])
 O.dt = p["dt"]
 # re-stabilise at s0 (YADE's own unbalancedForce and stress tolerance)
 for k in range(400):
