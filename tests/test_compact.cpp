@@ -80,6 +80,18 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
     io::write_state_file(d / "stiff.h5", g);
     CHECK(run((d / "stiff.h5") + " -o " + out + " --phi 10") == 3);
   }
+  {
+    // METHODS 1.3 rigidity: kappa = 2 at 100 kPa would overlap grains by ~4 of their radius
+    io::StateFile g = f;
+    g.state.material.kn_over_d = 2e5;
+    io::write_state_file(d / "soft.h5", g);
+    const std::string log = d / "soft.log";
+    CHECK(run((d / "soft.h5") + " -o " + out + " --phi 10", log) == 2);
+    CHECK(slurp(log).find("kappa = 2") != std::string::npos);
+    // the same material at 1 kPa is a supported scene: refused neither up front nor later
+    CHECK(run((d / "soft.h5") + " -o " + out + " --phi 10 --stress 1000 --max-steps 1") != 2);
+    fs::remove(out);
+  }
   CHECK_FALSE(fs::exists(out));
   CHECK(io::read_state_file(s).state.pos == f.state.pos); // input untouched
 }

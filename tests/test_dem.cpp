@@ -3,6 +3,7 @@
 #include "core/error.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/neighbour.hpp"
+#include "dem/rigidity.hpp"
 #include "dem/simulation.hpp"
 #include "dem/stage.hpp"
 #include "measure/stress.hpp"
@@ -563,4 +564,28 @@ TEST_CASE("unbalanced force ratio: over particles with two or more contacts (rat
   dem::Simulation sim2(s2);
   CHECK(sim2.unbalanced_force_ratio() == Approx(active).epsilon(1e-12));
   CHECK(sim2.unbalanced_force_ratio_all() == Approx(all * 4 / 10).epsilon(1e-12));
+}
+
+TEST_CASE("rigidity check: kappa and the pinched-fine overlap of METHODS 1.3", "[dem]") {
+  // the study's material: kappa = 2.5e8 / 1e5 = 2500, Gr 3 (d 1 mm, D 12 mm)
+  const dem::RigidityCheck c = dem::check_rigidity(2.5e8, 1e5, 1e-3, 12e-3, 0.5);
+  CHECK(c.kappa == Approx(2500).epsilon(1e-12));
+  CHECK(c.fine_overlap == Approx(2.0 * 144 / 2500).epsilon(1e-12));
+  CHECK_FALSE(c.refuse);
+  CHECK(c.message.empty());
+  // the exact static overlap of a fine (d) pinched by the force p D^2 between two grains
+  // (D): springs in series, k_n = (k_n/D) * diameter (METHODS 2.1); the estimate takes the
+  // fine's spring alone, so the exact overlap is the estimate times (1 + d/D)
+  const double kd = 2.5e8, d = 1e-3, D = 12e-3, p = 1e5;
+  const double K = dem::series_stiffness(kd * d, kd * D);
+  const double exact = (p * D * D / K) / (0.5 * d);
+  CHECK(exact == Approx(c.fine_overlap * (1 + d / D)).epsilon(1e-12));
+  // refused at twice the health limit, warned when soft or very stiff
+  CHECK(dem::check_rigidity(2.5e7, 1e5, 1e-3, 12e-3, 0.5).refuse);  // estimate 1.15
+  const dem::RigidityCheck w = dem::check_rigidity(5e7, 1e5, 1e-3, 12e-3, 0.5); // 0.58
+  CHECK_FALSE(w.refuse);
+  CHECK_FALSE(w.message.empty());
+  CHECK_FALSE(dem::check_rigidity(2.5e11, 1e5, 1e-3, 12e-3, 0.5).message.empty()); // 2.5e6
+  // a monodisperse soft material is refused only when even its own grains would fail
+  CHECK_FALSE(dem::check_rigidity(2.5e6, 1e5, 1e-3, 1e-3, 0.5).refuse); // estimate 0.08
 }

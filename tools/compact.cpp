@@ -6,6 +6,7 @@
 #include "checkpoint.hpp"
 #include "common.hpp"
 #include "dem/density_search.hpp"
+#include "dem/rigidity.hpp"
 #include "dem/simulation.hpp"
 #include "dem/stage.hpp"
 #include "io/h5.hpp"
@@ -243,6 +244,16 @@ int main(int argc, char** argv) {
       if (!(dt_est >= 1e-12))
         throw InputError(cf.input + ": radii and stiffness give a time step of " +
                          std::to_string(dt_est) + " s (< 1e-12 s)");
+      // METHODS 1.3 rigidity: refuse a scene whose pinched fines would reach the overlap limit
+      double rmax = r_target[0];
+      for (double r : r_target)
+        rmax = std::max(rmax, r);
+      const dem::RigidityCheck rig =
+          dem::check_rigidity(m.kn_over_d, cf.stress, 2 * rmin, 2 * rmax, dem::Options{}.max_overlap);
+      if (rig.refuse)
+        throw UsageError(cf.input + " with --stress: " + rig.message);
+      if (!rig.message.empty())
+        std::fprintf(stderr, "compact: warning: %s\n", rig.message.c_str());
       // refuse what would not fit in memory (particles, Verlet pairs, grids: ~2.5 kB each)
       const double need = 2500.0 * double(n);
       const double have = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
@@ -507,6 +518,8 @@ int main(int argc, char** argv) {
       S.set("unbalanced_measure", unbalanced_measure_version);
       S.set("max_overlap", sim->max_relative_overlap());
       S.set("max_overlap_peak", sim->peak_relative_overlap());
+      S.set("kappa", rig.kappa);
+      S.set("fine_overlap_estimate", rig.fine_overlap);
       S.set("stress_error", std::max(rep.restabilise.max_stress_error, 0.0));
       S.set("steps", double(rs.prog.total_steps));
       S.set("growth_steps", double(growth_steps));

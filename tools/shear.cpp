@@ -1,11 +1,13 @@
 // shear: drained triaxial compression (METHODS 3.3) of a compacted or eroded state.
 #include "checkpoint.hpp"
 #include "common.hpp"
+#include "dem/rigidity.hpp"
 #include "dem/simulation.hpp"
 #include "dem/stage.hpp"
 #include "dem/triaxial.hpp"
 #include "io/h5.hpp"
 #include "io/state_io.hpp"
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -181,6 +183,16 @@ int main(int argc, char** argv) {
       if (I_sim > 1e-3)
         std::fprintf(
             stderr, "shear: warning: inertia number I = %.3g > 1e-3 (quasi-static limit)\n", I_sim);
+      // METHODS 1.3 rigidity at the confining stress (the same check as compact's)
+      {
+        const auto [lo, hi] = std::minmax_element(start.radius.begin(), start.radius.end());
+        const dem::RigidityCheck rig = dem::check_rigidity(
+            start.material.kn_over_d, p->confining, 2 * *lo, 2 * *hi, dopt.max_overlap);
+        if (rig.refuse)
+          throw InputError(*in + ": " + rig.message);
+        if (!rig.message.empty())
+          std::fprintf(stderr, "shear: warning: %s\n", rig.message.c_str());
+      }
       const bool tty = stderr_is_tty();
       double last_print = -1;
       auto progress = [&](const dem::Simulation& s, double eps1) {
