@@ -10,6 +10,12 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 # Portable, reproducible floating point: no -ffast-math, no FMA contraction differences across builds.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+# make sanitize: AddressSanitizer (leaks included) + UndefinedBehaviorSanitizer, every finding fatal
+option(ERODEM_SANITIZE "build with -fsanitize=address,undefined" OFF)
+if(ERODEM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)

@@ -1,7 +1,7 @@
 # erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
 JOBS ?= 2
 BUILD ?= build
-.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium peer-check rate format clean
+.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium peer-check rate stability sanitize format clean
 all: build
 bootstrap:
 	@scripts/bootstrap.sh
@@ -25,6 +25,16 @@ peer-check: build-tools
 	pipeline/peer/peer_check.sh $(BUILD)
 rate: build-tools
 	pipeline/rate/rate.sh $(BUILD) $(JOBS)
+stability: build
+	/usr/bin/python3 pipeline/stability/stability.py --bin $(BUILD)/bin --bench $(BUILD)/bench/bench_dem --out runs/stability $(STABILITY_OPTS)
+# the whole suite under AddressSanitizer (leaks included) and UBSan, in its own build folder
+SAN_BUILD ?= build-sanitize
+sanitize: bootstrap
+	cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DERODEM_SANITIZE=ON
+	cmake --build $(SAN_BUILD) -j $(JOBS)
+	cd $(SAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:check_initialization_order=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/lsan.supp \
+	  ctest --output-on-failure -j $(JOBS) --timeout 3000 $(SANITIZE_CTEST_OPTS)
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
 clean:

@@ -52,13 +52,14 @@ State make_packing(std::int64_t n_total, std::uint64_t seed, bool random_order) 
   std::vector<double> rt = s.radius;
   for (double& r : rt)
     r /= go.radius_factor;
-  dem::Options fast; // a timing scene, not a result: no quasi-static cap on the servo
-  fast.servo_max_inertia = 0;
-  dem::Simulation sim(s, fast);
+  // compact's own options (the servo walls' quasi-static cap included): without the cap the
+  // walls closed the cloud at I ~ 1e-2 and pinched fines past the overlap limit (seed 1
+  // at 2,000 particles stopped in the preparation; make stability lists seeds 1-20)
+  dem::Simulation sim(s, dem::Options{});
   dem::CompactionParams p;
   p.phi_c_deg = 0.0; // dense
   p.growth_steps = 5000;
-  p.max_steps = 15000; // dense enough for timing; equilibrium not needed
+  p.max_steps = 200000; // per phase; dense enough for timing, equilibrium not needed
   p.criteria.unbalanced_tol = 0.02;
   p.criteria.stress_tol = 0.02;
   dem::CompactionProgress prog;
