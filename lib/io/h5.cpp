@@ -644,14 +644,18 @@ void AtomicOutput::commit() {
 }
 
 void commit_together(AtomicOutput& a, AtomicOutput& b) {
+  commit_together(std::vector<AtomicOutput*>{&a, &b});
+}
+
+void commit_together(const std::vector<AtomicOutput*>& outs) {
   sigset_t block, old;
   sigemptyset(&block);
   for (int s : stop_signals)
     sigaddset(&block, s);
   ::sigprocmask(SIG_BLOCK, &block, &old);
   try {
-    a.commit();
-    b.commit();
+    for (AtomicOutput* o : outs)
+      o->commit();
   } catch (...) {
     ::sigprocmask(SIG_SETMASK, &old, nullptr);
     throw;

@@ -121,7 +121,6 @@ public:
   void commit(); ///< rename temp -> final (IoError on failure)
 
 private:
-  friend void commit_together(AtomicOutput&, AtomicOutput&);
   std::string final_, tmp_;
   int slot_ = -1; ///< in the signal-cleanup registry
   bool done_ = false;
@@ -131,6 +130,8 @@ private:
 /// the two renames, so that a stop never leaves one of the pair without the other (a
 /// SIGKILL between the two renames still can).
 void commit_together(AtomicOutput& a, AtomicOutput& b);
+/// The same for any number of outputs (in the order given).
+void commit_together(const std::vector<AtomicOutput*>& outs);
 
 /// Fails early (UsageError naming the option) if `path` cannot be created:
 /// missing directory or no write permission. Call before any long work.
