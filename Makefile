@@ -1,7 +1,7 @@
 # erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
 JOBS ?= 2
 BUILD ?= build
-.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium peer-check rate stability sanitize format clean
+.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium peer-check rate stability sanitize fuzz format clean
 all: build
 bootstrap:
 	@scripts/bootstrap.sh
@@ -35,6 +35,10 @@ sanitize: bootstrap
 	cd $(SAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:check_initialization_order=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/lsan.supp \
 	  ctest --output-on-failure -j $(JOBS) --timeout 3000 $(SANITIZE_CTEST_OPTS)
+# libFuzzer on the readers for FUZZ_SECONDS (clang; findings under build-fuzz/fuzz-findings)
+FUZZ_SECONDS ?= 300
+fuzz: build-tools
+	scripts/fuzz.sh $(BUILD) build-fuzz $(FUZZ_SECONDS)
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
 clean:

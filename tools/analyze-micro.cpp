@@ -43,8 +43,7 @@ int main(int argc, char** argv) {
     auto no_particles = std::make_shared<bool>(false);
     auto no_walls = std::make_shared<bool>(false);
     auto opt = std::make_shared<measure::MicroOptions>();
-    app.add_option("input", *in, "input state file (any erodem.state kind with contacts)")
-        ->required();
+    add_input(app, *in, "input state file (any erodem.state kind with contacts)");
     app.add_option("-o,--output", *out, "output analysis file (HDF5)")->required();
     app.add_option("--summary", *summary,
                    "JSON summary path (default: the output name with .h5 replaced by "

@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
     auto tol = std::make_shared<double>(1e-6);
     auto skel = std::make_shared<bool>(false);
     auto nowalls = std::make_shared<bool>(false);
-    app.add_option("-i,--input", *in, "input state file (erodem.state)")->required();
+    add_input(app, *in, "input state file (erodem.state)");
     app.add_option("-o,--output", *out, "output pore-network file (erodem.porenet)")->required();
     app.add_option("--criterion", *crit,
                    "merging of tetrahedra into pores: new (the study's rules 1-3 with "

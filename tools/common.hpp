@@ -36,8 +36,8 @@ inline int tool_main(const std::string& name, int argc, char** argv,
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
+  } catch (const CLI::ParseError& e) { // every error says which tool: "<tool>: error: ..."
+    std::cerr << name << ": error: " << e.what() << "\nRun with --help for more information.\n";
     return static_cast<int>(Exit::usage);
   }
   try {
@@ -52,6 +52,19 @@ inline int tool_main(const std::string& name, int argc, char** argv,
     std::cerr << name << ": internal error: " << e.what() << "\n";
     return static_cast<int>(Exit::internal);
   }
+}
+
+/// The input file of a tool: `-i FILE`, `--input FILE` or the positional FILE, exactly one of
+/// them (README "The tools"); a parse error (exit 2) when none is given.
+inline void add_input(CLI::App& app, std::string& in, const std::string& doc) {
+  CLI::Option* i = app.add_option("-i,--input", in, doc);
+  CLI::Option* p = app.add_option("file", in, "the same as -i");
+  p->excludes(i);
+  i->excludes(p);
+  app.parse_complete_callback([&in]() {
+    if (in.empty())
+      throw CLI::RequiredError("-i,--input (or the positional file)");
+  });
 }
 
 /// A file named on the command line: the option that named it, and the name.

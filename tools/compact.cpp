@@ -116,7 +116,7 @@ int main(int argc, char** argv) {
         "Exactly one mode: --phi, --relative-density (with --emax-file/--emin-file) or "
         "--target-ec.");
     auto c = std::make_shared<Config>();
-    app.add_option("input", c->input, "input state file (kind sample or compacted)")->required();
+    add_input(app, c->input, "input state file (kind sample or compacted)");
     app.add_option("-o,--output", c->output, "output state file (HDF5)")->required();
     auto o_phi = app.add_option("--phi", c->phi, "compaction friction phi_c (deg), in [0, 90)");
     auto o_dr = app.add_option("--relative-density", c->dr,

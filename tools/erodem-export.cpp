@@ -51,8 +51,7 @@ int main(int argc, char** argv) {
     auto analysis = std::make_shared<std::string>();
     auto axis = std::make_shared<int>(1);
     auto snapshot = std::make_shared<std::string>();
-    app.add_option("file", *in, "input state or pore-network file (HDF5)");
-    app.add_option("-i,--input", *in, "the same as the positional input");
+    add_input(app, *in, "input state or pore-network file (HDF5)");
     app.add_option("-o,--output", *out,
                    "output file (xdmf: the .xdmf; openpnm: the prefix of the four files)")
         ->required();
@@ -69,8 +68,6 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     return [=]() -> int {
       WallTimer timer;
-      if (in->empty())
-        throw UsageError("an input file is required (positional or -i)");
       std::string schema;
       {
         h5::File f = h5::File::open_read(*in);
@@ -151,7 +148,7 @@ int main(int argc, char** argv) {
               io::state_xdmf(sf, relative_to_folder_of(*in, outs[0]), ao[1]->temp_path(),
                              relative_to_folder_of(outs[1], outs[0]), cl.get());
           write_text_file(ao[0]->temp_path(), x.xml);
-          what = std::to_string(sf.snapshots.size() + 1) + " states";
+          what = std::to_string(sf.snapshots.size() + 1) + " states (snapshots and final)";
         } else if (*format == "text") {
           write_text_file(ao[0]->temp_path(), io::state_text(*st));
         } else {

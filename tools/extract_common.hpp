@@ -32,9 +32,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
     auto threads = std::make_shared<int>(0);
     auto dscale = std::make_shared<double>(1.0);
     auto hold = std::make_shared<std::vector<double>>();
-    app.add_option("-i,--input", *in,
-                   "input state (kind compacted, sheared or eroded; equilibrated)")
-        ->required();
+    add_input(app, *in, "input state (kind compacted, sheared or eroded; equilibrated)");
     app.add_option("-o,--output", *out, "output state file (kind eroded)")->required();
     app.add_option("--mu-e", p->mu_target, "total removed mass / original solid mass (-)")
         ->required();

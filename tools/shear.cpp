@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
     auto force = std::make_shared<bool>(false);
     auto eta = std::make_shared<double>(0.0);
     auto friction = std::make_shared<double>(-1.0);
-    app.add_option("-i,--input", *in, "input state file (kind compacted or eroded)")->required();
+    add_input(app, *in, "input state file (kind compacted or eroded)");
     app.add_option("-o,--output", *out, "output state file (kind sheared)")->required();
     app.add_option("--strain-rate", p->strain_rate, "axial strain rate eps_dot_1 (1/s)")
         ->capture_default_str();

@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
     auto weight = std::make_shared<std::string>("area");
     auto clog = std::make_shared<bool>(false);
     auto seed = std::make_shared<std::uint64_t>(1);
-    app.add_option("-i,--input", *in, "input state file (erodem.state, with contacts)")->required();
+    add_input(app, *in, "input state file (erodem.state, with contacts)");
     app.add_option("-o,--output", *out, "output eroded state file (kind 'eroded')")->required();
     app.add_option("--fates", *fates, "output fates file (erodem.transport)")->required();
     app.add_option("--network", *netf,

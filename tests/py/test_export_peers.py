@@ -73,7 +73,12 @@ def main():
             if not os.environ.get("DISPLAY"):
                 cmd = ([shutil.which("xvfb-run"), "-a"] + cmd) if shutil.which("xvfb-run") else \
                       [pv, "--force-offscreen-rendering", script, x, png]
-            r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+            # xvfb-run on a loaded machine sometimes hands pvbatch a display that is not up yet
+            # ("bad X server connection"): the rendering infrastructure, not the file; retry
+            for attempt in range(4):
+                r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+                if r.returncode == 0 or "X server" not in r.stderr:
+                    break
             out = r.stdout
             blocks = [l.split() for l in out.splitlines() if l.startswith("BLOCK")]
             parts = [bl for bl in blocks if bl[1] == "particles"]
