@@ -325,7 +325,134 @@ def fig_pores(c, out):
     return figs
 
 
-ALL = [fig_stress_strain, fig_void_ratios, fig_coordination, fig_categories, fig_strong_network,
+CLASS_COLOR = {0: "#1f4e9c", 1: "#f2a33a", 2: "#9ad0f5", 3: "#bbbbbb"}  # skeleton, loose, floating, -
+CLASS_NAME = {0: "skeleton", 1: "loose", 2: "floating"}
+
+
+def _slice_data(state_path, analysis_path):
+    """Particles cut by the mid-plane z = z_c (centre, section radius, class) and the
+    particle-particle contacts whose two particles are both cut (segments and f_n)."""
+    import h5py
+    with h5py.File(state_path, "r") as f:
+        pa = f["particles/all"]
+        ids, pos, rad = pa["id"][()], pa["position"][()], pa["radius"][()]
+        lo, hi = f["walls/lo"][()], f["walls/hi"][()]
+        pair = f["contacts/pair"][()] if "contacts/pair" in f else np.zeros((0, 2), int)
+        fn = f["contacts/normal_force"][()] if "contacts/normal_force" in f else np.zeros(0)
+        frac = pa["fraction"][()]
+    cls = None
+    if analysis_path:
+        with h5py.File(analysis_path, "r") as f:
+            g = f.get("analyses/final/particles")
+            if g is not None and "class" in g:
+                m = dict(zip(g["id"][()].tolist(), g["class"][()].tolist()))
+                cls = np.array([m.get(int(i), 3) for i in ids])
+    # no classes (analyze-micro --no-particles): coarse dark, fines light
+    colour = [CLASS_COLOR[int(k)] for k in cls] if cls is not None else \
+        ["#555555" if f_ == 0 else "#c8c8c8" for f_ in frac]
+    zc = 0.5 * (lo[2] + hi[2])
+    dz = np.abs(pos[:, 2] - zc)
+    cut = dz < rad
+    sec = np.sqrt(np.maximum(rad ** 2 - dz ** 2, 0.0))
+    near = dz < rad.max()  # contacts: both centres within D_max/2 of the plane, projected on it
+    index = {int(i): k for k, i in enumerate(ids)}
+    segs, forces = [], []
+    for (a, b), f_ in zip(pair, fn):
+        if b < 0:
+            continue
+        ia, ib = index.get(int(a)), index.get(int(b))
+        if ia is not None and ib is not None and near[ia] and near[ib]:
+            segs.append([pos[ia, :2], pos[ib, :2]])
+            forces.append(f_)
+    return dict(pos=pos[cut, :2], sec=sec[cut], colour=[colour[k] for k in np.flatnonzero(cut)],
+                classes=cls is not None, segs=np.array(segs),
+                forces=np.array(forces), fn_mean=float(np.mean(fn[pair[:, 1] >= 0])) if len(fn) and
+                np.any(pair[:, 1] >= 0) else 1.0, lo=lo, hi=hi, zc=zc)
+
+
+def _draw_slice(ax, d, title):
+    from matplotlib.collections import LineCollection, PatchCollection
+    from matplotlib.patches import Circle
+    circles = [Circle(tuple(c), r) for c, r in zip(d["pos"], d["sec"])]
+    ax.add_collection(PatchCollection(circles, facecolors=d["colour"],
+                                      edgecolors="white", linewidths=0.2))
+    if len(d["segs"]):
+        w = 0.4 + 2.5 * d["forces"] / d["fn_mean"]  # line width proportional to f_n / <f_n>
+        ax.add_collection(LineCollection(d["segs"], linewidths=np.minimum(w, 6), colors="#c0102a"))
+    ax.set_xlim(d["lo"][0], d["hi"][0])
+    ax.set_ylim(d["lo"][1], d["hi"][1])
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.grid(False)
+    ax.set_title(title, fontsize=8)
+
+
+def fig_grains(c, out):
+    """A mid-plane slice of the intact and one eroded sample per density (particles by class,
+    force chains as segments of width ~ f_n) and of the pore network (pores by size)."""
+    title = "Grains, force chains and pores (slices)"
+    figs = []
+    done = set()
+    for b in c.branches:
+        if b.method != "intact" or (b.fc_tok, b.density) in done or not b.analysis:
+            continue
+        done.add((b.fc_tok, b.density))
+        eroded = next((e for e in c.branches if e.fc_tok == b.fc_tok and e.density == b.density and
+                       e.method not in ("intact", "level1") and e.analysis), None)
+        net = next((p for p in c.porenets if p[0] == b.fc_tok and p[2] == b.density), None)
+        panels = [(b, "intact")] + ([(eroded, eroded.name)] if eroded else [])
+        fig, axes = plt.subplots(1, len(panels) + (1 if net else 0), figsize=(3.6 * (len(panels) + (1 if net else 0)), 3.8))
+        axes = np.atleast_1d(axes)
+        sources = []
+        for ax, (br, label) in zip(axes, panels):
+            d = _slice_data(br.state, br.analysis)
+            _draw_slice(ax, d, f"{label}: slice z = {1e3 * d['zc']:.1f} mm" +
+                        ("" if d["classes"] else " (by fraction)"))
+            sources += [br.state, br.analysis]
+        if net:
+            import h5py
+            from matplotlib.collections import PatchCollection
+            from matplotlib.patches import Circle
+            ax = axes[-1]
+            d = _slice_data(b.state, None)
+            ax.add_collection(PatchCollection([Circle(tuple(p), r) for p, r in zip(d["pos"], d["sec"])],
+                                              facecolors="#dddddd", edgecolors="none"))
+            with h5py.File(net[4], "r") as f:
+                cen, r = f["pores/centre"][()], f["pores/inscribed_radius"][()]
+            dz = np.abs(cen[:, 2] - d["zc"])
+            k = dz < r
+            pc = PatchCollection([Circle(tuple(p[:2]), np.sqrt(rr ** 2 - z ** 2))
+                                  for p, rr, z in zip(cen[k], r[k], dz[k])], cmap="viridis")
+            pc.set_array(2e3 * r[k])
+            ax.add_collection(pc)
+            fig.colorbar(pc, ax=ax, shrink=0.7, label="pore inscribed diameter (mm)")
+            ax.set_xlim(d["lo"][0], d["hi"][0])
+            ax.set_ylim(d["lo"][1], d["hi"][1])
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.grid(False)
+            ax.set_title(f"pores ({net[3]}) cut by the same plane", fontsize=8)
+            sources.append(net[4])
+        handles = [plt.Line2D([], [], marker="o", ls="", color=CLASS_COLOR[k], label=n)
+                   for k, n in CLASS_NAME.items()] + [plt.Line2D([], [], color="#c0102a", label="contact, width ~ f_n")]
+        axes[0].legend(handles=handles, fontsize=6, loc="lower left", framealpha=0.8)
+        name = f"grains_fc{b.fc_tok}_{b.density}"
+        png, svg = _save(fig, out, name)
+        figs.append(Figure(name, f"Grains and pores, fc = {b.fc:g}, {cd.density_label(b.density)}",
+                           "Particles cut by the mid-plane z = z_c (section circles) coloured by class "
+                           "(METHODS 4: skeleton, loose, floating) where the analysis file has them, else "
+                           "by fraction; contacts between particles whose centres lie within D_max/2 of the "
+                           "plane, projected on it, as segments of width proportional to f_n/<f_n> (force "
+                           "chains); pores cut by the same plane "
+                           "coloured by inscribed diameter.", png, svg, [s for s in sources if s]))
+    if not figs:
+        return [Skipped(title, "no intact state with an analysis file in the campaign")]
+    return figs
+
+
+ALL = [fig_grains, fig_stress_strain, fig_void_ratios, fig_coordination, fig_categories, fig_strong_network,
        fig_stress_reduction, fig_strength_loss, fig_pores]
 
 
