@@ -7,7 +7,8 @@ The file's root attribute `schema` (e.g. "erodem.state") selects
 data-schema/<kind>.schema.json (any *.schema.json whose "schema" matches).
 Checks: every required object exists (required = whenever its parent exists),
 dtypes and shapes match (symbols like "N" bind one value per wildcard instance),
-and nothing in the file is undescribed; first of all, the content checksum that erodem
+nothing in the file is undescribed, and a dataset's H5MD `unit` attribute is the one the
+schema names (required in files with /@units = 1); first of all, the content checksum that erodem
 writes in the 512-byte user block ("erodem-sha256 v1 <hex>": SHA-256 of every byte after
 it; data-schema/README.md), so a damaged file is reported before h5py parses it.
 Exit 0 valid, 1 invalid, 2 usage/IO.
@@ -106,7 +107,12 @@ def validate(path, schemas):
             for a in obj.attrs:
                 found.append(("attribute", p, a, obj))
         bindings = {}
+        # H5MD units: a dataset's `unit` attribute must be the one its schema entry names; a
+        # file that says it carries units (/@units = 1) must carry every one of them
+        with_units = int(f.attrs.get("units", 0)) == 1
         for t, p, a, obj in found:
+            if t == "attribute" and a == "unit" and isinstance(obj, h5py.Dataset):
+                continue  # checked with its dataset below
             if t == "group" and p == "/":
                 continue
             entry, wild = None, None
@@ -127,6 +133,15 @@ def validate(path, schemas):
                 continue
             if t == "group":
                 continue
+            if t == "dataset":
+                unit = obj.attrs.get("unit")
+                if isinstance(unit, bytes):
+                    unit = unit.decode()
+                want_unit = entry.get("unit")
+                if unit is not None and unit != want_unit:
+                    errs.append(f"{where}@unit: {unit!r} but the schema says {want_unit!r}")
+                elif unit is None and want_unit and with_units:
+                    errs.append(f"{where}: unit attribute {want_unit!r} missing (the file has /@units = 1)")
             if t == "dataset":
                 dt, shape = obj.dtype, obj.shape
             else:

@@ -69,12 +69,19 @@ void write_state_group(h5::File& f, const std::string& root, const State& s) {
   f.write(p + "/position", flat(s.pos), {n, 3});
   f.write(p + "/velocity", flat(s.vel), {n, 3});
   f.write(p + "/angular_velocity", flat(s.angvel), {n, 3});
+  // H5MD units (data-schema/state.md "Units"; the validator checks them against the schema)
+  f.attr(p + "/radius", "unit", "m");
+  f.attr(p + "/position", "unit", "m");
+  f.attr(p + "/velocity", "unit", "m s-1");
+  f.attr(p + "/angular_velocity", "unit", "rad s-1");
   // H5MD box description (non-periodic cuboid); the walls group holds its position.
   f.group(p + "/box");
   f.attr(p + "/box", "dimension", std::int64_t(3));
   f.attr(p + "/box", "boundary", std::vector<std::string>{"none", "none", "none"});
   f.write(p + "/box/edges", v3(s.box.size()));
   f.write(p + "/box/offset", v3(s.box.lo));
+  f.attr(p + "/box/edges", "unit", "m");
+  f.attr(p + "/box/offset", "unit", "m");
 
   const std::string w = root + "/walls";
   f.group(w);
@@ -88,6 +95,11 @@ void write_state_group(h5::File& f, const std::string& root, const State& s) {
   f.write(w + "/stress_target", v3(s.box.stress_target));
   f.write(w + "/servo_velocity",
           std::vector<double>(s.box.servo_velocity.begin(), s.box.servo_velocity.end()));
+  for (const char* q : {"/lo", "/hi", "/reference_size"})
+    f.attr(w + q, "unit", "m");
+  f.attr(w + "/strain_rate", "unit", "s-1");
+  f.attr(w + "/stress_target", "unit", "Pa");
+  f.attr(w + "/servo_velocity", "unit", "m s-1");
 
   const std::string c = root + "/contacts";
   f.group(c);
@@ -105,6 +117,8 @@ void write_state_group(h5::File& f, const std::string& root, const State& s) {
   f.write(c + "/pair", pair, {m, 2});
   f.write(c + "/normal_force", fn);
   f.write(c + "/tangential_force", ft, {m, 3});
+  f.attr(c + "/normal_force", "unit", "N");
+  f.attr(c + "/tangential_force", "unit", "N");
 
   const std::string st = root.empty() ? "/stage" : root + "/stage";
   f.group(st);
@@ -308,6 +322,7 @@ void write_state_file(const std::string& path, const StateFile& sf) {
     h5::File f = h5::File::create(out.temp_path());
     f.attr("/", "schema", state_schema);
     f.attr("/", "schema_version", std::int64_t(state_schema_version));
+    f.attr("/", "units", std::int64_t(1)); // datasets carry H5MD `unit` attributes
     f.attr("/", "kind", sf.kind);
     // H5MD header (reference layout, see data-schema/state.md)
     f.group("/h5md");
@@ -361,6 +376,7 @@ void write_state_file(const std::string& path, const StateFile& sf) {
         f.write(g + "/value", se.columns[i]);
         f.write(g + "/step", step_i);
         f.write(g + "/time", times);
+        f.attr(g + "/time", "unit", "s");
         order.push_back(se.names[i]);
       }
       f.attr("/observables", "columns", order);

@@ -70,5 +70,30 @@ with h5py.File(g3, "a") as h:
 unstamp(g3)
 check(subprocess.run([sys.executable, validator, g3], stdout=subprocess.DEVNULL).returncode == 1,
       "validator rejects an inconsistent dimension N")
+with h5py.File(f, "r") as h:
+    check(h["particles/all/position"].attrs.get("unit") == "m"
+          and h["contacts/normal_force"].attrs.get("unit") == "N"
+          and h["walls/stress_target"].attrs.get("unit") == "Pa" and int(h.attrs["units"]) == 1,
+          "datasets carry their H5MD unit (m, N, Pa) and the file says so")
+for name, edit, what in (
+        ("nounit.h5", lambda h: h["particles/all/velocity"].attrs.__delitem__("unit"),
+         "validator rejects a dataset without its unit"),
+        ("badunit.h5", lambda h: h["particles/all/radius"].attrs.__setitem__("unit", "mm"),
+         "validator rejects a wrong unit")):
+    gu = os.path.join(d, name)
+    shutil.copy(f, gu)
+    with h5py.File(gu, "a") as h:
+        edit(h)
+    unstamp(gu)
+    r = subprocess.run([sys.executable, validator, gu], capture_output=True, text=True)
+    check(r.returncode == 1 and "unit" in r.stdout, what)
+gold = os.path.join(d, "old.h5")  # a file from before units: none, and no /@units
+shutil.copy(f, gold)
+with h5py.File(gold, "a") as h:
+    del h.attrs["units"]
+    h.visititems(lambda n, o: o.attrs.__delitem__("unit") if "unit" in o.attrs else None)
+unstamp(gold)
+check(subprocess.run([sys.executable, validator, gold], stdout=subprocess.DEVNULL).returncode == 0,
+      "validator accepts an older file without units")
 shutil.rmtree(d)
 sys.exit(summary())
