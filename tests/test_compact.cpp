@@ -92,6 +92,13 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
     CHECK(run((d / "soft.h5") + " -o " + out + " --phi 10 --stress 1000 --max-steps 1") != 2);
     fs::remove(out);
   }
+  {
+    // no damping and a frictionless compaction: nothing dissipates, no equilibrium can come
+    io::StateFile g = f;
+    g.state.material.damping = 0;
+    io::write_state_file(d / "undamped.h5", g);
+    CHECK(run((d / "undamped.h5") + " -o " + out + " --phi 0") == 2);
+  }
   CHECK_FALSE(fs::exists(out));
   CHECK(io::read_state_file(s).state.pos == f.state.pos); // input untouched
 }
