@@ -16,9 +16,6 @@ constexpr double pi = 3.14159265358979323846;
 inline double sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));
 }
-inline std::int64_t ssize(const std::vector<double>& v) {
-  return static_cast<std::int64_t>(v.size());
-}
 } // namespace
 
 const char* dt_rule_name(DtRule r) {
