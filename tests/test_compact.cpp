@@ -93,11 +93,13 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
     fs::remove(out);
   }
   {
-    // no damping and a frictionless compaction: nothing dissipates, no equilibrium can come
+    // no damping and a frictionless compaction: only the servo dissipates; warned, not refused
     io::StateFile g = f;
     g.state.material.damping = 0;
     io::write_state_file(d / "undamped.h5", g);
-    CHECK(run((d / "undamped.h5") + " -o " + out + " --phi 0") == 2);
+    const std::string log = d / "undamped.log";
+    CHECK(run((d / "undamped.h5") + " -o " + out + " --phi 0 --max-steps 1", log) == 5);
+    CHECK(slurp(log).find("only the servo walls dissipate") != std::string::npos);
   }
   CHECK_FALSE(fs::exists(out));
   CHECK(io::read_state_file(s).state.pos == f.state.pos); // input untouched

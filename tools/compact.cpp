@@ -236,13 +236,13 @@ int main(int argc, char** argv) {
       }
       // refuse a time step below 1e-12 s (P-wave estimate at full size, METHODS 2.2)
       const Material& m = in.state.material;
-      // no dissipation at all (no damping, frictionless compaction): the packing never comes
-      // to rest, so the equilibrium criterion can never be met (README "Stability")
+      // no damping and a frictionless compaction: only the servo walls take energy out, so
+      // equilibrium is slow (stability table: 1.5M steps at alpha 0.8, more than 2M at 0.2)
       if (m.damping == 0.0 && (cf.phi == 0.0 || !o_phi->count()))
-        throw UsageError(cf.input + ": damping 0 and a frictionless compaction (phi_c = 0" +
-                         std::string(o_phi->count() ? "" : ", a bracket end of the search") +
-                         ") dissipate no energy: the sample cannot reach equilibrium; use "
-                         "damping > 0 (generate --damping) or --phi > 0");
+        std::fprintf(stderr,
+                     "compact: warning: damping 0 and a frictionless compaction (phi_c = 0%s): only "
+                     "the servo walls dissipate energy, equilibrium may take millions of steps\n",
+                     o_phi->count() ? "" : ", a bracket end of the search");
       double rmin = r_target[0];
       for (double r : r_target)
         rmin = std::min(rmin, r);

@@ -59,11 +59,15 @@ ROWS = [
      ["--phi", "89", "--phi-shear", "89"], []),
     ("damp0", "damping 0 (alpha 0.2)", ["--damping", "0", "--dt-safety", "0.2"], [], []),
     ("damp0-a0.8", "damping 0 at alpha 0.8", ["--damping", "0"], [], []),
+    ("damp0-loose", "damping 0 (alpha 0.2), phi_c 35: friction dissipates",
+     ["--damping", "0", "--dt-safety", "0.2"], ["--phi", "35"], []),
     ("damp0.99", "damping 0.99", ["--damping", "0.99"], [], []),
     ("dt0.95", "dt safety 0.95", ["--dt-safety", "0.95"], [], []),
     ("dt1", "dt safety 1.0", ["--dt-safety", "1"], [], []),
     ("ds1e3", "density scaling 1e3 (compact and shear)", [],
      ["--density-scaling", "1000"], ["--density-scaling", "1000"]),
+    ("ds1e3-slow", "density scaling 1e3, shear at 0.05 /s", [],
+     ["--density-scaling", "1000"], ["--density-scaling", "1000", "--strain-rate", "0.05"]),
 ]
 
 
