@@ -104,6 +104,15 @@ TEST_CASE("shear refuses bad input with a clear error and writes nothing", "[she
                                 "/sh.h5 --strain-rate 0.5 --final-strain 0.002") == 0);
   CHECK(run_tool("shear", "-i " + d + "/sh.h5 -o " + d + "/x.h5") == 3);
   CHECK_FALSE(fs::exists(d + "/x.h5"));
+  // METHODS 1.3: contacts too soft for the axial stress of a peak (4 sigma_3) are refused
+  // before any step, and run with --force
+  io::StateFile soft = io::read_state_file(compacted());
+  soft.state.material.kn_over_d = 1e6;
+  io::write_state_file(d + "/soft.h5", soft);
+  CHECK(run_tool("shear", "-i " + d + "/soft.h5 -o " + d + "/x.h5 --strain-rate 0.5") == 3);
+  CHECK_FALSE(fs::exists(d + "/x.h5"));
+  CHECK(run_tool("shear", "-i " + d + "/soft.h5 -o " + d +
+                              "/x.h5 --strain-rate 0.5 --final-strain 0.0005 --force") != 3);
 }
 
 TEST_CASE("an interrupted shear resumes from its checkpoint and ends in the same state",

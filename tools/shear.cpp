@@ -63,7 +63,8 @@ int main(int argc, char** argv) {
                    "exceeds this: the run is not a drained test (0: never)")
         ->capture_default_str();
     app.add_flag("--force", *force,
-                 "run even when the inertia number exceeds the quasi-static limit 1e-2 or the "
+                 "run even when the inertia number exceeds the quasi-static limit 1e-2, the contacts are "
+                 "too soft for the axial stress of a peak (METHODS 1.3) or the "
                  "lateral stress error exceeds --max-lateral-error");
     return [=, &app]() -> int {
       WallTimer timer;
@@ -183,15 +184,21 @@ int main(int argc, char** argv) {
       if (I_sim > 1e-3)
         std::fprintf(
             stderr, "shear: warning: inertia number I = %.3g > 1e-3 (quasi-static limit)\n", I_sim);
-      // METHODS 1.3 rigidity at the confining stress (the same check as compact's)
+      // METHODS 1.3 rigidity: refused at the axial stress of a dense peak, sigma_1 = 4 sigma_3
+      // at q/p = 1.5 (the study-size dense sample reached overlaps of 0.40 at q/p 1.65 where
+      // this estimates 0.46; a k_n/D = 5e7 loose sample, refused so, stopped at the overlap
+      // limit at q/p 0.35), warned as compact warns, at sigma_3
       {
         const auto [lo, hi] = std::minmax_element(start.radius.begin(), start.radius.end());
-        const dem::RigidityCheck rig = dem::check_rigidity(
-            start.material.kn_over_d, p->confining, 2 * *lo, 2 * *hi, dopt.max_overlap);
-        if (rig.refuse)
-          throw InputError(*in + ": " + rig.message);
-        if (!rig.message.empty())
-          std::fprintf(stderr, "shear: warning: %s\n", rig.message.c_str());
+        const double kd = start.material.kn_over_d, dmin = 2 * *lo, dmax = 2 * *hi;
+        const dem::RigidityCheck peak = dem::check_rigidity(
+            kd, dem::peak_axial_stress(p->confining), dmin, dmax, dopt.max_overlap);
+        const dem::RigidityCheck lat = dem::check_rigidity(kd, p->confining, dmin, dmax, dopt.max_overlap);
+        if (peak.refuse && !*force)
+          throw InputError(*in + ": at the axial stress of a dense peak, " + peak.message +
+                           " (or pass --force)");
+        if (peak.refuse || !lat.message.empty())
+          std::fprintf(stderr, "shear: warning: %s\n", (peak.refuse ? peak : lat).message.c_str());
       }
       const bool tty = stderr_is_tty();
       double last_print = -1;

@@ -24,6 +24,13 @@ inline double fine_overlap_estimate(double kappa, double d_min, double d_max) {
   return 2.0 * s * s / kappa;
 }
 
+/// sigma_1 of a drained triaxial compression at sigma_3 when q/p = 1.5, a dense sample's peak:
+/// q = eta sigma_3 / (1 - eta/3), sigma_1 = sigma_3 + q = 4 sigma_3 (METHODS 3.3)
+inline double peak_axial_stress(double sigma3) {
+  const double eta = 1.5;
+  return sigma3 * (1.0 + eta / (1.0 - eta / 3.0));
+}
+
 struct RigidityCheck {
   double kappa = 0.0;
   double fine_overlap = 0.0; ///< fine_overlap_estimate
