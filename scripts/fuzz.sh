@@ -16,5 +16,5 @@ if [ ! -f "$C/compacted.h5" ]; then
   $B/bin/analyze-micro "$C/compacted.h5" -o "$C/analysis.h5" --summary "$C/analysis.json" >/dev/null 2>&1 || true
   rm -f "$C/analysis.json"
 fi
-"$FB/fuzz/fuzz_readers" -max_total_time="$T" -seed=1 -timeout=20 -rss_limit_mb=4096 \
+LSAN_OPTIONS=suppressions=$(pwd)/scripts/lsan.supp "$FB/fuzz/fuzz_readers" -max_total_time="$T" -seed=1 -timeout=20 -rss_limit_mb=4096 \
   -artifact_prefix="$FB/fuzz-findings/" "$C"

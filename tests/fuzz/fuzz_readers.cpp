@@ -33,7 +33,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   FILE* f = std::fopen(scratch().c_str(), "wb");
   if (!f)
     return 0;
-  std::fwrite(data, 1, size, f);
+  // Most mutants of an erodem file fail its content checksum (the user block) before libhdf5
+  // parses anything. To reach the HDF5 and validation paths too, every other input is also
+  // written with its user block cleared, as a file from another program (no checksum) reads.
+  static const std::uint8_t zeros[512] = {};
+  const bool unstamped = size > 512 && (data[size - 1] & 1);
+  if (unstamped) {
+    std::fwrite(zeros, 1, 512, f);
+    std::fwrite(data + 512, 1, size - 512, f);
+  } else {
+    std::fwrite(data, 1, size, f);
+  }
   std::fclose(f);
   expect_refusal_or_success([] { (void)io::read_state_file(scratch()); });
   expect_refusal_or_success([] { (void)io::read_porenet_file(scratch()); });
