@@ -38,6 +38,7 @@ ROWS = [
     ("kn2.5e11", "k_n/D 2.5e11 (kappa 2.5e6)", ["--kn-over-d", "2.5e11"], [], []),
     ("base-loose", "the study's material, loose (phi_c 35)", [], ["--phi", "35"], []),
     ("kn5e7-loose", "k_n/D 5e7, loose (phi_c 35)", ["--kn-over-d", "5e7"], ["--phi", "35"], []),
+    ("kn1e11-loose", "k_n/D 1e11, loose (phi_c 35)", ["--kn-over-d", "1e11"], ["--phi", "35"], []),
     ("kn2.5e11-loose", "k_n/D 2.5e11, loose (phi_c 35)", ["--kn-over-d", "2.5e11"],
      ["--phi", "35"], []),
     ("soft-low-p", "k_n/D 2.5e5 at 100 Pa (kappa 2500)", ["--kn-over-d", "2.5e5"],
