@@ -379,6 +379,11 @@ def _draw_slice(ax, d, title):
     if len(d["segs"]):
         w = 0.4 + 2.5 * d["forces"] / d["fn_mean"]  # line width proportional to f_n / <f_n>
         ax.add_collection(LineCollection(d["segs"], linewidths=np.minimum(w, 6), colors="#c0102a"))
+    _slice_frame(ax, d, title)
+
+
+def _slice_frame(ax, d, title):
+    """the box's x-y extent, equal axes, no ticks or grid"""
     ax.set_xlim(d["lo"][0], d["hi"][0])
     ax.set_ylim(d["lo"][1], d["hi"][1])
     ax.set_aspect("equal")
@@ -427,13 +432,7 @@ def fig_grains(c, out):
             pc.set_array(2e3 * r[k])
             ax.add_collection(pc)
             fig.colorbar(pc, ax=ax, shrink=0.7, label="pore inscribed diameter (mm)")
-            ax.set_xlim(d["lo"][0], d["hi"][0])
-            ax.set_ylim(d["lo"][1], d["hi"][1])
-            ax.set_aspect("equal")
-            ax.set_xticks([])
-            ax.set_yticks([])
-            ax.grid(False)
-            ax.set_title(f"pores ({net[3]}) cut by the same plane", fontsize=8)
+            _slice_frame(ax, d, f"pores ({net[3]}) cut by the same plane")
             sources.append(net[4])
         handles = [plt.Line2D([], [], marker="o", ls="", color=CLASS_COLOR[k], label=n)
                    for k, n in CLASS_NAME.items()] + [plt.Line2D([], [], color="#c0102a", label="contact, width ~ f_n")]
