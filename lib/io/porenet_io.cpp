@@ -29,6 +29,7 @@ void write_dist(h5::File& f, const std::string& g, const porenet::Distribution& 
   f.group(g);
   f.write(g + "/diameter", d.size);
   f.write(g + "/cumulative", d.cum);
+  f.attr(g + "/diameter", "unit", "m");
 }
 
 } // namespace
@@ -40,6 +41,7 @@ void write_porenet_file(const std::string& path, const Network& net, const Poren
     f.attr("/", "schema", porenet_schema);
     f.attr("/", "schema_version", std::int64_t(porenet_schema_version));
     f.attr("/", "boundary", "hull-flag");
+    f.attr("/", "units", std::int64_t(1)); // datasets carry H5MD `unit` attributes
 
     f.group("/parameters");
     f.attr("/parameters", "criterion", meta.criterion);
@@ -71,6 +73,8 @@ void write_porenet_file(const std::string& path, const Network& net, const Poren
     }
     f.write("/tetrahedra/inscribed_centre", flat3(tc), {T, 3});
     f.write("/tetrahedra/inscribed_radius", tr, {T});
+    f.attr("/tetrahedra/inscribed_centre", "unit", "m");
+    f.attr("/tetrahedra/inscribed_radius", "unit", "m");
 
     const hsize_t P = net.pores.size();
     f.group("/pores");
@@ -96,6 +100,10 @@ void write_porenet_file(const std::string& path, const Network& net, const Poren
     f.write("/pores/equivalent_diameter", peq, {P});
     f.write("/pores/void_volume", pv, {P});
     f.write("/pores/volume", pvol, {P});
+    for (const char* q : {"centre", "inscribed_radius", "inscribed_diameter", "equivalent_diameter"})
+      f.attr(std::string("/pores/") + q, "unit", "m");
+    f.attr("/pores/void_volume", "unit", "m3");
+    f.attr("/pores/volume", "unit", "m3");
     f.write("/pores/n_tets", pn, {P});
     f.write("/pores/host_tet", ph, {P});
     f.write("/pores/walls", pw, {P});
@@ -122,6 +130,9 @@ void write_porenet_file(const std::string& path, const Network& net, const Poren
     f.write("/constrictions/diameter", cd, {C});
     f.write("/constrictions/radius_disk", crd, {C});
     f.write("/constrictions/area", ca, {C});
+    for (const char* q : {"centre", "radius", "diameter", "radius_disk"})
+      f.attr(std::string("/constrictions/") + q, "unit", "m");
+    f.attr("/constrictions/area", "unit", "m2");
     f.write("/constrictions/n_faces", cn, {C});
 
     f.group("/distributions");
@@ -281,6 +292,7 @@ void write_transport_file(const std::string& path, const porenet::TransportResul
     h5::File f = h5::File::create(out.temp_path());
     f.attr("/", "schema", transport_schema);
     f.attr("/", "schema_version", std::int64_t(transport_schema_version));
+    f.attr("/", "units", std::int64_t(1)); // datasets carry H5MD `unit` attributes
     f.group("/parameters");
     f.attr("/parameters", "axis", std::int64_t(meta.axis));
     f.attr("/parameters", "direction", std::int64_t(meta.direction));
@@ -313,6 +325,8 @@ void write_transport_file(const std::string& path, const porenet::TransportResul
     f.write("/fates/final_pore", fp, {F});
     f.write("/fates/moves", mv, {F});
     f.write("/fates/path_length", len, {F});
+    f.attr("/fates/diameter", "unit", "m");
+    f.attr("/fates/path_length", "unit", "m");
     f.write("/fates/exit_constriction", ex, {F});
     f.write("/fates/placement", placement, {F});
     f.group("/summary");

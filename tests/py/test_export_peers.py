@@ -74,11 +74,13 @@ def main():
                 cmd = ([shutil.which("xvfb-run"), "-a"] + cmd) if shutil.which("xvfb-run") else \
                       [pv, "--force-offscreen-rendering", script, x, png]
             # xvfb-run on a loaded machine sometimes hands pvbatch a display that is not up yet
-            # ("bad X server connection"): the rendering infrastructure, not the file; retry
-            for attempt in range(4):
+            # ("bad X server connection") or fails to start Xvfb: the rendering infrastructure,
+            # not the file; retry (each try reads and renders the file from scratch)
+            for attempt in range(5):
                 r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-                if r.returncode == 0 or "X server" not in r.stderr:
+                if r.returncode == 0:
                     break
+                print(f"pvbatch try {attempt + 1}: rc {r.returncode}: {r.stderr[-200:]!r}")
             out = r.stdout
             blocks = [l.split() for l in out.splitlines() if l.startswith("BLOCK")]
             parts = [bl for bl in blocks if bl[1] == "particles"]
