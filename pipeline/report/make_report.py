@@ -226,7 +226,18 @@ def build(root, campaign):
              f"<p>{len(c.compacted)} compacted states, {len(c.branches)} branches "
              f"({sum(1 for b in c.branches if b.shear)} sheared), {len(c.porenets)} pore networks. "
              "Every number below links the file it was read from; the last section gives each file's "
-             "provenance.</p>", section_sizes(c), section_missing(c), "<h2>Figures</h2>"]
+             "provenance.</p>",
+             "<nav><b>Contents</b>: <a href='#sizes'>samples</a> · <a href='#voids'>void ratios</a> · "
+             "<a href='#shear'>(q/p)_max and residual</a> · <a href='#loss'>loss of strength</a> · "
+             "<a href='#porenet'>pore networks</a> · <a href='#figures'>figures</a> · "
+             "<a href='#provenance'>provenance</a></nav>",
+             "<div id='sizes'></div>", section_sizes(c), section_missing(c),
+             # the headline tables first, the figures after them (each figure links its data)
+             "<h2 id='voids'>Void ratios</h2>", section_voids(c),
+             "<h2 id='shear'>Shear: (q/p)_max and residual</h2>", section_shear(c),
+             "<h2 id='loss'>Loss of strength by method and mu_e</h2>", section_loss(c),
+             "<h2 id='porenet'>Pore networks</h2>", section_porenet(c),
+             "<h2 id='figures'>Figures</h2>"]
     skipped = [i for i in items if isinstance(i, mp.Skipped)]
     if skipped:
         parts.append("<ul>" + "".join(f'<li class="skip">{esc(s.title)}: not drawn — {esc(s.reason)}.</li>'
@@ -242,10 +253,7 @@ def build(root, campaign):
                          f"<figcaption>{esc(it.caption)} <a href='{esc(c.rel(it.svg))}'>SVG</a>. "
                          f"Data: {srcs}</figcaption></figure>")
     parts.append("</div>")
-    parts += ["<h2>Void ratios</h2>", section_voids(c), "<h2>Shear: (q/p)_max and residual</h2>",
-              section_shear(c), "<h2>Loss of strength by method and mu_e</h2>", section_loss(c),
-              "<h2>Pore networks</h2>", section_porenet(c), "<h2>Provenance</h2>", section_files(c),
-              SELF_CHECK, "</body></html>"]
+    parts += ["<h2 id='provenance'>Provenance</h2>", section_files(c), SELF_CHECK, "</body></html>"]
     out = os.path.join(root, "index.html")
     tmp = out + ".tmp"
     with open(tmp, "w") as fh:

@@ -98,7 +98,10 @@ def main(bin_dir):
             except (ET.ParseError, OSError):
                 ok = False
             check(ok, f"{i}: PNG and a well-formed SVG exist")
-        bad = [h for h in hrefs if not os.path.exists(os.path.join(out, h))]
+        # a '#name' link (the table of contents) must name an id of the page
+        ids = set(re.findall(r"""id=["']([^"']+)["']""", text))
+        bad = [h for h in hrefs if (h[1:] not in ids if h.startswith("#")
+                                    else not os.path.exists(os.path.join(out, h)))]
         check(hrefs and not bad, f"every link of the page resolves ({len(hrefs)} links; broken {bad[:5]})")
         check("not drawn" not in text or not porenet, "no figure skipped when every kind is present")
         for cell in ("(q/p)_max", "Loss of strength", "Void ratios", "Provenance"):
