@@ -1,6 +1,7 @@
 #include "io/export.hpp"
 #include "core/error.hpp"
 #include "io/h5.hpp"
+#include "porenet/flow.hpp"
 #include "io/analysis_io.hpp"
 #include <algorithm>
 #include <cstdio>
@@ -397,10 +398,8 @@ StatoilFiles porenet_statoil(const PorenetFile& f, int axis) {
     // the two inscribed radii; each pore's share is its inscribed radius, the throat the rest
     // (at least 1e-3 of the total)
     const bool inner = c.pore_b >= 0;
-    const Vec3 cb = inner ? pores[std::size_t(c.pore_b)].centre : c.centre;
     const double l1 = a.radius, l2 = inner ? pores[std::size_t(c.pore_b)].radius : 0.0;
-    // (a pore on a wall can have its centre on the wall's constriction: distance 0)
-    const double total = std::max((a.centre - cb).norm(), l1 + l2);
+    const double total = porenet::conduit_length(f.graph, c); // the flow's conduit length
     const double lt = std::max(total - l1 - l2, 1e-3 * total);
     out.link1 += std::to_string(t + 1) + " " + std::to_string(h.p1) + " " + std::to_string(h.p2) +
                  " " + e(c.radius) + " " + e(G) + " " + e(total) + "\n";

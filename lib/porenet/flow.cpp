@@ -1,0 +1,200 @@
+#include "porenet/flow.hpp"
+#include "core/error.hpp"
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Sparse>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace erodem::porenet {
+
+ConductanceLaw parse_conductance_law(const std::string& s) {
+  if (s == "poiseuille")
+    return ConductanceLaw::poiseuille;
+  throw UsageError("conductance law '" + s + "': expected poiseuille");
+}
+
+std::string to_string(ConductanceLaw) {
+  return "poiseuille";
+}
+
+namespace {
+constexpr double pi = 3.14159265358979323846;
+
+/// g = pi r^4 / (8 mu L) (Poiseuille)
+double conductance(double r, double length, double mu) {
+  return length > 0.0 ? pi * r * r * r * r / (8.0 * mu * length) : 0.0;
+}
+} // namespace
+
+double conduit_length(const PoreGraph& g, const Constriction& c) {
+  const Pore& a = g.pores[std::size_t(c.pore_a)];
+  if (c.pore_b >= 0) {
+    const Pore& b = g.pores[std::size_t(c.pore_b)];
+    return std::max((a.centre - b.centre).norm(), a.radius + b.radius);
+  }
+  return std::max((a.centre - c.centre).norm(), a.radius);
+}
+
+FlowDomain flow_domain(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi) {
+  double sum[6] = {}, cnt[6] = {};
+  for (const Constriction& c : g.constrictions)
+    if (c.pore_b < 0) {
+      const int w = wall_of_code(c.pore_b);
+      if (w >= 0 && w < 6) {
+        sum[w] += c.centre[w / 2];
+        cnt[w] += 1;
+      }
+    }
+  FlowDomain d;
+  for (int k = 0; k < 3; ++k) {
+    d.lo[k] = cnt[2 * k] > 0 ? sum[2 * k] / cnt[2 * k] : box_lo[k];
+    d.hi[k] = cnt[2 * k + 1] > 0 ? sum[2 * k + 1] / cnt[2 * k + 1] : box_hi[k];
+  }
+  return d;
+}
+
+FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi,
+                      const FlowOptions& opt) {
+  if (opt.axis < 0 || opt.axis > 2)
+    throw UsageError("flow: the axis must be 0, 1 or 2");
+  if (!(opt.viscosity > 0.0) || !(opt.p_inlet != opt.p_outlet))
+    throw UsageError("flow: the viscosity must be > 0 and the two wall pressures differ");
+  const auto& pores = g.pores;
+  const auto& cons = g.constrictions;
+  const std::size_t np = pores.size(), nc = cons.size();
+  const int w_in = 2 * opt.axis, w_out = 2 * opt.axis + 1;
+  FlowResult res;
+  res.conductance.assign(nc, 0.0);
+  res.flux.assign(nc, 0.0);
+  res.pressure.assign(np, std::numeric_limits<double>::quiet_NaN());
+  // conductances; which pores reach a fixed-pressure wall (connected components)
+  std::vector<std::vector<std::size_t>> adj(np);
+  std::vector<char> fixed_link(np, 0);
+  for (std::size_t k = 0; k < nc; ++k) {
+    const Constriction& c = cons[k];
+    if (c.pore_b >= 0) {
+      res.conductance[k] = conductance(c.radius, conduit_length(g, c), opt.viscosity);
+      adj[std::size_t(c.pore_a)].push_back(std::size_t(c.pore_b));
+      adj[std::size_t(c.pore_b)].push_back(std::size_t(c.pore_a));
+    } else {
+      const int w = wall_of_code(c.pore_b);
+      if (w != w_in && w != w_out)
+        continue; // no flow through the side walls
+      res.conductance[k] = conductance(c.radius, conduit_length(g, c), opt.viscosity);
+      if (res.conductance[k] > 0.0)
+        fixed_link[std::size_t(c.pore_a)] = 1;
+    }
+  }
+  std::vector<char> live(np, 0);
+  std::vector<std::size_t> stack;
+  for (std::size_t i = 0; i < np; ++i)
+    if (fixed_link[i] && !live[i]) {
+      live[i] = 1;
+      stack.push_back(i);
+      while (!stack.empty()) {
+        const std::size_t u = stack.back();
+        stack.pop_back();
+        for (std::size_t v : adj[u])
+          if (!live[v]) {
+            live[v] = 1;
+            stack.push_back(v);
+          }
+      }
+    }
+  std::vector<std::int64_t> row(np, -1);
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < np; ++i)
+    if (live[i])
+      row[i] = std::int64_t(n++);
+    else
+      ++res.isolated_pores;
+  if (n == 0)
+    throw InputError("flow: no pore connects to the inlet or outlet wall of the axis");
+  // sum_j g_ij (p_i - p_j) + sum_walls g_iw (p_i - p_w) = 0 for every live pore
+  std::vector<Eigen::Triplet<double>> t;
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(Eigen::Index(n));
+  for (std::size_t k = 0; k < nc; ++k) {
+    const Constriction& c = cons[k];
+    const double gk = res.conductance[k];
+    if (gk <= 0.0)
+      continue;
+    const std::int64_t ra = row[std::size_t(c.pore_a)];
+    if (ra < 0)
+      continue;
+    if (c.pore_b >= 0) {
+      const std::int64_t rb = row[std::size_t(c.pore_b)];
+      t.emplace_back(ra, ra, gk);
+      t.emplace_back(rb, rb, gk);
+      t.emplace_back(ra, rb, -gk);
+      t.emplace_back(rb, ra, -gk);
+    } else {
+      const double pw = wall_of_code(c.pore_b) == w_in ? opt.p_inlet : opt.p_outlet;
+      t.emplace_back(ra, ra, gk);
+      rhs[ra] += gk * pw;
+    }
+  }
+  const Eigen::Index dim = static_cast<Eigen::Index>(n);
+  Eigen::SparseMatrix<double> A(dim, dim);
+  A.setFromTriplets(t.begin(), t.end());
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper,
+                           Eigen::IncompleteCholesky<double>>
+      cg;
+  cg.setTolerance(opt.tolerance);
+  cg.setMaxIterations(std::max<Eigen::Index>(1000, 10 * Eigen::Index(n)));
+  cg.compute(A);
+  if (cg.info() != Eigen::Success)
+    throw NumericalError("flow: the preconditioner failed (a pore without conductance?)");
+  // start from the linear pressure field between the walls (exact on a uniform lattice)
+  res.domain = flow_domain(g, box_lo, box_hi);
+  const Vec3 lo = res.domain.lo, hi = res.domain.hi;
+  const double len = hi[opt.axis] - lo[opt.axis];
+  if (!(len > 0.0))
+    throw InputError("flow: the inlet and outlet faces of the network do not enclose a length");
+  Eigen::VectorXd x0(dim);
+  for (std::size_t i = 0; i < np; ++i)
+    if (row[i] >= 0) {
+      const double s = std::clamp((pores[i].centre[opt.axis] - lo[opt.axis]) / len, 0.0, 1.0);
+      x0[row[i]] = opt.p_inlet + s * (opt.p_outlet - opt.p_inlet);
+    }
+  const Eigen::VectorXd x = cg.solveWithGuess(rhs, x0);
+  if (cg.info() != Eigen::Success)
+    throw NumericalError("flow: the conjugate-gradient solve did not converge (residual " +
+                         std::to_string(cg.error()) + ")");
+  res.iterations = int(cg.iterations());
+  for (std::size_t i = 0; i < np; ++i)
+    if (row[i] >= 0)
+      res.pressure[i] = x[row[i]];
+  // fluxes (from pore_a to pore_b or to the wall) and the balance of every pore
+  std::vector<double> net(np, 0.0);
+  for (std::size_t k = 0; k < nc; ++k) {
+    const Constriction& c = cons[k];
+    const double gk = res.conductance[k];
+    if (gk <= 0.0 || row[std::size_t(c.pore_a)] < 0)
+      continue;
+    const double pa = res.pressure[std::size_t(c.pore_a)];
+    if (c.pore_b >= 0) {
+      res.flux[k] = gk * (pa - res.pressure[std::size_t(c.pore_b)]);
+      net[std::size_t(c.pore_a)] += res.flux[k];
+      net[std::size_t(c.pore_b)] -= res.flux[k];
+    } else {
+      const bool in = wall_of_code(c.pore_b) == w_in;
+      res.flux[k] = gk * (pa - (in ? opt.p_inlet : opt.p_outlet));
+      net[std::size_t(c.pore_a)] += res.flux[k];
+      (in ? res.inflow : res.outflow) += in ? -res.flux[k] : res.flux[k];
+    }
+  }
+  for (std::size_t i = 0; i < np; ++i)
+    if (row[i] >= 0)
+      res.max_imbalance = std::max(res.max_imbalance, std::abs(net[i]));
+  const double q = res.inflow;
+  if (q != 0.0)
+    res.max_imbalance /= std::abs(q);
+  // Darcy: Q = k A (p_in - p_out) / (mu L)
+  const int a1 = (opt.axis + 1) % 3, a2 = (opt.axis + 2) % 3;
+  const double area = (hi[a1] - lo[a1]) * (hi[a2] - lo[a2]);
+  res.permeability = opt.viscosity * q * len / (area * (opt.p_inlet - opt.p_outlet));
+  return res;
+}
+
+} // namespace erodem::porenet
