@@ -339,4 +339,41 @@ void write_transport_file(const std::string& path, const porenet::TransportResul
   out.commit();
 }
 
+void write_flow_file(const std::string& path, const std::vector<FlowFileEntry>& flows,
+                     const Provenance& provenance) {
+  h5::AtomicOutput out(path);
+  {
+    h5::File f = h5::File::create(out.temp_path());
+    f.attr("/", "schema", flow_schema);
+    f.attr("/", "schema_version", std::int64_t(flow_schema_version));
+    f.attr("/", "units", std::int64_t(1));
+    for (const FlowFileEntry& e : flows) {
+      const auto& o = e.options;
+      const auto& r = e.result;
+      const std::string g = "/axis" + std::to_string(o.axis + 1);
+      f.group(g);
+      f.attr(g, "law", porenet::to_string(o.law));
+      f.attr(g, "viscosity", o.viscosity);
+      f.attr(g, "p_inlet", o.p_inlet);
+      f.attr(g, "p_outlet", o.p_outlet);
+      f.attr(g, "permeability", r.permeability);
+      f.attr(g, "inflow", r.inflow);
+      f.attr(g, "outflow", r.outflow);
+      f.attr(g, "max_imbalance", r.max_imbalance);
+      f.attr(g, "iterations", std::int64_t(r.iterations));
+      f.attr(g, "isolated_pores", std::int64_t(r.isolated_pores));
+      f.attr(g, "domain_lo", std::vector<double>{r.domain.lo.x(), r.domain.lo.y(), r.domain.lo.z()});
+      f.attr(g, "domain_hi", std::vector<double>{r.domain.hi.x(), r.domain.hi.y(), r.domain.hi.z()});
+      f.write(g + "/pressure", r.pressure);
+      f.write(g + "/flux", r.flux);
+      f.write(g + "/conductance", r.conductance);
+      f.attr(g + "/pressure", "unit", "Pa");
+      f.attr(g + "/flux", "unit", "m3 s-1");
+      f.attr(g + "/conductance", "unit", "m3 Pa-1 s-1");
+    }
+    write_provenance(f, provenance);
+  }
+  out.commit();
+}
+
 } // namespace erodem::io

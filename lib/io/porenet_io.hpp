@@ -2,6 +2,7 @@
 // The pore-network file kind (data-schema/porenet.md, root schema "erodem.porenet"):
 // tetrahedra, pores, constrictions, distributions and timings of METHODS 6.
 #include "io/state_io.hpp"
+#include "porenet/flow.hpp"
 #include "porenet/transport.hpp"
 #include <string>
 #include <vector>
@@ -52,5 +53,19 @@ struct TransportMeta {
 void write_transport_file(const std::string& path, const porenet::TransportResult& res,
                           const std::vector<std::uint8_t>& placement, const State& input,
                           const Summary& summary, const TransportMeta& meta);
+
+inline constexpr const char* flow_schema = "erodem.flow";
+inline constexpr int flow_schema_version = 1;
+
+/// One flow solve per axis of a pore network (issue 16; data-schema/flow.md).
+struct FlowFileEntry {
+  porenet::FlowOptions options;
+  porenet::FlowResult result;
+};
+
+/// Writes atomically: per solved axis /axis<k>/ with pore pressures, constriction fluxes and
+/// conductances and the Darcy permeability; the network file is named in the provenance.
+void write_flow_file(const std::string& path, const std::vector<FlowFileEntry>& flows,
+                     const Provenance& provenance);
 
 } // namespace erodem::io

@@ -1,0 +1,70 @@
+// flow-porenet: steady flow on a pore network (issue 16; data-schema/flow.md).
+#include "common.hpp"
+#include "io/h5.hpp"
+#include "io/porenet_io.hpp"
+#include "io/state_io.hpp"
+#include "porenet/flow.hpp"
+#include <cstdio>
+#include <memory>
+
+using namespace erodem;
+
+int main(int argc, char** argv) {
+  return tool_main("flow-porenet", argc, argv, [&](CLI::App& app) {
+    app.description(
+        "Steady Stokes flow through a pore network (build-porenet): one pressure per pore,\n"
+        "a Poiseuille conductance g = pi r^4 / (8 mu L) per constriction (r its radius, L the\n"
+        "centre-to-centre length, at least the inscribed radii it joins), --p-inlet on the\n"
+        "lower and --p-outlet on the upper hull face of the axis, no flow through the other\n"
+        "four; one preconditioned conjugate-gradient solve per axis. Writes pore pressures,\n"
+        "constriction fluxes and the Darcy permeability k = mu Q L / (A dp) of the hull\n"
+        "(erodem.flow, data-schema/flow.md) and prints k.");
+    auto in = std::make_shared<std::string>();
+    auto out = std::make_shared<std::string>();
+    auto axes = std::make_shared<std::vector<int>>(std::vector<int>{1});
+    auto o = std::make_shared<porenet::FlowOptions>();
+    auto law = std::make_shared<std::string>("poiseuille");
+    add_input(app, *in, "input pore-network file (erodem.porenet)");
+    app.add_option("-o,--output", *out, "output flow file (erodem.flow)")->required();
+    app.add_option("--axis", *axes, "flow axes, 1 2 3 (x y z); several give k along each")
+        ->check(CLI::Range(1, 3))
+        ->capture_default_str();
+    app.add_option("--viscosity", o->viscosity, "dynamic viscosity mu (Pa s; water at 20 C)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--p-inlet", o->p_inlet, "pressure on the lower face of the axis (Pa)")
+        ->capture_default_str();
+    app.add_option("--p-outlet", o->p_outlet, "pressure on the upper face (Pa)")
+        ->capture_default_str();
+    app.add_option("--law", *law, "conductance law: poiseuille")->capture_default_str();
+    return [=, &app]() -> int {
+      WallTimer timer;
+      if (o->p_inlet == o->p_outlet)
+        throw UsageError("--p-inlet and --p-outlet must differ");
+      o->law = porenet::parse_conductance_law(*law);
+      h5::check_writable(*out, "--output");
+      check_distinct_files({{"input", *in}}, {{"--output", *out}});
+      const io::PorenetFile net = io::read_porenet_file(*in);
+      std::vector<io::FlowFileEntry> flows;
+      for (int a : *axes) {
+        porenet::FlowOptions fo = *o;
+        fo.axis = a - 1;
+        io::FlowFileEntry e{fo, porenet::solve_flow(net.graph, net.meta.box_lo, net.meta.box_hi, fo)};
+        const auto& r = e.result;
+        std::printf("axis %d: k = %.6g m2  Q = %.6g m3/s  |balance| %.2e  %d CG iterations  "
+                    "%zu isolated pores\n",
+                    a, r.permeability, r.inflow, r.max_imbalance, r.iterations, r.isolated_pores);
+        flows.push_back(std::move(e));
+      }
+      io::Provenance pv;
+      pv.tool = "flow-porenet";
+      pv.command_line = io::join_argv(argc, argv);
+      pv.parameters_json = params_json(app);
+      pv.inputs.push_back(io::input_ref(*in));
+      pv.wall_time_s = timer.seconds();
+      io::write_flow_file(*out, flows, pv);
+      std::printf("wrote %s in %.3f s\n", out->c_str(), timer.seconds());
+      return 0;
+    };
+  });
+}
