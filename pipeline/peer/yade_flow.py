@@ -39,4 +39,4 @@ area = size[1] * size[2]
 k = abs(q_in) * p["viscosity"] * size[0] / (area * (p["p_in"] - p["p_out"]))
 json.dump({"k": k, "q_in": q_in, "q_out": q_out, "area": area, "length": size[0]},
           open(os.path.join(d, "yade_flow.json"), "w"))
-print("YADE_FLOW", k, q_in, q_out)
+print("YADE_FLOW", k, q_in, q_out, "viscosity", flow.viscosity, "permeabilityFactor", flow.permeabilityFactor)
