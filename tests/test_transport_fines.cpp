@@ -67,6 +67,29 @@ TEST_CASE("transport on a simple cubic lattice: exact fates", "[transport]") {
       CHECK(f.path_length == Approx((2 * i + 1) * R).epsilon(1e-9));
     }
   }
+  SECTION("the flux-weighted walk follows the flow: straight down its row, every fine out") {
+    const Scene s = lattice_with_fines(n, 0.95 * d_con);
+    const PoreGraph g = network(s);
+    for (int dir : {-1, +1}) {
+      TransportOptions o;
+      o.weight = Weight::flux;
+      o.direction = dir;
+      o.box_lo = s.p.lo;
+      o.box_hi = s.p.hi;
+      const TransportResult r = transport_fines(g, s.p.pos, s.p.radius, s.fines, o);
+      CHECK(r.n_eroded == n * n * n);
+      for (const auto& f : r.fates) {
+        const int i = s.cube_i[f.particle - (n + 1) * (n + 1) * (n + 1)];
+        const int steps = dir < 0 ? i + 1 : n - i; // the flux along x only (uniform layers)
+        CHECK(f.moves == steps);
+        CHECK(f.path_length == Approx((2 * steps - 1) * R).epsilon(1e-9));
+        // it leaves through the outlet constriction of its own row
+        const Vec3 out = g.constrictions[std::size_t(f.exit_constriction)].centre;
+        CHECK(std::abs(out.y() - s.p.pos[f.particle].y()) < 1e-9 * R);
+        CHECK(std::abs(out.z() - s.p.pos[f.particle].z()) < 1e-9 * R);
+      }
+    }
+  }
   SECTION("fines larger than the constriction are all blocked in their first pore") {
     const Scene s = lattice_with_fines(n, 1.05 * d_con);
     const PoreGraph g = network(s);

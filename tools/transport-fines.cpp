@@ -61,8 +61,10 @@ int main(int argc, char** argv) {
                    "+1 towards the upper wall")
         ->capture_default_str();
     app.add_option("--weight", *weight,
-                   "random-walk weight of a constriction: area (void area of its faces, m2) or "
-                   "size2 (diameter squared)")
+                   "random-walk weight of a constriction: area (void area of its faces, m2), "
+                   "size2 (diameter squared) or flux (the constriction's flux in the steady flow "
+                   "towards the outlet wall, flow-porenet's model; downstream = where the flux "
+                   "leaves the pore; not recomputed as constrictions plug)")
         ->capture_default_str();
     app.add_flag("--clogging", *clog, "enable clogging (see below)");
     app.add_option("--seed", *seed, "RNG seed (GSL mt19937)")->capture_default_str();
@@ -72,8 +74,8 @@ int main(int argc, char** argv) {
         throw UsageError("--axis must be 1, 2 or 3");
       if (*dir != -1 && *dir != 1)
         throw UsageError("--direction must be -1 or +1");
-      if (*weight != "area" && *weight != "size2")
-        throw UsageError("--weight must be area or size2");
+      if (*weight != "area" && *weight != "size2" && *weight != "flux")
+        throw UsageError("--weight must be area, size2 or flux");
       check_distinct_files({{"--input", *in}, {"--network", *netf}},
                            {{"--output", *out}, {"--fates", *fates}});
       h5::check_writable(*out, "--output");
@@ -124,7 +126,11 @@ int main(int argc, char** argv) {
       porenet::TransportOptions to;
       to.axis = *axis - 1;
       to.direction = *dir;
-      to.weight = *weight == "area" ? porenet::Weight::area : porenet::Weight::size2;
+      to.box_lo = s.box.lo;
+      to.box_hi = s.box.hi;
+      to.weight = *weight == "area"    ? porenet::Weight::area
+                  : *weight == "size2" ? porenet::Weight::size2
+                                       : porenet::Weight::flux;
       to.clogging = *clog;
       to.seed = *seed;
       WallTimer twalk;

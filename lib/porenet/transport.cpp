@@ -1,4 +1,5 @@
 #include "porenet/transport.hpp"
+#include "porenet/flow.hpp"
 #include "core/rng.hpp"
 #include "erosion/select.hpp"
 #include <algorithm>
@@ -67,7 +68,33 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
   // per pore: its downstream constrictions (METHODS 6.5)
   std::vector<std::vector<std::pair<int, int>>> down(np); // (constriction, next pore or -1 = out)
   auto flow = [&](const Vec3& x) { return opt.direction * x[opt.axis]; };
-  for (int c = 0; c < static_cast<int>(g.constrictions.size()); ++c) {
+  std::vector<double> flux_weight;
+  if (opt.weight == Weight::flux) {
+    // steady flow from the inlet wall to the outlet wall (issue 16 item 3): downstream is
+    // where the flux leaves a pore, and the weight is that flux
+    FlowOptions fo;
+    fo.axis = opt.axis;
+    fo.p_inlet = opt.direction > 0 ? 1.0 : 0.0; // lower wall of the axis
+    fo.p_outlet = opt.direction > 0 ? 0.0 : 1.0;
+    const FlowResult fr = solve_flow(g, opt.box_lo, opt.box_hi, fo);
+    flux_weight.assign(g.constrictions.size(), 0.0);
+    for (int c = 0; c < static_cast<int>(g.constrictions.size()); ++c) {
+      const Constriction& k = g.constrictions[c];
+      const double q = fr.flux[std::size_t(c)];
+      flux_weight[std::size_t(c)] = std::abs(q);
+      if (q == 0.0 || fr.conductance[std::size_t(c)] <= 0.0)
+        continue;
+      if (k.pore_b < 0) {
+        if (wall_of_code(k.pore_b) == outlet && q > 0.0)
+          down[k.pore_a].push_back({c, -1});
+      } else if (q > 0.0) {
+        down[k.pore_a].push_back({c, k.pore_b});
+      } else {
+        down[k.pore_b].push_back({c, k.pore_a});
+      }
+    }
+  }
+  for (int c = 0; c < static_cast<int>(g.constrictions.size()) && opt.weight != Weight::flux; ++c) {
     const Constriction& k = g.constrictions[c];
     if (k.pore_b < 0) {
       if (wall_of_code(k.pore_b) == outlet)
@@ -86,6 +113,8 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
   }
   auto weight = [&](int c) {
     const Constriction& k = g.constrictions[c];
+    if (opt.weight == Weight::flux)
+      return flux_weight[std::size_t(c)];
     return opt.weight == Weight::area ? k.area : 4.0 * k.radius * k.radius;
   };
   std::vector<std::uint8_t> plugged(g.constrictions.size(), 0);

@@ -28,6 +28,9 @@ int locate_walk(const PoreGraph& g, const std::vector<Vec3>& pos, const Vec3& p,
 enum class Weight {
   area,  ///< void area of the constriction faces (default)
   size2, ///< constriction diameter squared
+  /// the flux through the constriction of the steady flow (porenet/flow.hpp) driven towards
+  /// the outlet wall; downstream = the constrictions the flux leaves the pore through
+  flux,
 };
 
 struct TransportOptions {
@@ -38,6 +41,8 @@ struct TransportOptions {
   std::uint64_t seed = 1;
   int max_moves =
       100000; ///< safety cap on moves per particle (a cycle is impossible: moves go downstream)
+  /// Weight::flux: the walls (only where a hull face has no constriction, porenet::flow_domain)
+  Vec3 box_lo = Vec3::Zero(), box_hi = Vec3::Zero();
 };
 
 enum Fate : std::uint8_t { blocked = 0, eroded = 1 };
