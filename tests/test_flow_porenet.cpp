@@ -49,6 +49,8 @@ TEST_CASE("flow-porenet: k of an FCC lattice is the same along x, y and z", "[fl
   // refusals: nothing written
   CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/x.h5 --p-inlet 0") == 2); // no gradient
   CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/x.h5 --axis 4") == 2);
+  CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/x.h5 --axis 1 1") == 2);
+  CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/x.h5 --p-inlet nan") == 2);
   CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/x.h5 --viscosity -1") == 2);
   CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/x.h5 --law darcy") == 2);
   CHECK(run_tool("flow-porenet", d + "/s.h5 -o " + d + "/x.h5") == 3); // a state, not a network

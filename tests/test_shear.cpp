@@ -109,10 +109,10 @@ TEST_CASE("shear refuses bad input with a clear error and writes nothing", "[she
   io::StateFile soft = io::read_state_file(compacted());
   soft.state.material.kn_over_d = 1e6;
   io::write_state_file(d + "/soft.h5", soft);
-  CHECK(run_tool("shear", "-i " + d + "/soft.h5 -o " + d + "/x.h5 --strain-rate 0.5") == 3);
+  CHECK(run_tool("shear", "-i " + d + "/soft.h5 -o " + d + "/x.h5 --strain-rate 0.5") == 2);
   CHECK_FALSE(fs::exists(d + "/x.h5"));
   CHECK(run_tool("shear", "-i " + d + "/soft.h5 -o " + d +
-                              "/x.h5 --strain-rate 0.5 --final-strain 0.0005 --force") != 3);
+                              "/x.h5 --strain-rate 0.5 --final-strain 0.0005 --force") != 2);
 }
 
 TEST_CASE("an interrupted shear resumes from its checkpoint and ends in the same state",

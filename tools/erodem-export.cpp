@@ -68,6 +68,11 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     return [=]() -> int {
       WallTimer timer;
+      // what the options alone decide, before any file is opened
+      if (!analysis->empty() && *format != "xdmf")
+        throw UsageError("--analysis applies to the xdmf export of a state");
+      if (!snapshot->empty() && *format != "text" && *format != "lammps")
+        throw UsageError("--snapshot applies to --format text and lammps (xdmf exports all)");
       std::string schema;
       {
         h5::File f = h5::File::open_read(*in);
@@ -85,10 +90,8 @@ int main(int argc, char** argv) {
       if (!net && *format == "openpnm")
         throw UsageError("--format openpnm needs a pore-network file (build-porenet); " + *in +
                          " is a state");
-      if (!analysis->empty() && (net || *format != "xdmf"))
-        throw UsageError("--analysis applies to the xdmf export of a state");
-      if (!snapshot->empty() && *format != "text" && *format != "lammps")
-        throw UsageError("--snapshot applies to --format text and lammps (xdmf exports all)");
+      if (!analysis->empty() && net)
+        throw UsageError("--analysis applies to the xdmf export of a state, not of a pore network");
 
       // the outputs
       std::vector<std::string> outs;

@@ -4,6 +4,7 @@
 #include "io/porenet_io.hpp"
 #include "io/state_io.hpp"
 #include "porenet/flow.hpp"
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -39,8 +40,14 @@ int main(int argc, char** argv) {
     app.add_option("--law", *law, "conductance law: poiseuille")->capture_default_str();
     return [=, &app]() -> int {
       WallTimer timer;
-      if (o->p_inlet == o->p_outlet)
-        throw UsageError("--p-inlet and --p-outlet must differ");
+      if (!std::isfinite(o->p_inlet) || !std::isfinite(o->p_outlet) || o->p_inlet == o->p_outlet)
+        throw UsageError("--p-inlet and --p-outlet must be finite and differ");
+      if (!std::isfinite(o->viscosity))
+        throw UsageError("--viscosity must be finite");
+      for (std::size_t i = 0; i < axes->size(); ++i)
+        for (std::size_t j = 0; j < i; ++j)
+          if ((*axes)[i] == (*axes)[j])
+            throw UsageError("--axis " + std::to_string((*axes)[i]) + " is given twice");
       o->law = porenet::parse_conductance_law(*law);
       h5::check_writable(*out, "--output");
       check_distinct_files({{"input", *in}}, {{"--output", *out}});

@@ -110,6 +110,13 @@ int main(int argc, char** argv) {
         const std::string n = o->get_name(false, true);
         if (n == "--checkpoint-every" || n == "--resume" || n == "--threads" || n == "--help")
           continue;
+        // the input, whether named by -i or positionally (the key of before add_input)
+        if (n == "file")
+          continue;
+        if (n == "--input") {
+          params += "--input=" + *in + ";";
+          continue;
+        }
         // added later with the behaviour of before as its default: left out unless given,
         // so that checkpoints written before it existed still resume
         if (n == "--servo-inertia" && o->count() == 0)
@@ -195,7 +202,7 @@ int main(int argc, char** argv) {
             kd, dem::peak_axial_stress(p->confining), dmin, dmax, dopt.max_overlap);
         const dem::RigidityCheck lat = dem::check_rigidity(kd, p->confining, dmin, dmax, dopt.max_overlap);
         if (peak.refuse && !*force)
-          throw InputError(*in + ": at the axial stress of a dense peak, " + peak.message +
+          throw UsageError(*in + ": at the axial stress of a dense peak, " + peak.message +
                            " (or pass --force)");
         if (peak.refuse || !lat.message.empty())
           std::fprintf(stderr, "shear: warning: %s\n", (peak.refuse ? peak : lat).message.c_str());

@@ -40,8 +40,8 @@ struct RigidityCheck {
 
 /// METHODS 1.3: warn when kappa < 500 (too soft) or above 1e6 (the time step, ~1/sqrt(kappa),
 /// makes the stage slow), and when a pinched fine would overlap more than a quarter of its
-/// radius; refuse when it would reach the health limit `overlap_limit` (Options::max_overlap,
-/// a fraction of the smaller radius) under the mean chain force: at Gr 3 and 100 kPa,
+/// radius; refuse when it would reach twice the health limit `overlap_limit`
+/// (Options::max_overlap, a fraction of the smaller radius) under the mean chain force: at Gr 3 and 100 kPa,
 /// k_n/D = 2.5e7 (estimate 1.15) stopped there on 2 of 3 seeds, 5e7 (0.58) and more passed.
 inline RigidityCheck check_rigidity(double kn_over_d, double p, double d_min, double d_max,
                                     double overlap_limit) {

@@ -16,13 +16,6 @@ std::string g17(double v) {
   return b;
 }
 
-/// <DataItem> of an HDF5 dataset
-std::string item(const std::string& file, const std::string& path, const std::string& dims,
-                 const char* type, int precision) {
-  return "<DataItem Dimensions=\"" + dims + "\" NumberType=\"" + type + "\" Precision=\"" +
-         std::to_string(precision) + "\" Format=\"HDF\">" + file + ":" + path + "</DataItem>";
-}
-
 std::string xml_escape(const std::string& s) {
   std::string o;
   for (char c : s) {
@@ -35,6 +28,13 @@ std::string xml_escape(const std::string& s) {
     }
   }
   return o;
+}
+
+/// <DataItem> of an HDF5 dataset
+std::string item(const std::string& file, const std::string& path, const std::string& dims,
+                 const char* type, int precision) {
+  return "<DataItem Dimensions=\"" + dims + "\" NumberType=\"" + type + "\" Precision=\"" +
+         std::to_string(precision) + "\" Format=\"HDF\">" + xml_escape(file) + ":" + xml_escape(path) + "</DataItem>";
 }
 
 std::string attribute(const std::string& name, const char* kind, const char* centre,

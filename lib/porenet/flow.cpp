@@ -75,8 +75,10 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
     const Constriction& c = cons[k];
     if (c.pore_b >= 0) {
       res.conductance[k] = conductance(c.radius, conduit_length(g, c), opt.viscosity);
-      adj[std::size_t(c.pore_a)].push_back(std::size_t(c.pore_b));
-      adj[std::size_t(c.pore_b)].push_back(std::size_t(c.pore_a));
+      if (res.conductance[k] > 0.0) { // a closed constriction connects nothing
+        adj[std::size_t(c.pore_a)].push_back(std::size_t(c.pore_b));
+        adj[std::size_t(c.pore_b)].push_back(std::size_t(c.pore_a));
+      }
     } else {
       const int w = wall_of_code(c.pore_b);
       if (w != w_in && w != w_out)
@@ -188,8 +190,10 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
     if (row[i] >= 0)
       res.max_imbalance = std::max(res.max_imbalance, std::abs(net[i]));
   const double q = res.inflow;
-  if (q != 0.0)
-    res.max_imbalance /= std::abs(q);
+  if (!(std::abs(q) > 0.0))
+    throw InputError("flow: no open path joins the inlet face to the outlet face of axis " +
+                     std::to_string(opt.axis + 1) + " (k = 0)");
+  res.max_imbalance /= std::abs(q);
   // Darcy: Q = k A (p_in - p_out) / (mu L)
   const int a1 = (opt.axis + 1) % 3, a2 = (opt.axis + 2) % 3;
   const double area = (hi[a1] - lo[a1]) * (hi[a2] - lo[a2]);

@@ -56,7 +56,7 @@ double conduit_length(const PoreGraph& g, const Constriction& c);
 
 FlowDomain flow_domain(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi);
 
-/// Solves the flow; `box_lo`, `box_hi` (the walls) stand in for a hull face without
+/// Solves the flow (InputError when no open path joins the inlet to the outlet face); `box_lo`, `box_hi` (the walls) stand in for a hull face without
 /// constrictions. Throws InputError when no pore connects the inlet to the outlet.
 FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi,
                       const FlowOptions& opt);

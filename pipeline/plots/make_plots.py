@@ -331,7 +331,7 @@ CLASS_NAME = {0: "skeleton", 1: "loose", 2: "floating"}
 
 def _slice_data(state_path, analysis_path):
     """Particles cut by the mid-plane z = z_c (centre, section radius, class) and the
-    particle-particle contacts whose two particles are both cut (segments and f_n)."""
+    particle-particle contacts whose two centres lie within D_max/2 of it (segments, f_n)."""
     import h5py
     with h5py.File(state_path, "r") as f:
         pa = f["particles/all"]
@@ -364,10 +364,11 @@ def _slice_data(state_path, analysis_path):
         if ia is not None and ib is not None and near[ia] and near[ib]:
             segs.append([pos[ia, :2], pos[ib, :2]])
             forces.append(f_)
+    pp = pair[:, 1] >= 0 if len(pair) else np.zeros(0, bool)
+    fn_mean = float(np.mean(fn[pp])) if np.any(pp) else 0.0
     return dict(pos=pos[cut, :2], sec=sec[cut], colour=[colour[k] for k in np.flatnonzero(cut)],
                 classes=cls is not None, segs=np.array(segs),
-                forces=np.array(forces), fn_mean=float(np.mean(fn[pair[:, 1] >= 0])) if len(fn) and
-                np.any(pair[:, 1] >= 0) else 1.0, lo=lo, hi=hi, zc=zc)
+                forces=np.array(forces), fn_mean=fn_mean if fn_mean > 0 else 1.0, lo=lo, hi=hi, zc=zc)
 
 
 def _draw_slice(ax, d, title):
@@ -434,8 +435,11 @@ def fig_grains(c, out):
             fig.colorbar(pc, ax=ax, shrink=0.7, label="pore inscribed diameter (mm)")
             _slice_frame(ax, d, f"pores ({net[3]}) cut by the same plane")
             sources.append(net[4])
-        handles = [plt.Line2D([], [], marker="o", ls="", color=CLASS_COLOR[k], label=n)
-                   for k, n in CLASS_NAME.items()] + [plt.Line2D([], [], color="#c0102a", label="contact, width ~ f_n")]
+        first = _slice_data(b.state, b.analysis)
+        keys = [(CLASS_COLOR[k], n) for k, n in CLASS_NAME.items()] if first["classes"] else \
+            [("#555555", "coarse"), ("#c8c8c8", "fine")]
+        handles = [plt.Line2D([], [], marker="o", ls="", color=col, label=n) for col, n in keys] + \
+            [plt.Line2D([], [], color="#c0102a", label="contact, width ~ f_n")]
         axes[0].legend(handles=handles, fontsize=6, loc="lower left", framealpha=0.8)
         name = f"grains_fc{b.fc_tok}_{b.density}"
         png, svg = _save(fig, out, name)
