@@ -1,4 +1,4 @@
-// flow-porenet: steady flow on a pore network (issue 16; data-schema/flow.md).
+// flow-porenet: steady flow on a pore network (data-schema/flow.md).
 #include "common.hpp"
 #include "io/h5.hpp"
 #include "io/porenet_io.hpp"

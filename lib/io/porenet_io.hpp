@@ -57,7 +57,7 @@ void write_transport_file(const std::string& path, const porenet::TransportResul
 inline constexpr const char* flow_schema = "erodem.flow";
 inline constexpr int flow_schema_version = 1;
 
-/// One flow solve per axis of a pore network (issue 16; data-schema/flow.md).
+/// One flow solve per axis of a pore network (data-schema/flow.md).
 struct FlowFileEntry {
   porenet::FlowOptions options;
   porenet::FlowResult result;

@@ -1,5 +1,5 @@
 #pragma once
-// Steady Stokes flow on the pore network (issue 16 item 1; README "Flow on the pore network"):
+// Steady Stokes flow on the pore network (data-schema/flow.md; README "Flow on the pore network"):
 // pores are nodes with one pressure each, constrictions are conduits of hydraulic
 // conductance g; fixed pressures on the inlet and outlet walls of one axis, no flow through
 // the other four; one sparse symmetric solve gives the pore pressures, the flux of every

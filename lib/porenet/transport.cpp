@@ -70,7 +70,7 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
   auto flow = [&](const Vec3& x) { return opt.direction * x[opt.axis]; };
   std::vector<double> flux_weight;
   if (opt.weight == Weight::flux) {
-    // steady flow from the inlet wall to the outlet wall (issue 16 item 3): downstream is
+    // steady flow from the inlet wall to the outlet wall (data-schema/flow.md): downstream is
     // where the flux leaves a pore, and the weight is that flux
     FlowOptions fo;
     fo.axis = opt.axis;
