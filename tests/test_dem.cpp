@@ -581,7 +581,7 @@ TEST_CASE("rigidity check: kappa and the pinched-fine overlap of METHODS 1.3", "
   const double exact = (p * D * D / K) / (0.5 * d);
   CHECK(exact == Approx(c.fine_overlap * (1 + d / D)).epsilon(1e-12));
   // refused at twice the health limit, warned when soft or very stiff
-  CHECK(dem::check_rigidity(2.5e7, 1e5, 1e-3, 12e-3, 0.5).refuse);  // estimate 1.15
+  CHECK(dem::check_rigidity(2.5e7, 1e5, 1e-3, 12e-3, 0.5).refuse);              // estimate 1.15
   const dem::RigidityCheck w = dem::check_rigidity(5e7, 1e5, 1e-3, 12e-3, 0.5); // 0.58
   CHECK_FALSE(w.refuse);
   CHECK_FALSE(w.message.empty());

@@ -69,7 +69,8 @@ TEST_CASE("erodem-export text: exact round trip through generate --from-text", "
   const std::string d = test::temp_dir("export_text");
   REQUIRE(run_tool("generate", "-o " + d + "/g.h5 --fc 0.2 --coarse 5 --seed 3") == 0);
   REQUIRE(run_tool("erodem-export", d + "/g.h5 --format text -o " + d + "/g.txt") == 0);
-  REQUIRE(run_tool("generate", "-o " + d + "/back.h5 --from-text " + d + "/g.txt --fine-below-mm 2.5") == 0);
+  REQUIRE(run_tool("generate",
+                   "-o " + d + "/back.h5 --from-text " + d + "/g.txt --fine-below-mm 2.5") == 0);
   const State a = io::read_state_file(d + "/g.h5").state;
   const State b = io::read_state_file(d + "/back.h5").state;
   REQUIRE(a.size() == b.size());
@@ -115,7 +116,8 @@ TEST_CASE("erodem-export xdmf: in-place references, contact lines by index, time
     a.write("/analyses/final/particles/id", id);
     a.write("/analyses/final/particles/class", cl);
   }
-  REQUIRE(run_tool("erodem-export", d + "/s.h5 -o " + d + "/s.xdmf --analysis " + d + "/a.h5") == 0);
+  REQUIRE(run_tool("erodem-export", d + "/s.h5 -o " + d + "/s.xdmf --analysis " + d + "/a.h5") ==
+          0);
   const std::string x = slurp(d + "/s.xdmf");
   CHECK(x.find("CollectionType=\"Temporal\"") != std::string::npos);
   CHECK(x.find("s.h5:/snapshots/eps_0.0100/particles/all/position") != std::string::npos);
@@ -133,7 +135,7 @@ TEST_CASE("erodem-export xdmf: in-place references, contact lines by index, time
   const auto cls = c.read_uint8("/frames/1/class", {sf.state.size()});
   for (std::size_t i = 0; i < cls.size(); ++i)
     CHECK(int(cls[i]) == (i % 2 == 0 ? int(i % 3) : 3)); // 3: not in the analysis
-  CHECK_FALSE(c.exists("/frames/0/class")); // no analysis of that snapshot
+  CHECK_FALSE(c.exists("/frames/0/class"));              // no analysis of that snapshot
   const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
                         "/data-schema/validate.py " + d + "/s.xdmf.h5 >/dev/null 2>&1";
   CHECK(std::system(v.c_str()) == 0);

@@ -42,7 +42,8 @@ TEST_CASE("flow-porenet: k of an FCC lattice is the same along x, y and z", "[fl
   CHECK(f.attr_double("/axis2", "permeability") == Approx(kx).epsilon(1e-9));
   CHECK(f.attr_double("/axis3", "permeability") == Approx(kx).epsilon(1e-9));
   CHECK(f.attr_double("/axis1", "max_imbalance") < 1e-10);
-  CHECK(f.attr_double("/axis1", "inflow") == Approx(f.attr_double("/axis1", "outflow")).epsilon(1e-10));
+  CHECK(f.attr_double("/axis1", "inflow") ==
+        Approx(f.attr_double("/axis1", "outflow")).epsilon(1e-10));
   const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
                         "/data-schema/validate.py " + d + "/f.h5 >/dev/null 2>&1";
   CHECK(std::system(v.c_str()) == 0);

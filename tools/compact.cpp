@@ -239,10 +239,11 @@ int main(int argc, char** argv) {
       // no damping and a frictionless compaction: only the servo walls take energy out, so
       // equilibrium is slow (stability table: 1.5M steps at alpha 0.8, more than 2M at 0.2)
       if (m.damping == 0.0 && (cf.phi == 0.0 || !o_phi->count()))
-        std::fprintf(stderr,
-                     "compact: warning: damping 0 and a frictionless compaction (phi_c = 0%s): only "
-                     "the servo walls dissipate energy, equilibrium may take millions of steps\n",
-                     o_phi->count() ? "" : ", a bracket end of the search");
+        std::fprintf(
+            stderr,
+            "compact: warning: damping 0 and a frictionless compaction (phi_c = 0%s): only "
+            "the servo walls dissipate energy, equilibrium may take millions of steps\n",
+            o_phi->count() ? "" : ", a bracket end of the search");
       double rmin = r_target[0];
       for (double r : r_target)
         rmin = std::min(rmin, r);
@@ -255,8 +256,8 @@ int main(int argc, char** argv) {
       double rmax = r_target[0];
       for (double r : r_target)
         rmax = std::max(rmax, r);
-      const dem::RigidityCheck rig =
-          dem::check_rigidity(m.kn_over_d, cf.stress, 2 * rmin, 2 * rmax, dem::Options{}.max_overlap);
+      const dem::RigidityCheck rig = dem::check_rigidity(m.kn_over_d, cf.stress, 2 * rmin, 2 * rmax,
+                                                         dem::Options{}.max_overlap);
       if (rig.refuse)
         throw UsageError(cf.input + " with --stress: " + rig.message);
       if (!rig.message.empty())

@@ -26,7 +26,10 @@ void write_text_file(const std::string& path, const std::string& text) {
 /// the name of `target` as seen from the folder of `from` (XDMF resolves HDF paths so)
 std::string relative_to_folder_of(const std::string& target, const std::string& from) {
   const fs::path dir = fs::absolute(from).parent_path();
-  return fs::absolute(target).lexically_normal().lexically_relative(dir.lexically_normal()).string();
+  return fs::absolute(target)
+      .lexically_normal()
+      .lexically_relative(dir.lexically_normal())
+      .string();
 }
 } // namespace
 
@@ -118,8 +121,8 @@ int main(int argc, char** argv) {
       if (net) {
         const io::PorenetFile pf = io::read_porenet_file(*in);
         if (*format == "xdmf") {
-          const io::XdmfExport x = io::porenet_xdmf(pf, ao[1]->temp_path(),
-                                                    relative_to_folder_of(outs[1], outs[0]));
+          const io::XdmfExport x =
+              io::porenet_xdmf(pf, ao[1]->temp_path(), relative_to_folder_of(outs[1], outs[0]));
           write_text_file(ao[0]->temp_path(), x.xml);
         } else {
           const io::StatoilFiles s = io::porenet_statoil(pf, *axis - 1);

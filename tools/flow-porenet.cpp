@@ -56,7 +56,8 @@ int main(int argc, char** argv) {
       for (int a : *axes) {
         porenet::FlowOptions fo = *o;
         fo.axis = a - 1;
-        io::FlowFileEntry e{fo, porenet::solve_flow(net.graph, net.meta.box_lo, net.meta.box_hi, fo)};
+        io::FlowFileEntry e{fo,
+                            porenet::solve_flow(net.graph, net.meta.box_lo, net.meta.box_hi, fo)};
         const auto& r = e.result;
         std::printf("axis %d: k = %.6g m2  Q = %.6g m3/s  |balance| %.2e  %d CG iterations  "
                     "%zu isolated pores\n",

@@ -62,10 +62,11 @@ int main(int argc, char** argv) {
                    "stop (exit 5, nothing written) when a row's |s2,3 - confining|/confining "
                    "exceeds this: the run is not a drained test (0: never)")
         ->capture_default_str();
-    app.add_flag("--force", *force,
-                 "run even when the inertia number exceeds the quasi-static limit 1e-2, the contacts are "
-                 "too soft for the axial stress of a peak (METHODS 1.3) or the "
-                 "lateral stress error exceeds --max-lateral-error");
+    app.add_flag(
+        "--force", *force,
+        "run even when the inertia number exceeds the quasi-static limit 1e-2, the contacts are "
+        "too soft for the axial stress of a peak (METHODS 1.3) or the "
+        "lateral stress error exceeds --max-lateral-error");
     return [=, &app]() -> int {
       WallTimer timer;
       // options first, before the input is read
@@ -200,7 +201,8 @@ int main(int argc, char** argv) {
         const double kd = start.material.kn_over_d, dmin = 2 * *lo, dmax = 2 * *hi;
         const dem::RigidityCheck peak = dem::check_rigidity(
             kd, dem::peak_axial_stress(p->confining), dmin, dmax, dopt.max_overlap);
-        const dem::RigidityCheck lat = dem::check_rigidity(kd, p->confining, dmin, dmax, dopt.max_overlap);
+        const dem::RigidityCheck lat =
+            dem::check_rigidity(kd, p->confining, dmin, dmax, dopt.max_overlap);
         if (peak.refuse && !*force)
           throw UsageError(*in + ": at the axial stress of a dense peak, " + peak.message +
                            " (or pass --force)");

@@ -41,8 +41,9 @@ struct RigidityCheck {
 /// METHODS 1.3: warn when kappa < 500 (too soft) or above 1e6 (the time step, ~1/sqrt(kappa),
 /// makes the stage slow), and when a pinched fine would overlap more than a quarter of its
 /// radius; refuse when it would reach twice the health limit `overlap_limit`
-/// (Options::max_overlap, a fraction of the smaller radius) under the mean chain force: at Gr 3 and 100 kPa,
-/// k_n/D = 2.5e7 (estimate 1.15) stopped there on 2 of 3 seeds, 5e7 (0.58) and more passed.
+/// (Options::max_overlap, a fraction of the smaller radius) under the mean chain force: at Gr 3 and
+/// 100 kPa, k_n/D = 2.5e7 (estimate 1.15) stopped there on 2 of 3 seeds, 5e7 (0.58) and more
+/// passed.
 inline RigidityCheck check_rigidity(double kn_over_d, double p, double d_min, double d_max,
                                     double overlap_limit) {
   RigidityCheck c;
@@ -54,10 +55,10 @@ inline RigidityCheck check_rigidity(double kn_over_d, double p, double d_min, do
     return std::string(b);
   };
   const std::string what = "k_n/D = " + g(kn_over_d) + " Pa at " + g(p) +
-                           " Pa gives kappa = " + g(c.kappa) + ": the smallest fine (d = " +
-                           g(d_min * 1e3) + " mm) in a chain of the largest grains (D = " +
-                           g(d_max * 1e3) + " mm) would overlap about " + g(c.fine_overlap) +
-                           " of its radius";
+                           " Pa gives kappa = " + g(c.kappa) +
+                           ": the smallest fine (d = " + g(d_min * 1e3) +
+                           " mm) in a chain of the largest grains (D = " + g(d_max * 1e3) +
+                           " mm) would overlap about " + g(c.fine_overlap) + " of its radius";
   if (c.fine_overlap >= 2.0 * overlap_limit) {
     c.refuse = true;
     c.message = what + " (health limit " + g(overlap_limit) +

@@ -1,8 +1,8 @@
 #include "io/export.hpp"
 #include "core/error.hpp"
+#include "io/analysis_io.hpp"
 #include "io/h5.hpp"
 #include "porenet/flow.hpp"
-#include "io/analysis_io.hpp"
 #include <algorithm>
 #include <cstdio>
 #include <sstream>
@@ -20,11 +20,20 @@ std::string xml_escape(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-    case '&': o += "&amp;"; break;
-    case '<': o += "&lt;"; break;
-    case '>': o += "&gt;"; break;
-    case '"': o += "&quot;"; break;
-    default: o += c;
+    case '&':
+      o += "&amp;";
+      break;
+    case '<':
+      o += "&lt;";
+      break;
+    case '>':
+      o += "&gt;";
+      break;
+    case '"':
+      o += "&quot;";
+      break;
+    default:
+      o += c;
     }
   }
   return o;
@@ -34,7 +43,8 @@ std::string xml_escape(const std::string& s) {
 std::string item(const std::string& file, const std::string& path, const std::string& dims,
                  const char* type, int precision) {
   return "<DataItem Dimensions=\"" + dims + "\" NumberType=\"" + type + "\" Precision=\"" +
-         std::to_string(precision) + "\" Format=\"HDF\">" + xml_escape(file) + ":" + xml_escape(path) + "</DataItem>";
+         std::to_string(precision) + "\" Format=\"HDF\">" + xml_escape(file) + ":" +
+         xml_escape(path) + "</DataItem>";
 }
 
 std::string attribute(const std::string& name, const char* kind, const char* centre,
@@ -164,8 +174,8 @@ XdmfExport state_xdmf(const StateFile& f, const std::string& state_in_xdmf,
     c.write(g + "/vertices", iota64(n), {n, 1});
     x << "<Grid Name=\"particles\" GridType=\"Uniform\">\n"
       << "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
-      << "\" NodesPerElement=\"1\">"
-      << item(companion_in_xdmf, g + "/vertices", N + " 1", "Int", 8) << "</Topology>\n"
+      << "\" NodesPerElement=\"1\">" << item(companion_in_xdmf, g + "/vertices", N + " 1", "Int", 8)
+      << "</Topology>\n"
       << geom
       << attribute("radius", "Scalar", "Node", item(state_in_xdmf, pa + "/radius", N, "Float", 8))
       << attribute("velocity", "Vector", "Node",
@@ -289,9 +299,11 @@ XdmfExport porenet_xdmf(const PorenetFile& f, const std::string& companion_h5,
   c.write("/pore_void_volume", vvol);
   c.write("/pore_volume", vol);
   c.write("/pore_equivalent_diameter", deq);
-  const std::string P = std::to_string(npts), NP = std::to_string(np), C = std::to_string(cons.size());
+  const std::string P = std::to_string(npts), NP = std::to_string(np),
+                    C = std::to_string(cons.size());
   const std::string geom = "<Geometry GeometryType=\"XYZ\">" +
-                           item(companion_in_xdmf, "/points", P + " 3", "Float", 8) + "</Geometry>\n";
+                           item(companion_in_xdmf, "/points", P + " 3", "Float", 8) +
+                           "</Geometry>\n";
   std::ostringstream x;
   x << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
     << "<Grid Name=\"porenet\" GridType=\"Collection\" CollectionType=\"Spatial\">\n";
@@ -300,9 +312,10 @@ XdmfExport porenet_xdmf(const PorenetFile& f, const std::string& companion_h5,
     << "\" NodesPerElement=\"1\">" << item(companion_in_xdmf, "/vertices", NP + " 1", "Int", 8)
     << "</Topology>\n"
     << geom;
-  for (const char* a : {"pore_inscribed_radius", "pore_void_volume", "pore_volume",
-                        "pore_equivalent_diameter"})
-    x << attribute(a + 5, "Scalar", "Node", item(companion_in_xdmf, std::string("/") + a, P, "Float", 8));
+  for (const char* a :
+       {"pore_inscribed_radius", "pore_void_volume", "pore_volume", "pore_equivalent_diameter"})
+    x << attribute(a + 5, "Scalar", "Node",
+                   item(companion_in_xdmf, std::string("/") + a, P, "Float", 8));
   x << "</Grid>\n";
   if (!cons.empty()) {
     c.write("/constriction_pairs", lines, {cons.size(), 2});
@@ -386,8 +399,8 @@ StatoilFiles porenet_statoil(const PorenetFile& f, int axis) {
     for (std::size_t t : of_pore[i])
       row.append(1, ' ').append(std::to_string(t + 1));
     out.node1 += row + "\n";
-    out.node2 += std::to_string(i + 1) + " " + e(pores[i].void_volume) + " " +
-                 e(pores[i].radius) + " " + e(G) + " " + e(0.0) + "\n";
+    out.node2 += std::to_string(i + 1) + " " + e(pores[i].void_volume) + " " + e(pores[i].radius) +
+                 " " + e(G) + " " + e(0.0) + "\n";
   }
   out.link1 = std::to_string(th.size()) + "\n";
   for (std::size_t t = 0; t < th.size(); ++t) {

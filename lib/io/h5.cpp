@@ -111,12 +111,12 @@ void put_attr(File& f, const std::string& obj, const std::string& name, hid_t ft
 } // namespace
 
 namespace {
-// Content checksum (data-schema/README.md): every file erodem writes has a 512-byte HDF5 user block; when
-// the output is committed, "erodem-sha256 v1 <64 hex>\n" is written there, the SHA-256 of
-// every byte after the user block. Readers check it before HDF5 parses anything, so a
-// damaged file is refused (exit 3) instead of crashing libhdf5 (a flipped bit in an object
-// header or in the global heap of a string killed every reader with SIGSEGV) or being read
-// with changed values. h5py and h5dump skip the user block.
+// Content checksum (data-schema/README.md): every file erodem writes has a 512-byte HDF5 user
+// block; when the output is committed, "erodem-sha256 v1 <64 hex>\n" is written there, the SHA-256
+// of every byte after the user block. Readers check it before HDF5 parses anything, so a damaged
+// file is refused (exit 3) instead of crashing libhdf5 (a flipped bit in an object header or in the
+// global heap of a string killed every reader with SIGSEGV) or being read with changed values. h5py
+// and h5dump skip the user block.
 constexpr std::size_t user_block = 512;
 constexpr char hdf5_signature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
 const std::string stamp_magic = "erodem-sha256 v1 ";

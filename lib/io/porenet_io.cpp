@@ -100,7 +100,8 @@ void write_porenet_file(const std::string& path, const Network& net, const Poren
     f.write("/pores/equivalent_diameter", peq, {P});
     f.write("/pores/void_volume", pv, {P});
     f.write("/pores/volume", pvol, {P});
-    for (const char* q : {"centre", "inscribed_radius", "inscribed_diameter", "equivalent_diameter"})
+    for (const char* q :
+         {"centre", "inscribed_radius", "inscribed_diameter", "equivalent_diameter"})
       f.attr(std::string("/pores/") + q, "unit", "m");
     f.attr("/pores/void_volume", "unit", "m3");
     f.attr("/pores/volume", "unit", "m3");
@@ -362,8 +363,10 @@ void write_flow_file(const std::string& path, const std::vector<FlowFileEntry>& 
       f.attr(g, "max_imbalance", r.max_imbalance);
       f.attr(g, "iterations", std::int64_t(r.iterations));
       f.attr(g, "isolated_pores", std::int64_t(r.isolated_pores));
-      f.attr(g, "domain_lo", std::vector<double>{r.domain.lo.x(), r.domain.lo.y(), r.domain.lo.z()});
-      f.attr(g, "domain_hi", std::vector<double>{r.domain.hi.x(), r.domain.hi.y(), r.domain.hi.z()});
+      f.attr(g, "domain_lo",
+             std::vector<double>{r.domain.lo.x(), r.domain.lo.y(), r.domain.lo.z()});
+      f.attr(g, "domain_hi",
+             std::vector<double>{r.domain.hi.x(), r.domain.hi.y(), r.domain.hi.z()});
       f.write(g + "/pressure", r.pressure);
       f.write(g + "/flux", r.flux);
       f.write(g + "/conductance", r.conductance);

@@ -21,12 +21,12 @@ ConductanceLaw parse_conductance_law(const std::string& s); ///< "poiseuille" (U
 std::string to_string(ConductanceLaw l);
 
 struct FlowOptions {
-  int axis = 0;               ///< flow axis, 0-based (0 = x, METHODS axis 1)
-  double viscosity = 1.0e-3;  ///< dynamic viscosity mu (Pa s), water at 20 C
-  double p_inlet = 1.0;       ///< pressure on the lower wall of the axis (Pa)
-  double p_outlet = 0.0;      ///< pressure on the upper wall (Pa)
+  int axis = 0;              ///< flow axis, 0-based (0 = x, METHODS axis 1)
+  double viscosity = 1.0e-3; ///< dynamic viscosity mu (Pa s), water at 20 C
+  double p_inlet = 1.0;      ///< pressure on the lower wall of the axis (Pa)
+  double p_outlet = 0.0;     ///< pressure on the upper wall (Pa)
   ConductanceLaw law = ConductanceLaw::poiseuille;
-  double tolerance = 1e-12;   ///< relative residual of the conjugate-gradient solve
+  double tolerance = 1e-12; ///< relative residual of the conjugate-gradient solve
 };
 
 /// The flow domain: the triangulated hull, whose boundary faces carry the wall pressures. Per
@@ -37,16 +37,16 @@ struct FlowDomain {
 };
 
 struct FlowResult {
-  std::vector<double> pressure;   ///< per pore (Pa); NaN for a pore cut off from both walls
-  std::vector<double> flux;       ///< per constriction, from pore_a to pore_b (or its wall), m3/s
-  std::vector<double> conductance;///< per constriction (m3 / (Pa s)); 0: no flow (side wall)
-  double inflow = 0.0;            ///< total flux through the inlet wall's constrictions (m3/s)
-  double outflow = 0.0;           ///< total flux through the outlet wall's constrictions (m3/s)
-  double permeability = 0.0;      ///< Darcy k = mu Q L / (A (p_in - p_out)) of the domain (m2)
-  FlowDomain domain;              ///< L and A of k: the hull between the walls' constrictions
-  double max_imbalance = 0.0;     ///< max over connected pores of |sum of fluxes| / inflow
-  int iterations = 0;             ///< of the solver
-  std::size_t isolated_pores = 0; ///< pores with no path to either fixed-pressure wall
+  std::vector<double> pressure;    ///< per pore (Pa); NaN for a pore cut off from both walls
+  std::vector<double> flux;        ///< per constriction, from pore_a to pore_b (or its wall), m3/s
+  std::vector<double> conductance; ///< per constriction (m3 / (Pa s)); 0: no flow (side wall)
+  double inflow = 0.0;             ///< total flux through the inlet wall's constrictions (m3/s)
+  double outflow = 0.0;            ///< total flux through the outlet wall's constrictions (m3/s)
+  double permeability = 0.0;       ///< Darcy k = mu Q L / (A (p_in - p_out)) of the domain (m2)
+  FlowDomain domain;               ///< L and A of k: the hull between the walls' constrictions
+  double max_imbalance = 0.0;      ///< max over connected pores of |sum of fluxes| / inflow
+  int iterations = 0;              ///< of the solver
+  std::size_t isolated_pores = 0;  ///< pores with no path to either fixed-pressure wall
 };
 
 /// Length of a constriction's conduit: from pore centre to pore centre (on a wall: from the
@@ -56,8 +56,9 @@ double conduit_length(const PoreGraph& g, const Constriction& c);
 
 FlowDomain flow_domain(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi);
 
-/// Solves the flow (InputError when no open path joins the inlet to the outlet face); `box_lo`, `box_hi` (the walls) stand in for a hull face without
-/// constrictions. Throws InputError when no pore connects the inlet to the outlet.
+/// Solves the flow (InputError when no open path joins the inlet to the outlet face); `box_lo`,
+/// `box_hi` (the walls) stand in for a hull face without constrictions. Throws InputError when no
+/// pore connects the inlet to the outlet.
 FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi,
                       const FlowOptions& opt);
 

@@ -1,7 +1,7 @@
 #include "porenet/transport.hpp"
-#include "porenet/flow.hpp"
 #include "core/rng.hpp"
 #include "erosion/select.hpp"
+#include "porenet/flow.hpp"
 #include <algorithm>
 #include <cmath>
 
