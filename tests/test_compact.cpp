@@ -88,8 +88,9 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
     const std::string log = d / "soft.log";
     CHECK(run((d / "soft.h5") + " -o " + out + " --phi 10", log) == 2);
     CHECK(slurp(log).find("kappa = 2") != std::string::npos);
-    // the same material at 1 kPa is a supported scene: refused neither up front nor later
-    CHECK(run((d / "soft.h5") + " -o " + out + " --phi 10 --stress 1000 --max-steps 1") != 2);
+    // the same material at 1 kPa passes the up-front check (one step: not refused, exit 5 for
+    // no equilibrium yet)
+    CHECK(run((d / "soft.h5") + " -o " + out + " --phi 10 --stress 1000 --max-steps 1") == 5);
     fs::remove(out);
   }
   {

@@ -5,6 +5,7 @@
 #include "porenet/flow.hpp"
 #include <algorithm>
 #include <cstdio>
+#include <numbers>
 #include <sstream>
 
 namespace erodem::io {
@@ -351,7 +352,7 @@ StatoilFiles porenet_statoil(const PorenetFile& f, int axis) {
   const std::size_t np = pores.size();
   const Vec3 lo = f.meta.box_lo, size = f.meta.box_hi - f.meta.box_lo;
   // a circular cross-section's shape factor G = A / P^2 = 1 / (4 pi) (OpenPNM: area = r^2/(4G))
-  const double G = 1.0 / (4.0 * 3.14159265358979323846);
+  const double G = 1.0 / (4.0 * std::numbers::pi);
   auto e = [](double v) {
     char b[32];
     std::snprintf(b, sizeof b, "%.9e", v);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 namespace erodem::porenet {
 
@@ -19,11 +20,9 @@ std::string to_string(ConductanceLaw) {
 }
 
 namespace {
-constexpr double pi = 3.14159265358979323846;
-
 /// g = pi r^4 / (8 mu L) (Poiseuille)
 double conductance(double r, double length, double mu) {
-  return length > 0.0 ? pi * r * r * r * r / (8.0 * mu * length) : 0.0;
+  return length > 0.0 ? std::numbers::pi * r * r * r * r / (8.0 * mu * length) : 0.0;
 }
 } // namespace
 
