@@ -278,6 +278,36 @@ TEST_CASE("random packing: criteria invariants", "[porenet]") {
   }
 }
 
+TEST_CASE("flat wall layer: no pore spreads along the wall", "[porenet]") {
+  // The convex hull of the centres of a layer on a flat wall is a few large flat facets over
+  // sliver tetrahedra whose void spheres are centred between the hull and the wall, in no
+  // tetrahedron. METHODS 6.3 rule 2 must not merge them with the hull tetrahedron nearest
+  // that centre: it chained the slivers into sheet-shaped pores along the wall (a 70k sample
+  // had pores of 1,945 tetrahedra spanning 80 mm of its 85 mm walls). Rules 1-2 only
+  // (gamma_th 10 merges nothing by rule 3); the widest pore along the wall over seeds 1-4 was
+  // 7.5, 10.6, 11.5, 11.8 mm before and is 7.5, 4.9, 7.2, 6.7 mm (L = 16 mm).
+  const double L = 0.016, rmax = 1e-3;
+  double sum = 0;
+  for (std::uint64_t seed : {1, 2, 3, 4}) {
+    const Packing p = rsa_on_wall(120, 450, 0.5e-3, rmax, L, seed);
+    const Network nn = build(p, opts(p, Criterion::new_technique, 10.0));
+    std::vector<Vec3> lo(nn.pores.size(), Vec3::Constant(1e9)),
+        hi(nn.pores.size(), Vec3::Constant(-1e9));
+    for (std::size_t t = 0; t < nn.tri.n_tets(); ++t) {
+      const auto q = static_cast<std::size_t>(nn.tet_pore[t]);
+      lo[q] = lo[q].cwiseMin(nn.tet_ball[t].c);
+      hi[q] = hi[q].cwiseMax(nn.tet_ball[t].c);
+    }
+    double widest = 0;
+    for (std::size_t q = 0; q < nn.pores.size(); ++q)
+      widest = std::max({widest, hi[q].x() - lo[q].x(), hi[q].y() - lo[q].y()});
+    INFO("seed " << seed << ": widest pore along the wall " << widest << " m");
+    CHECK(widest < 0.8 * L);
+    sum += widest;
+  }
+  CHECK(sum / 4 < 0.45 * L);
+}
+
 TEST_CASE("bad input: clear errors", "[porenet]") {
   Packing p = four_touching(R);
   SECTION("fewer than 4 particles") {

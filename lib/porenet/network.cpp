@@ -314,7 +314,8 @@ namespace {
 struct Dom {
   std::vector<int> tets, verts, nbrs;
   Ball ball;
-  int ctet = -1; // tetrahedron containing the ball centre
+  int ctet = -1;          // tetrahedron containing the ball centre (nearest hull one if outside)
+  bool c_inside = false; // the centre is inside the convex hull (in a tetrahedron)
   int ver = 0;
   bool alive = true;
 };
@@ -337,7 +338,7 @@ public:
           d.nbrs.push_back(u);
       sort_unique(d.nbrs);
       d.ball = net.tet_ball[t];
-      d.ctet = tri_.locate(d.ball.c, t);
+      d.ctet = tri_.locate(d.ball.c, t, &d.c_inside);
       dom_of_[t] = t;
     }
   }
@@ -400,7 +401,10 @@ private:
     const Dom &A = d_[a], &B = d_[b];
     if (primary) {
       const double xi = std::max(rule1_xi(A, B), rule1_xi(B, A));
-      const bool centre = dom_of_[A.ctet] == b || dom_of_[B.ctet] == a; // rule 2
+      // rule 2: a centre in the void between the hull and a wall is in no sub-domain,
+      // so it asks no merge (data-schema/porenet.md "Boundary handling"); counting the
+      // hull tetrahedron nearest it chained wall pores into sheets along the walls
+      const bool centre = (A.c_inside && dom_of_[A.ctet] == b) || (B.c_inside && dom_of_[B.ctet] == a);
       if (xi > 0)
         return xi;
       return centre ? 0.0 : -1.0;
@@ -526,7 +530,7 @@ private:
       }
     }
     S.ball = best;
-    S.ctet = tri_.locate(best.c, hint);
+    S.ctet = tri_.locate(best.c, hint, &S.c_inside);
     return a;
   }
 

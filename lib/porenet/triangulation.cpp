@@ -109,16 +109,21 @@ Triangulation::Triangulation(const std::vector<Vec3>& pos, const std::vector<dou
   }
 }
 
-int Triangulation::locate(const Vec3& p, int hint) const {
+int Triangulation::locate(const Vec3& p, int hint, bool* inside) const {
   const Rt& rt = impl_->rt;
+  if (inside)
+    *inside = false;
   if (impl_->cells.empty())
     return -1;
   const Rt::Cell_handle start = hint >= 0 && hint < static_cast<int>(impl_->cells.size())
                                     ? impl_->cells[hint]
                                     : Rt::Cell_handle();
   auto c = rt.locate(WP(P3(p.x(), p.y(), p.z()), 0.0), start);
-  if (rt.is_infinite(c))
+  const bool in = !rt.is_infinite(c);
+  if (!in)
     c = c->neighbor(c->index(rt.infinite_vertex()));
+  if (inside)
+    *inside = in;
   return c->info();
 }
 

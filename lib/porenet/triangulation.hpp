@@ -33,8 +33,9 @@ public:
 
   /// Tetrahedron containing p (walk from `hint`, or any when hint < 0). A point
   /// outside the convex hull gets the hull tetrahedron across the hull facet the
-  /// walk ended on. Returns -1 only if the triangulation is empty.
-  int locate(const Vec3& p, int hint = -1) const;
+  /// walk ended on (and sets *inside false when given). Returns -1 only if the
+  /// triangulation is empty.
+  int locate(const Vec3& p, int hint = -1, bool* inside = nullptr) const;
 
 private:
   struct Impl;
