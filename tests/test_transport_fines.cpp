@@ -68,6 +68,8 @@ TEST_CASE("transport on a simple cubic lattice: exact fates", "[transport]") {
     }
   }
   SECTION("the flux-weighted walk follows the flow: straight down its row, every fine out") {
+    // the flow's end bands are the first and last layers of cubes (their hull faces): a fine
+    // is eroded when it enters the outlet's layer, or at once when it starts there
     const Scene s = lattice_with_fines(n, 0.95 * d_con);
     const PoreGraph g = network(s);
     for (int dir : {-1, +1}) {
@@ -76,14 +78,20 @@ TEST_CASE("transport on a simple cubic lattice: exact fates", "[transport]") {
       o.direction = dir;
       o.box_lo = s.p.lo;
       o.box_hi = s.p.hi;
+      o.band = R;
       const TransportResult r = transport_fines(g, s.p.pos, s.p.radius, s.fines, o);
       CHECK(r.n_eroded == n * n * n);
       for (const auto& f : r.fates) {
         const int i = s.cube_i[f.particle - (n + 1) * (n + 1) * (n + 1)];
-        const int steps = dir < 0 ? i + 1 : n - i; // the flux along x only (uniform layers)
+        const int steps = dir < 0 ? i : n - 1 - i; // the flux along x only (uniform layers)
+        CHECK(f.fate == eroded);
         CHECK(f.moves == steps);
-        CHECK(f.path_length == Approx((2 * steps - 1) * R).epsilon(1e-9));
-        // it leaves through the outlet constriction of its own row
+        CHECK(f.path_length == Approx(2 * steps * R).margin(1e-12));
+        if (steps == 0) {
+          CHECK(f.exit_constriction == -1);
+          continue;
+        }
+        // it enters the outlet layer through the constriction of its own row
         const Vec3 out = g.constrictions[std::size_t(f.exit_constriction)].centre;
         CHECK(std::abs(out.y() - s.p.pos[f.particle].y()) < 1e-9 * R);
         CHECK(std::abs(out.z() - s.p.pos[f.particle].z()) < 1e-9 * R);

@@ -109,6 +109,10 @@ int main(int argc, char** argv) {
         meta.used[h] = 0;
       meta.box_lo = s.box.lo;
       meta.box_hi = s.box.hi;
+      meta.max_radius = 0.0;
+      for (std::size_t i = 0; i < s.size(); ++i)
+        if (meta.used[i])
+          meta.max_radius = std::max(meta.max_radius, s.radius[i]);
       meta.provenance.tool = "build-porenet";
       meta.provenance.command_line = io::join_argv(argc, argv);
       meta.provenance.parameters_json = params_json(app);

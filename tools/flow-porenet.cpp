@@ -16,15 +16,21 @@ int main(int argc, char** argv) {
         "Steady Stokes flow through a pore network (build-porenet): one pressure per pore,\n"
         "a Poiseuille conductance g = pi r^4 / (8 mu L) per constriction (r its radius, L the\n"
         "centre-to-centre length, at least the inscribed radii it joins), --p-inlet on the\n"
-        "lower and --p-outlet on the upper hull face of the axis, no flow through the other\n"
-        "four; one preconditioned conjugate-gradient solve per axis. Writes pore pressures,\n"
-        "constriction fluxes and the Darcy permeability k = mu Q L / (A dp) of the hull\n"
+        "lower and --p-outlet on the upper wall of the axis, no flow through any wall. By\n"
+        "default (--boundary band) the pores centred within --band of either end wall take\n"
+        "the pressure of the linear field between the walls and k is that of the interior;\n"
+        "--boundary hull puts the wall pressures on the hull's boundary constrictions (the\n"
+        "hull of a flat wall layer is a few large facets: k is then 5x too low and\n"
+        "anisotropic). One preconditioned conjugate-gradient solve per axis. Writes pore\n"
+        "pressures, constriction fluxes and the Darcy permeability k = mu Q L / (A dp)\n"
         "(erodem.flow, data-schema/flow.md) and prints k.");
     auto in = std::make_shared<std::string>();
     auto out = std::make_shared<std::string>();
     auto axes = std::make_shared<std::vector<int>>(std::vector<int>{1});
     auto o = std::make_shared<porenet::FlowOptions>();
     auto law = std::make_shared<std::string>("poiseuille");
+    auto boundary = std::make_shared<std::string>("band");
+    auto band = std::make_shared<double>(0.0);
     add_input(app, *in, "input pore-network file (erodem.porenet)");
     app.add_option("-o,--output", *out, "output flow file (erodem.flow)")->required();
     app.add_option("--axis", *axes, "flow axes, 1 2 3 (x y z); several give k along each")
@@ -38,6 +44,14 @@ int main(int argc, char** argv) {
     app.add_option("--p-outlet", o->p_outlet, "pressure on the upper face (Pa)")
         ->capture_default_str();
     app.add_option("--law", *law, "conductance law: poiseuille")->capture_default_str();
+    app.add_option("--boundary", *boundary,
+                   "where the wall pressures act: band (end bands of pores) or hull (the hull's "
+                   "boundary constrictions)")
+        ->capture_default_str();
+    app.add_option("--band", *band,
+                   "width of each end band (m); default: the largest particle radius of the "
+                   "network (/parameters@max_radius)")
+        ->check(CLI::PositiveNumber);
     return [=, &app]() -> int {
       WallTimer timer;
       if (!std::isfinite(o->p_inlet) || !std::isfinite(o->p_outlet) || o->p_inlet == o->p_outlet)
@@ -49,9 +63,19 @@ int main(int argc, char** argv) {
           if ((*axes)[i] == (*axes)[j])
             throw UsageError("--axis " + std::to_string((*axes)[i]) + " is given twice");
       o->law = porenet::parse_conductance_law(*law);
+      o->boundary = porenet::parse_flow_boundary(*boundary);
+      if (!std::isfinite(*band))
+        throw UsageError("--band must be finite");
       h5::check_writable(*out, "--output");
       check_distinct_files({{"input", *in}}, {{"--output", *out}});
       const io::PorenetFile net = io::read_porenet_file(*in);
+      o->band = *band;
+      if (o->boundary == porenet::FlowBoundary::band && !(o->band > 0.0)) {
+        if (!(net.meta.max_radius > 0.0))
+          throw UsageError(*in + " predates /parameters@max_radius (build-porenet before "
+                                 "2026-12-16): give --band or rebuild the network");
+        o->band = net.meta.max_radius;
+      }
       std::vector<io::FlowFileEntry> flows;
       for (int a : *axes) {
         porenet::FlowOptions fo = *o;
@@ -60,8 +84,12 @@ int main(int argc, char** argv) {
                             porenet::solve_flow(net.graph, net.meta.box_lo, net.meta.box_hi, fo)};
         const auto& r = e.result;
         std::printf("axis %d: k = %.6g m2  Q = %.6g m3/s  |balance| %.2e  %d CG iterations  "
-                    "%zu isolated pores\n",
-                    a, r.permeability, r.inflow, r.max_imbalance, r.iterations, r.isolated_pores);
+                    "%zu isolated pores  (boundary %s",
+                    a, r.permeability, r.inflow, r.max_imbalance, r.iterations, r.isolated_pores,
+                    porenet::to_string(fo.boundary).c_str());
+        if (fo.boundary == porenet::FlowBoundary::band)
+          std::printf(", band %.4g m", fo.band);
+        std::printf(")\n");
         flows.push_back(std::move(e));
       }
       io::Provenance pv;

@@ -64,9 +64,21 @@ int main(int argc, char** argv) {
                    "random-walk weight of a constriction: area (void area of its faces, m2), "
                    "size2 (diameter squared) or flux (the constriction's flux in the steady flow "
                    "towards the outlet wall, flow-porenet's model; downstream = where the flux "
-                   "leaves the pore; not recomputed as constrictions plug)")
+                   "leaves the pore; with --clogging solved again as constrictions plug, see --reflow-every; the flow's end bands as "
+                   "flow-porenet's default: a fine that reaches the outlet band is eroded)")
         ->capture_default_str();
+    auto band = std::make_shared<double>(0.0);
+    app.add_option("--band", *band,
+                   "--weight flux: width of the flow's end bands (m); default: the largest radius "
+                   "of the skeleton's particles")
+        ->check(CLI::PositiveNumber);
     app.add_flag("--clogging", *clog, "enable clogging (see below)");
+    auto reflow = std::make_shared<long>(100);
+    app.add_option("--reflow-every", *reflow,
+                   "--weight flux with --clogging: solve the flow again (plugged constrictions "
+                   "closed) after every N new plugs; 0: never")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     app.add_option("--seed", *seed, "RNG seed (GSL mt19937)")->capture_default_str();
     return [=, &app]() -> int {
       WallTimer timer;
@@ -133,6 +145,12 @@ int main(int argc, char** argv) {
                                        : porenet::Weight::flux;
       to.clogging = *clog;
       to.seed = *seed;
+      to.band = *band;
+      to.reflow_every = *reflow;
+      if (!(to.band > 0.0))
+        for (std::size_t i = 0; i < s.size(); ++i)
+          if (cls.in_skeleton[i])
+            to.band = std::max(to.band, s.radius[i]);
       WallTimer twalk;
       const porenet::TransportResult res = porenet::transport_fines(g, s.pos, s.radius, detach, to);
       const porenet::ErodedSample es = porenet::erode(s, g, res);
@@ -159,6 +177,10 @@ int main(int argc, char** argv) {
       sm.set("n_flagged", double(n_flagged));
       sm.set("plugged_constrictions", double(res.plugged_constrictions));
       sm.set("filled_pores", double(res.filled_pores));
+      if (!res.flow.empty()) {
+        sm.set("k_initial", res.flow.front().permeability);
+        sm.set("k_final", res.flow.back().permeability);
+      }
       sm.set("n_pores", double(g.pores.size()));
       sm.set("time_network_s", t_network);
       sm.set("time_transport_s", t_walk);
@@ -193,6 +215,9 @@ int main(int argc, char** argv) {
       if (*clog)
         std::printf("clogging: %ld constrictions plugged, %ld pores filled\n",
                     res.plugged_constrictions, res.filled_pores);
+      if (!res.flow.empty())
+        std::printf("flow: k %.6g m2 before, %.6g m2 after (%zu solves)\n",
+                    res.flow.front().permeability, res.flow.back().permeability, res.flow.size());
       std::printf("timings (s): network %.3f, transport %.3f; wrote %s and %s in %.3f s\n",
                   t_network, t_walk, out->c_str(), fates->c_str(), timer.seconds());
       return 0;

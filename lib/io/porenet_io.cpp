@@ -53,6 +53,7 @@ void write_porenet_file(const std::string& path, const Network& net, const Poren
            std::vector<double>{meta.box_lo.x(), meta.box_lo.y(), meta.box_lo.z()});
     f.attr("/parameters", "box_hi",
            std::vector<double>{meta.box_hi.x(), meta.box_hi.y(), meta.box_hi.z()});
+    f.attr("/parameters", "max_radius", meta.max_radius);
 
     const hsize_t N = meta.used.size();
     f.group("/particles");
@@ -214,6 +215,12 @@ PorenetFile read_porenet_file(const std::string& path) {
     f.fail("/parameters", "box_lo/box_hi need 3 values");
   m.box_lo = Vec3(lo[0], lo[1], lo[2]);
   m.box_hi = Vec3(hi[0], hi[1], hi[2]);
+  // written since 2026-12-16 (flow's default end band); NaN in older files
+  if (f.has_attr("/parameters", "max_radius")) {
+    m.max_radius = f.attr_double("/parameters", "max_radius");
+    if (!(m.max_radius > 0.0) || !std::isfinite(m.max_radius))
+      f.fail("/parameters", "max_radius must be a finite length > 0");
+  }
   m.particle_id = f.read_int64("/particles/id");
   m.used = f.read_uint8("/particles/used", {m.particle_id.size()});
   const std::int64_t N = static_cast<std::int64_t>(m.used.size());
@@ -330,6 +337,21 @@ void write_transport_file(const std::string& path, const porenet::TransportResul
     f.attr("/fates/path_length", "unit", "m");
     f.write("/fates/exit_constriction", ex, {F});
     f.write("/fates/placement", placement, {F});
+    if (!res.flow.empty()) { // --weight flux: k as the sample clogs
+      const hsize_t K = res.flow.size();
+      std::vector<std::int64_t> done(K), plug(K);
+      std::vector<double> kk(K);
+      for (std::size_t i = 0; i < K; ++i) {
+        done[i] = res.flow[i].processed;
+        plug[i] = res.flow[i].plugged;
+        kk[i] = res.flow[i].permeability;
+      }
+      f.group("/flow");
+      f.write("/flow/processed", done, {K});
+      f.write("/flow/plugged", plug, {K});
+      f.write("/flow/permeability", kk, {K});
+      f.attr("/flow/permeability", "unit", "m2");
+    }
     f.group("/summary");
     for (auto& [k, v] : summary.values)
       f.attr("/summary", k, v);
@@ -354,6 +376,8 @@ void write_flow_file(const std::string& path, const std::vector<FlowFileEntry>& 
       const std::string g = "/axis" + std::to_string(o.axis + 1);
       f.group(g);
       f.attr(g, "law", porenet::to_string(o.law));
+      f.attr(g, "boundary", porenet::to_string(o.boundary));
+      f.attr(g, "band", o.boundary == porenet::FlowBoundary::band ? o.band : 0.0);
       f.attr(g, "viscosity", o.viscosity);
       f.attr(g, "p_inlet", o.p_inlet);
       f.attr(g, "p_outlet", o.p_outlet);

@@ -1,4 +1,5 @@
 #pragma once
+#include <limits>
 // The pore-network file kind (data-schema/porenet.md, root schema "erodem.porenet"):
 // tetrahedra, pores, constrictions, distributions and timings of METHODS 6.
 #include "io/state_io.hpp"
@@ -20,6 +21,8 @@ struct PorenetMeta {
   std::vector<std::int64_t> particle_id; ///< state ids, by particle index of the input state
   std::vector<std::uint8_t> used;        ///< 1: the particle is a vertex set member (network solid)
   Vec3 box_lo = Vec3::Zero(), box_hi = Vec3::Zero();
+  /// largest radius of the network's particles (m); NaN when the file predates it
+  double max_radius = std::numeric_limits<double>::quiet_NaN();
   Provenance provenance;
 };
 

@@ -19,6 +19,18 @@ std::string to_string(ConductanceLaw) {
   return "poiseuille";
 }
 
+FlowBoundary parse_flow_boundary(const std::string& s) {
+  if (s == "band")
+    return FlowBoundary::band;
+  if (s == "hull")
+    return FlowBoundary::hull;
+  throw UsageError("flow boundary '" + s + "': expected band or hull");
+}
+
+std::string to_string(FlowBoundary b) {
+  return b == FlowBoundary::band ? "band" : "hull";
+}
+
 namespace {
 /// g = pi r^4 / (8 mu L) (Poiseuille)
 double conductance(double r, double length, double mu) {
@@ -54,11 +66,14 @@ FlowDomain flow_domain(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_h
 }
 
 FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi,
-                      const FlowOptions& opt) {
+                      const FlowOptions& opt, const std::vector<std::uint8_t>& closed) {
   if (opt.axis < 0 || opt.axis > 2)
     throw UsageError("flow: the axis must be 0, 1 or 2");
   if (!(opt.viscosity > 0.0) || !(opt.p_inlet != opt.p_outlet))
     throw UsageError("flow: the viscosity must be > 0 and the two wall pressures differ");
+  const bool banded = opt.boundary == FlowBoundary::band;
+  if (banded && !(opt.band > 0.0 && std::isfinite(opt.band)))
+    throw UsageError("flow: the end band must be a width > 0");
   const auto& pores = g.pores;
   const auto& cons = g.constrictions;
   const std::size_t np = pores.size(), nc = cons.size();
@@ -70,8 +85,32 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
   // conductances; which pores reach a fixed-pressure wall (connected components)
   std::vector<std::vector<std::size_t>> adj(np);
   std::vector<char> fixed_link(np, 0);
+  // FlowBoundary::band: the pores of each end band have the pressure of the linear field
+  // between the walls; they are the fixed nodes
+  const double wlo = box_lo[opt.axis], whi = box_hi[opt.axis], wlen = whi - wlo;
+  std::vector<double> p_fixed;
+  if (banded) {
+    if (!(wlen > 2.0 * opt.band))
+      throw UsageError("flow: the two end bands (" + std::to_string(opt.band) +
+                       " m each) leave no interior between the walls");
+    res.band_side.assign(np, 0);
+    p_fixed.assign(np, 0.0);
+    for (std::size_t i = 0; i < np; ++i) {
+      const double x = pores[i].centre[opt.axis];
+      // in a band: centred within `band` of the wall, or on the wall's hull face (the first
+      // layer of a lattice, whose centres lie one grain diameter from the wall)
+      const bool lo_face = pores[i].walls & (1u << w_in), hi_face = pores[i].walls & (1u << w_out);
+      res.band_side[i] = x < wlo + opt.band || lo_face ? -1 : x > whi - opt.band || hi_face ? 1 : 0;
+      p_fixed[i] = opt.p_inlet + std::clamp((x - wlo) / wlen, 0.0, 1.0) * (opt.p_outlet - opt.p_inlet);
+    }
+  }
+  auto fixed = [&](std::size_t i) { return banded && res.band_side[i] != 0; };
+  if (!closed.empty() && closed.size() != nc)
+    throw UsageError("flow: one closed flag per constriction");
   for (std::size_t k = 0; k < nc; ++k) {
     const Constriction& c = cons[k];
+    if (!closed.empty() && closed[k])
+      continue; // plugged: no conductance
     if (c.pore_b >= 0) {
       res.conductance[k] = conductance(c.radius, conduit_length(g, c), opt.viscosity);
       if (res.conductance[k] > 0.0) { // a closed constriction connects nothing
@@ -80,13 +119,16 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
       }
     } else {
       const int w = wall_of_code(c.pore_b);
-      if (w != w_in && w != w_out)
-        continue; // no flow through the side walls
+      if (banded || (w != w_in && w != w_out))
+        continue; // no flow through the side walls (through any wall with end bands)
       res.conductance[k] = conductance(c.radius, conduit_length(g, c), opt.viscosity);
       if (res.conductance[k] > 0.0)
         fixed_link[std::size_t(c.pore_a)] = 1;
     }
   }
+  if (banded)
+    for (std::size_t i = 0; i < np; ++i)
+      fixed_link[i] = fixed(i);
   std::vector<char> live(np, 0);
   std::vector<std::size_t> stack;
   for (std::size_t i = 0; i < np; ++i)
@@ -106,12 +148,16 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
   std::vector<std::int64_t> row(np, -1);
   std::size_t n = 0;
   for (std::size_t i = 0; i < np; ++i)
-    if (live[i])
+    if (fixed(i))
+      res.pressure[i] = p_fixed[i];
+    else if (live[i])
       row[i] = std::int64_t(n++);
     else
       ++res.isolated_pores;
   if (n == 0)
-    throw InputError("flow: no pore connects to the inlet or outlet wall of the axis");
+    throw InputError(banded ? "flow: no pore lies between the two end bands of the axis, or none "
+                              "of them connects to a band"
+                            : "flow: no pore connects to the inlet or outlet wall of the axis");
   // sum_j g_ij (p_i - p_j) + sum_walls g_iw (p_i - p_w) = 0 for every live pore
   std::vector<Eigen::Triplet<double>> t;
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(Eigen::Index(n));
@@ -121,6 +167,22 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
     if (gk <= 0.0)
       continue;
     const std::int64_t ra = row[std::size_t(c.pore_a)];
+    if (banded) { // c.pore_b >= 0 (wall constrictions have no conductance here)
+      const std::int64_t rb = row[std::size_t(c.pore_b)];
+      if (ra >= 0)
+        t.emplace_back(ra, ra, gk);
+      if (rb >= 0)
+        t.emplace_back(rb, rb, gk);
+      if (ra >= 0 && rb >= 0) {
+        t.emplace_back(ra, rb, -gk);
+        t.emplace_back(rb, ra, -gk);
+      } else if (ra >= 0 && fixed(std::size_t(c.pore_b))) {
+        rhs[ra] += gk * p_fixed[std::size_t(c.pore_b)];
+      } else if (rb >= 0 && fixed(std::size_t(c.pore_a))) {
+        rhs[rb] += gk * p_fixed[std::size_t(c.pore_a)];
+      }
+      continue;
+    }
     if (ra < 0)
       continue;
     if (c.pore_b >= 0) {
@@ -147,7 +209,12 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
   if (cg.info() != Eigen::Success)
     throw NumericalError("flow: the preconditioner failed (a pore without conductance?)");
   // start from the linear pressure field between the walls (exact on a uniform lattice)
-  res.domain = flow_domain(g, box_lo, box_hi);
+  if (banded) {
+    res.domain.lo = box_lo;
+    res.domain.hi = box_hi;
+  } else {
+    res.domain = flow_domain(g, box_lo, box_hi);
+  }
   const Vec3 lo = res.domain.lo, hi = res.domain.hi;
   const double len = hi[opt.axis] - lo[opt.axis];
   if (!(len > 0.0))
@@ -171,6 +238,26 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
   for (std::size_t k = 0; k < nc; ++k) {
     const Constriction& c = cons[k];
     const double gk = res.conductance[k];
+    if (banded) {
+      if (gk <= 0.0 || std::isnan(res.pressure[std::size_t(c.pore_a)]) ||
+          std::isnan(res.pressure[std::size_t(c.pore_b)]))
+        continue;
+      const std::size_t a = std::size_t(c.pore_a), b = std::size_t(c.pore_b);
+      res.flux[k] = gk * (res.pressure[a] - res.pressure[b]);
+      net[a] += res.flux[k];
+      net[b] -= res.flux[k];
+      // out of the lower band, into the upper band (the flow of the interior)
+      const int sa = res.band_side[a], sb = res.band_side[b];
+      if (sa == -1 && sb != -1)
+        res.inflow += res.flux[k];
+      if (sb == -1 && sa != -1)
+        res.inflow -= res.flux[k];
+      if (sb == 1 && sa != 1)
+        res.outflow += res.flux[k];
+      if (sa == 1 && sb != 1)
+        res.outflow -= res.flux[k];
+      continue;
+    }
     if (gk <= 0.0 || row[std::size_t(c.pore_a)] < 0)
       continue;
     const double pa = res.pressure[std::size_t(c.pore_a)];
@@ -188,6 +275,8 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
   for (std::size_t i = 0; i < np; ++i)
     if (row[i] >= 0)
       res.max_imbalance = std::max(res.max_imbalance, std::abs(net[i]));
+  // with end bands k = mu Q L_i / (A dp_i) over the interior, whose pressure drop is the linear
+  // field's dp_i = dp L_i / L: the same as mu Q L / (A dp) between the walls
   const double q = res.inflow;
   if (!(std::abs(q) > 0.0))
     throw InputError("flow: no open path joins the inlet face to the outlet face of axis " +

@@ -20,8 +20,23 @@ enum class ConductanceLaw {
 ConductanceLaw parse_conductance_law(const std::string& s); ///< "poiseuille" (UsageError else)
 std::string to_string(ConductanceLaw l);
 
+/// Where the wall pressures act (data-schema/flow.md "Boundary conditions").
+enum class FlowBoundary {
+  /// pores whose centre lies within `band` of the inlet or outlet wall, or that have a hull
+  /// face on it, have the pressure of the linear field between the two walls (no flow through
+  /// any wall); k is measured on the rest (the default: the hull's few large facets on a flat
+  /// wall are not openings)
+  band,
+  /// the hull's boundary constrictions on the inlet and outlet faces carry the wall pressures
+  hull,
+};
+FlowBoundary parse_flow_boundary(const std::string& s); ///< "band" or "hull" (UsageError else)
+std::string to_string(FlowBoundary b);
+
 struct FlowOptions {
   int axis = 0;              ///< flow axis, 0-based (0 = x, METHODS axis 1)
+  FlowBoundary boundary = FlowBoundary::band;
+  double band = 0.0;         ///< FlowBoundary::band: width of each end band (m), > 0
   double viscosity = 1.0e-3; ///< dynamic viscosity mu (Pa s), water at 20 C
   double p_inlet = 1.0;      ///< pressure on the lower wall of the axis (Pa)
   double p_outlet = 0.0;     ///< pressure on the upper wall (Pa)
@@ -29,9 +44,9 @@ struct FlowOptions {
   double tolerance = 1e-12; ///< relative residual of the conjugate-gradient solve
 };
 
-/// The flow domain: the triangulated hull, whose boundary faces carry the wall pressures. Per
-/// axis, the mean coordinate of the constriction centres on the lower and on the upper wall
-/// (the box's wall where a wall has no constriction).
+/// The flow domain, whose lower and upper planes carry p_inlet and p_outlet. FlowBoundary::band:
+/// the walls. FlowBoundary::hull: the triangulated hull, per axis the mean coordinate of the
+/// constriction centres on the lower and on the upper wall (the wall where it has none).
 struct FlowDomain {
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
 };
@@ -40,11 +55,13 @@ struct FlowResult {
   std::vector<double> pressure;    ///< per pore (Pa); NaN for a pore cut off from both walls
   std::vector<double> flux;        ///< per constriction, from pore_a to pore_b (or its wall), m3/s
   std::vector<double> conductance; ///< per constriction (m3 / (Pa s)); 0: no flow (side wall)
-  double inflow = 0.0;             ///< total flux through the inlet wall's constrictions (m3/s)
-  double outflow = 0.0;            ///< total flux through the outlet wall's constrictions (m3/s)
+  double inflow = 0.0;             ///< flux out of the inlet band (or the inlet wall), m3/s
+  double outflow = 0.0;            ///< flux into the outlet band (or the outlet wall), m3/s
+  /// per pore: -1 in the lower band of the axis, +1 in the upper band, 0 free (FlowBoundary::band)
+  std::vector<std::int8_t> band_side;
   double permeability = 0.0;       ///< Darcy k = mu Q L / (A (p_in - p_out)) of the domain (m2)
   FlowDomain domain;               ///< L and A of k: the hull between the walls' constrictions
-  double max_imbalance = 0.0;      ///< max over connected pores of |sum of fluxes| / inflow
+  double max_imbalance = 0.0;      ///< max over free connected pores of |sum of fluxes| / inflow
   int iterations = 0;              ///< of the solver
   std::size_t isolated_pores = 0;  ///< pores with no path to either fixed-pressure wall
 };
@@ -59,7 +76,9 @@ FlowDomain flow_domain(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_h
 /// Solves the flow (InputError when no open path joins the inlet to the outlet face); `box_lo`,
 /// `box_hi` (the walls) stand in for a hull face without constrictions. Throws InputError when no
 /// pore connects the inlet to the outlet.
+/// `closed` (empty, or one flag per constriction): constrictions with no conductance (plugged
+/// by a blocked fine).
 FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi,
-                      const FlowOptions& opt);
+                      const FlowOptions& opt, const std::vector<std::uint8_t>& closed = {});
 
 } // namespace erodem::porenet

@@ -1,4 +1,5 @@
 #include "porenet/transport.hpp"
+#include "core/error.hpp"
 #include "core/rng.hpp"
 #include "erosion/select.hpp"
 #include "porenet/flow.hpp"
@@ -69,31 +70,50 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
   std::vector<std::vector<std::pair<int, int>>> down(np); // (constriction, next pore or -1 = out)
   auto flow = [&](const Vec3& x) { return opt.direction * x[opt.axis]; };
   std::vector<double> flux_weight;
-  if (opt.weight == Weight::flux) {
-    // steady flow from the inlet wall to the outlet wall (data-schema/flow.md): downstream is
-    // where the flux leaves a pore, and the weight is that flux
-    FlowOptions fo;
-    fo.axis = opt.axis;
-    fo.p_inlet = opt.direction > 0 ? 1.0 : 0.0; // lower wall of the axis
-    fo.p_outlet = opt.direction > 0 ? 0.0 : 1.0;
-    const FlowResult fr = solve_flow(g, opt.box_lo, opt.box_hi, fo);
+  std::vector<char> outlet_band; // Weight::flux: pores of the flow's outlet band
+  std::vector<std::uint8_t> plugged(g.constrictions.size(), 0);
+  // steady flow from the inlet wall to the outlet wall (data-schema/flow.md): downstream is
+  // where the flux leaves a pore, and the weight is that flux; solved again as constrictions
+  // plug (they lose their conductance)
+  FlowOptions fo;
+  fo.axis = opt.axis;
+  fo.boundary = FlowBoundary::band;
+  fo.band = opt.band;
+  fo.p_inlet = opt.direction > 0 ? 1.0 : 0.0; // lower wall of the axis
+  fo.p_outlet = opt.direction > 0 ? 0.0 : 1.0;
+  auto solve_fluxes = [&](long processed, bool first) {
+    for (auto& d : down)
+      d.clear();
+    FlowResult fr;
+    try {
+      fr = solve_flow(g, opt.box_lo, opt.box_hi, fo, plugged);
+    } catch (const InputError&) {
+      if (first)
+        throw;
+      // clogged through: no open path is left, nothing moves downstream any more
+      flux_weight.assign(g.constrictions.size(), 0.0);
+      res.flow.push_back({processed, res.plugged_constrictions, 0.0});
+      return;
+    }
+    res.flow.push_back({processed, res.plugged_constrictions, std::abs(fr.permeability)});
+    outlet_band.assign(std::size_t(np), 0);
+    for (int i = 0; i < np; ++i)
+      outlet_band[std::size_t(i)] = fr.band_side[std::size_t(i)] == (opt.direction > 0 ? 1 : -1);
     flux_weight.assign(g.constrictions.size(), 0.0);
     for (int c = 0; c < static_cast<int>(g.constrictions.size()); ++c) {
       const Constriction& k = g.constrictions[c];
       const double q = fr.flux[std::size_t(c)];
       flux_weight[std::size_t(c)] = std::abs(q);
-      if (q == 0.0 || fr.conductance[std::size_t(c)] <= 0.0)
+      if (q == 0.0 || fr.conductance[std::size_t(c)] <= 0.0 || k.pore_b < 0)
         continue;
-      if (k.pore_b < 0) {
-        if (wall_of_code(k.pore_b) == outlet && q > 0.0)
-          down[k.pore_a].push_back({c, -1});
-      } else if (q > 0.0) {
+      if (q > 0.0)
         down[k.pore_a].push_back({c, k.pore_b});
-      } else {
+      else
         down[k.pore_b].push_back({c, k.pore_a});
-      }
     }
-  }
+  };
+  if (opt.weight == Weight::flux)
+    solve_fluxes(0, true);
   for (int c = 0; c < static_cast<int>(g.constrictions.size()) && opt.weight != Weight::flux; ++c) {
     const Constriction& k = g.constrictions[c];
     if (k.pore_b < 0) {
@@ -117,8 +137,8 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
       return flux_weight[std::size_t(c)];
     return opt.weight == Weight::area ? k.area : 4.0 * k.radius * k.radius;
   };
-  std::vector<std::uint8_t> plugged(g.constrictions.size(), 0);
   std::vector<double> filled(np, 0.0);
+  long plugs_since_flow = 0, processed = 0;
 
   std::vector<int> order;
   for (std::size_t i = 0; i < detachable.size(); ++i)
@@ -141,7 +161,9 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
     const double d = 2 * radius[i];
     const double vol = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
     Vec3 here = pos[i];
-    for (;;) {
+    if (!outlet_band.empty() && outlet_band[std::size_t(P)])
+      f.fate = eroded; // it starts in the outlet band
+    while (f.fate != eroded) {
       cand.clear();
       w.clear();
       double sum = 0;
@@ -171,6 +193,7 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
               if (u <= 0) {
                 plugged[c] = 1;
                 ++res.plugged_constrictions;
+                ++plugs_since_flow;
                 break;
               }
             }
@@ -203,6 +226,10 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
       f.path_length += (g.pores[Q].centre - here).norm();
       here = g.pores[Q].centre;
       P = Q;
+      if (!outlet_band.empty() && outlet_band[std::size_t(P)]) {
+        f.fate = eroded; // into the outlet band
+        f.exit_constriction = c;
+      }
     }
     f.final_pore = P;
     if (f.fate == eroded) {
@@ -214,7 +241,14 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
         ++res.n_blocked_first_pore;
     }
     res.fates.push_back(f);
+    ++processed;
+    if (opt.weight == Weight::flux && opt.reflow_every > 0 && plugs_since_flow >= opt.reflow_every) {
+      solve_fluxes(processed, false);
+      plugs_since_flow = 0;
+    }
   }
+  if (opt.weight == Weight::flux && plugs_since_flow > 0)
+    solve_fluxes(processed, false); // k of the clogged sample
   return res;
 }
 

@@ -41,8 +41,13 @@ struct TransportOptions {
   std::uint64_t seed = 1;
   int max_moves =
       100000; ///< safety cap on moves per particle (a cycle is impossible: moves go downstream)
-  /// Weight::flux: the walls (only where a hull face has no constriction, porenet::flow_domain)
+  /// Weight::flux: the walls, and the width of the flow's end bands (FlowBoundary::band, > 0);
+  /// a fine that reaches (or starts in) a pore of the outlet band is eroded
   Vec3 box_lo = Vec3::Zero(), box_hi = Vec3::Zero();
+  double band = 0.0;
+  /// Weight::flux with clogging: the flow is solved again, plugged constrictions closed, after
+  /// every `reflow_every` new plugs (0: never), so the fluxes and k follow the clogging
+  long reflow_every = 100;
 };
 
 enum Fate : std::uint8_t { blocked = 0, eroded = 1 };
@@ -53,7 +58,9 @@ struct ParticleFate {
   int start_pore = -1, final_pore = -1;
   int moves = 0;
   double path_length = 0;     ///< sum of the centre-to-centre distances travelled (m)
-  int exit_constriction = -1; ///< eroded: the outlet constriction used; blocked: -1
+  /// eroded: the outlet constriction used (Weight::flux: the one into the outlet band, -1 when
+  /// it started there); blocked: -1
+  int exit_constriction = -1;
 };
 
 struct TransportResult {
@@ -61,6 +68,13 @@ struct TransportResult {
   long n_eroded = 0, n_blocked = 0, n_blocked_first_pore = 0;
   double eroded_mass = 0; ///< in units of density (sum of r^3 * 4 pi / 3) (m3)
   long plugged_constrictions = 0, filled_pores = 0; ///< clogging indicators
+  /// Weight::flux: k along the axis (m2, 0 once no open path is left) after `processed`
+  /// particles, first entry the unclogged sample (processed 0)
+  struct FlowPoint {
+    long processed = 0, plugged = 0;
+    double permeability = 0.0;
+  };
+  std::vector<FlowPoint> flow;
 };
 
 /// METHODS 6.5. Each detachable particle (mask) starts in the pore containing its
