@@ -38,9 +38,11 @@ PoreGraph network_of(const Packing& p) {
 }
 
 double k_along(const PoreGraph& g, const Packing& p, int axis, FlowResult* out = nullptr,
-               FlowBoundary b = FlowBoundary::hull, double band = 0.0) {
+               FlowBoundary b = FlowBoundary::hull, double band = 0.0,
+               ConductanceLaw law = ConductanceLaw::poiseuille) {
   FlowOptions fo;
   fo.axis = axis;
+  fo.law = law;
   fo.boundary = b;
   fo.band = band;
   const FlowResult r = solve_flow(g, p.lo, p.hi, fo);
@@ -60,6 +62,7 @@ TEST_CASE("flow: a series chain of conduits gives the closed-form flux and press
                      link(1, int(wall_code(2)), 0.3, Vec3(2, 0, 0.5))}; // a side wall: no flow
   FlowOptions o;
   o.boundary = FlowBoundary::hull; // the walls' constrictions carry the pressures
+  o.law = ConductanceLaw::poiseuille;
   o.viscosity = 2e-3;
   o.p_inlet = 10.0;
   o.p_outlet = 4.0;
@@ -90,6 +93,7 @@ TEST_CASE("flow: a pore without a path to either wall is left out (NaN), not sin
                      link(0, int(wall_code(1)), 0.1, Vec3(4, 0.5, 0.5)), link(1, 2, 0.1)};
   FlowOptions hull;
   hull.boundary = FlowBoundary::hull;
+  hull.law = ConductanceLaw::poiseuille;
   const FlowResult r = solve_flow(g, Vec3(0, 0, 0), Vec3(4, 1, 1), hull);
   CHECK(r.isolated_pores == 2);
   CHECK(std::isnan(r.pressure[1]));
@@ -117,6 +121,7 @@ TEST_CASE("flow with end bands: a chain between two banded pores", "[flow]") {
                      link(1, int(wall_code(2)), 0.3, Vec3(1.5, 0, 0.5)),  // side wall
                      link(0, int(wall_code(0)), 0.3, Vec3(0, 0.5, 0.5))}; // the inlet: no flow
   FlowOptions o;
+  o.law = ConductanceLaw::poiseuille;
   o.band = 1.0;
   o.viscosity = 2e-3;
   o.p_inlet = 10.0;
@@ -138,16 +143,18 @@ TEST_CASE("flow with end bands: a chain between two banded pores", "[flow]") {
 }
 
 TEST_CASE("flow on cubic lattices: mass conserved, k isotropic and ~ R^2", "[flow]") {
+  for (const ConductanceLaw law : {ConductanceLaw::series, ConductanceLaw::poiseuille})
   for (const FlowBoundary b : {FlowBoundary::band, FlowBoundary::hull})
   for (const bool fcc_lattice : {false, true}) {
     const double R = 0.002;
     const Packing p = fcc_lattice ? fcc(2, R) : simple_cubic(3, R);
     const PoreGraph g = network_of(p);
     FlowResult rx;
-    const double kx = k_along(g, p, 0, &rx, b, R), ky = k_along(g, p, 1, nullptr, b, R),
-                 kz = k_along(g, p, 2, nullptr, b, R);
-    INFO((fcc_lattice ? "fcc" : "simple cubic") << " boundary " << to_string(b) << ": k = " << kx
-                                                << " " << ky << " " << kz);
+    const double kx = k_along(g, p, 0, &rx, b, R, law), ky = k_along(g, p, 1, nullptr, b, R, law),
+                 kz = k_along(g, p, 2, nullptr, b, R, law);
+    INFO((fcc_lattice ? "fcc" : "simple cubic") << " boundary " << to_string(b) << " law "
+                                                << to_string(law) << ": k = " << kx << " " << ky
+                                                << " " << kz);
     CHECK(kx > 0);
     CHECK(rx.max_imbalance < 1e-10);
     CHECK(rx.inflow == Approx(rx.outflow).epsilon(1e-10));
@@ -161,30 +168,41 @@ TEST_CASE("flow on cubic lattices: mass conserved, k isotropic and ~ R^2", "[flo
       r *= 2;
     q.lo *= 2;
     q.hi *= 2;
-    CHECK(k_along(network_of(q), q, 0, nullptr, b, 2 * R) == Approx(4 * kx).epsilon(1e-9));
+    CHECK(k_along(network_of(q), q, 0, nullptr, b, 2 * R, law) == Approx(4 * kx).epsilon(1e-9));
   }
 }
 
 TEST_CASE("flow with end bands on a simple cubic lattice: the closed-form k", "[flow]") {
   // n cubes (n + 1 spheres) per side touching the walls (box 2 (n+1) R): n^3 cube pores on
   // layers 2R apart, the first and last layers on the hull faces (the bands), columns of
-  // square constrictions of radius (sqrt 2 - 1) R (METHODS 6.4) and conduits 2R long; the
-  // linear field is exact, so each of the n^2 columns carries g 2R dp / L and
-  // k = mu n^2 g 2R / (2 (n+1) R)^2
+  // square constrictions of radius (sqrt 2 - 1) R (METHODS 6.4) and conduits 2R long between
+  // pores of inscribed radius (sqrt 3 - 1) R; the linear field is exact, so each of the n^2
+  // columns carries g 2R dp / L and k = mu n^2 g 2R / (2 (n+1) R)^2, with
+  // poiseuille: g = pi rc^4 / (8 mu 2R);
+  // series: 1/g = 8 mu / pi (2 rp / rp^4 + (2R - 2 rp) / rc^4)
   const double R = 0.002;
-  for (int n : {4, 5}) {
-    const Packing p = simple_cubic(n, R);
-    const PoreGraph g = network_of(p);
-    const double mu = 1e-3, rc = (std::sqrt(2.0) - 1) * R;
-    const double gc = pi * std::pow(rc, 4) / (8 * mu * 2 * R);
-    const double k = mu * n * n * gc * 2 * R / std::pow(2 * (n + 1) * R, 2);
-    for (int axis = 0; axis < 3; ++axis) {
-      FlowResult r;
-      INFO("n = " << n << " axis " << axis + 1);
-      CHECK(k_along(g, p, axis, &r, FlowBoundary::band, R) == Approx(k).epsilon(1e-6));
-      CHECK(r.max_imbalance < 1e-10);
+  const double mu = 1e-3, rc = (std::sqrt(2.0) - 1) * R, rp = (std::sqrt(3.0) - 1) * R;
+  const double g_pois = pi * std::pow(rc, 4) / (8 * mu * 2 * R);
+  const double g_series =
+      pi / (8 * mu) / (2 * rp / std::pow(rp, 4) + (2 * R - 2 * rp) / std::pow(rc, 4));
+  for (int n : {4, 5})
+    for (const ConductanceLaw law : {ConductanceLaw::poiseuille, ConductanceLaw::series}) {
+      const Packing p = simple_cubic(n, R);
+      const PoreGraph g = network_of(p);
+      const double gc = law == ConductanceLaw::series ? g_series : g_pois;
+      const double k = mu * n * n * gc * 2 * R / std::pow(2 * (n + 1) * R, 2);
+      for (int axis = 0; axis < 3; ++axis) {
+        FlowResult r;
+        INFO("n = " << n << " axis " << axis + 1 << " law " << to_string(law));
+        CHECK(k_along(g, p, axis, &r, FlowBoundary::band, R, law) == Approx(k).epsilon(1e-6));
+        CHECK(r.max_imbalance < 1e-10);
+      }
     }
-  }
+  // the infinite lattice (n -> inf): k / R^2 = 0.0029 (poiseuille), 0.0084 (series) against
+  // Zick & Homsy's Stokes solution for touching spheres, about 0.010 (METHODS 6 has no flow;
+  // data-schema/flow.md)
+  CHECK(mu * g_pois / (2 * R) / (R * R) == Approx(0.00289).epsilon(0.01));
+  CHECK(mu * g_series / (2 * R) / (R * R) == Approx(0.0084).epsilon(0.02));
 }
 
 TEST_CASE("flow: the pressure falls linearly across a uniform simple cubic lattice", "[flow]") {

@@ -214,6 +214,49 @@ TEST_CASE("transport: clogging closes the outlet to followers", "[transport]") {
   CHECK(small_first > 0);
 }
 
+TEST_CASE("transport --weight flux with clogging: the flow is solved again and k only falls",
+          "[transport]") {
+  // fines too large for any constriction: those in the outlet layer are eroded at once, every
+  // other one is blocked and plugs a constriction the flux leaves its pore through; closing
+  // conductances never raises k (Rayleigh's monotonicity law), so the k history is
+  // non-increasing, and its first entry is the unclogged flow's
+  const int n = 4;
+  const Scene s = lattice_with_fines(n, 1.05 * d_con);
+  const PoreGraph g = network(s);
+  TransportOptions o;
+  o.weight = Weight::flux;
+  o.clogging = true;
+  o.box_lo = s.p.lo;
+  o.box_hi = s.p.hi;
+  o.band = R;
+  o.reflow_every = 1;
+  const TransportResult r = transport_fines(g, s.p.pos, s.p.radius, s.fines, o);
+  CHECK(r.n_eroded == n * n);           // the outlet layer
+  CHECK(r.n_blocked == (n - 1) * n * n); // all others
+  // a fine whose pore the flux no longer leaves (cut off by earlier plugs) plugs nothing
+  CHECK(r.plugged_constrictions <= r.n_blocked);
+  CHECK(r.plugged_constrictions > r.n_blocked / 2);
+  REQUIRE(r.flow.size() == std::size_t(1 + r.plugged_constrictions));
+  FlowOptions fo;
+  fo.band = R;
+  fo.p_inlet = 0.0; // direction -1: from the upper wall to the lower one
+  fo.p_outlet = 1.0;
+  CHECK(r.flow.front().permeability ==
+        Approx(std::abs(solve_flow(g, s.p.lo, s.p.hi, fo).permeability)).epsilon(1e-12));
+  CHECK(r.flow.front().processed == 0);
+  for (std::size_t i = 1; i < r.flow.size(); ++i) {
+    CHECK(r.flow[i].processed > r.flow[i - 1].processed);
+    CHECK(r.flow[i].plugged == r.flow[i - 1].plugged + 1);
+    CHECK(r.flow[i].permeability <= r.flow[i - 1].permeability * (1 + 1e-9));
+  }
+  CHECK(r.flow.back().permeability < 0.5 * r.flow.front().permeability);
+  // solved only at the start and the end
+  o.reflow_every = 0;
+  const TransportResult r0 = transport_fines(g, s.p.pos, s.p.radius, s.fines, o);
+  REQUIRE(r0.flow.size() == 2);
+  CHECK(r0.flow.back().plugged == r0.plugged_constrictions);
+}
+
 namespace {
 int run(const std::string& args) {
   const std::string cmd =

@@ -14,8 +14,10 @@ int main(int argc, char** argv) {
   return tool_main("flow-porenet", argc, argv, [&](CLI::App& app) {
     app.description(
         "Steady Stokes flow through a pore network (build-porenet): one pressure per pore,\n"
-        "a Poiseuille conductance g = pi r^4 / (8 mu L) per constriction (r its radius, L the\n"
-        "centre-to-centre length, at least the inscribed radii it joins), --p-inlet on the\n"
+        "a conductance per constriction (--law series, the default: Poiseuille tubes of the two\n"
+        "pores' inscribed radii over those radii and of the constriction's radius over the rest\n"
+        "of the centre-to-centre length, in series; poiseuille: g = pi r^4 / (8 mu L) of the\n"
+        "constriction's radius r over the whole length L), --p-inlet on the\n"
         "lower and --p-outlet on the upper wall of the axis, no flow through any wall. By\n"
         "default (--boundary band) the pores centred within --band of either end wall take\n"
         "the pressure of the linear field between the walls and k is that of the interior;\n"
@@ -28,7 +30,7 @@ int main(int argc, char** argv) {
     auto out = std::make_shared<std::string>();
     auto axes = std::make_shared<std::vector<int>>(std::vector<int>{1});
     auto o = std::make_shared<porenet::FlowOptions>();
-    auto law = std::make_shared<std::string>("poiseuille");
+    auto law = std::make_shared<std::string>("series");
     auto boundary = std::make_shared<std::string>("band");
     auto band = std::make_shared<double>(0.0);
     add_input(app, *in, "input pore-network file (erodem.porenet)");
@@ -43,7 +45,11 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_option("--p-outlet", o->p_outlet, "pressure on the upper face (Pa)")
         ->capture_default_str();
-    app.add_option("--law", *law, "conductance law: poiseuille")->capture_default_str();
+    app.add_option("--law", *law,
+                   "conductance law: poiseuille (one tube of the constriction's radius over the "
+                   "centre-to-centre length) or series (pore, throat, pore tubes in series; "
+                   "data-schema/flow.md)")
+        ->capture_default_str();
     app.add_option("--boundary", *boundary,
                    "where the wall pressures act: band (end bands of pores) or hull (the hull's "
                    "boundary constrictions)")

@@ -407,14 +407,12 @@ StatoilFiles porenet_statoil(const PorenetFile& f, int axis) {
   for (std::size_t t = 0; t < th.size(); ++t) {
     const Throat& h = th[t];
     const auto& c = cons[h.k];
-    const porenet::Pore& a = pores[std::size_t(c.pore_a)];
     // lengths: centre to centre (a boundary throat: to the constriction on the wall), at least
     // the two inscribed radii; each pore's share is its inscribed radius, the throat the rest
     // (at least 1e-3 of the total)
-    const bool inner = c.pore_b >= 0;
-    const double l1 = a.radius, l2 = inner ? pores[std::size_t(c.pore_b)].radius : 0.0;
     const double total = porenet::conduit_length(f.graph, c); // the flow's conduit length
-    const double lt = std::max(total - l1 - l2, 1e-3 * total);
+    const porenet::ConduitSegments seg = porenet::conduit_segments(f.graph, c);
+    const double l1 = seg.pore_a, l2 = seg.pore_b, lt = seg.throat;
     out.link1 += std::to_string(t + 1) + " " + std::to_string(h.p1) + " " + std::to_string(h.p2) +
                  " " + e(c.radius) + " " + e(G) + " " + e(total) + "\n";
     out.link2 += std::to_string(t + 1) + " " + std::to_string(h.p1) + " " + std::to_string(h.p2) +

@@ -12,11 +12,13 @@ namespace erodem::porenet {
 ConductanceLaw parse_conductance_law(const std::string& s) {
   if (s == "poiseuille")
     return ConductanceLaw::poiseuille;
-  throw UsageError("conductance law '" + s + "': expected poiseuille");
+  if (s == "series")
+    return ConductanceLaw::series;
+  throw UsageError("conductance law '" + s + "': expected poiseuille or series");
 }
 
-std::string to_string(ConductanceLaw) {
-  return "poiseuille";
+std::string to_string(ConductanceLaw l) {
+  return l == ConductanceLaw::series ? "series" : "poiseuille";
 }
 
 FlowBoundary parse_flow_boundary(const std::string& s) {
@@ -31,13 +33,6 @@ std::string to_string(FlowBoundary b) {
   return b == FlowBoundary::band ? "band" : "hull";
 }
 
-namespace {
-/// g = pi r^4 / (8 mu L) (Poiseuille)
-double conductance(double r, double length, double mu) {
-  return length > 0.0 ? std::numbers::pi * r * r * r * r / (8.0 * mu * length) : 0.0;
-}
-} // namespace
-
 double conduit_length(const PoreGraph& g, const Constriction& c) {
   const Pore& a = g.pores[std::size_t(c.pore_a)];
   if (c.pore_b >= 0) {
@@ -45,6 +40,34 @@ double conduit_length(const PoreGraph& g, const Constriction& c) {
     return std::max((a.centre - b.centre).norm(), a.radius + b.radius);
   }
   return std::max((a.centre - c.centre).norm(), a.radius);
+}
+
+ConduitSegments conduit_segments(const PoreGraph& g, const Constriction& c) {
+  const double total = conduit_length(g, c);
+  ConduitSegments s;
+  s.pore_a = g.pores[std::size_t(c.pore_a)].radius;
+  s.pore_b = c.pore_b >= 0 ? g.pores[std::size_t(c.pore_b)].radius : 0.0;
+  s.throat = std::max(total - s.pore_a - s.pore_b, 1e-3 * total);
+  return s;
+}
+
+double conductance(const PoreGraph& g, const Constriction& c, ConductanceLaw law, double mu) {
+  const double r = c.radius;
+  if (!(r > 0.0))
+    return 0.0;
+  const double k8 = std::numbers::pi / (8.0 * mu); // a tube: g = pi r^4 / (8 mu l)
+  if (law == ConductanceLaw::poiseuille) {
+    const double len = conduit_length(g, c);
+    return len > 0.0 ? k8 * r * r * r * r / len : 0.0;
+  }
+  const ConduitSegments s = conduit_segments(g, c);
+  auto resist = [](double l, double rr) { return l > 0.0 ? l / (rr * rr * rr * rr) : 0.0; };
+  const double ra = g.pores[std::size_t(c.pore_a)].radius;
+  const double rb = c.pore_b >= 0 ? g.pores[std::size_t(c.pore_b)].radius : r;
+  // a pore narrower than its constriction (merged pores, rounding) conducts as the throat
+  const double sum = resist(s.pore_a, std::max(ra, r)) + resist(s.throat, r) +
+                     resist(s.pore_b, std::max(rb, r));
+  return sum > 0.0 ? k8 / sum : 0.0;
 }
 
 FlowDomain flow_domain(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi) {
@@ -112,7 +135,7 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
     if (!closed.empty() && closed[k])
       continue; // plugged: no conductance
     if (c.pore_b >= 0) {
-      res.conductance[k] = conductance(c.radius, conduit_length(g, c), opt.viscosity);
+      res.conductance[k] = conductance(g, c, opt.law, opt.viscosity);
       if (res.conductance[k] > 0.0) { // a closed constriction connects nothing
         adj[std::size_t(c.pore_a)].push_back(std::size_t(c.pore_b));
         adj[std::size_t(c.pore_b)].push_back(std::size_t(c.pore_a));
@@ -121,7 +144,7 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
       const int w = wall_of_code(c.pore_b);
       if (banded || (w != w_in && w != w_out))
         continue; // no flow through the side walls (through any wall with end bands)
-      res.conductance[k] = conductance(c.radius, conduit_length(g, c), opt.viscosity);
+      res.conductance[k] = conductance(g, c, opt.law, opt.viscosity);
       if (res.conductance[k] > 0.0)
         fixed_link[std::size_t(c.pore_a)] = 1;
     }

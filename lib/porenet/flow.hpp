@@ -10,14 +10,18 @@
 
 namespace erodem::porenet {
 
-/// Conductance law of a constriction.
+/// Conductance law of a constriction (data-schema/flow.md "Conductance laws").
 enum class ConductanceLaw {
-  /// Poiseuille tube of the constriction's radius r over the distance L between the centres
-  /// it joins (pore to pore; pore to the constriction's centre on a wall):
+  /// one Poiseuille tube of the constriction's radius r over the distance L between the
+  /// centres it joins (pore to pore; pore to the constriction's centre on a wall):
   /// g = pi r^4 / (8 mu L)
   poiseuille,
+  /// Poiseuille tubes in series: each pore's inscribed radius over that radius, the
+  /// constriction's radius over the rest of L (conduit_segments):
+  /// 1/g = 8 mu / pi (l_a / r_a^4 + l_t / r^4 + l_b / r_b^4)
+  series,
 };
-ConductanceLaw parse_conductance_law(const std::string& s); ///< "poiseuille" (UsageError else)
+ConductanceLaw parse_conductance_law(const std::string& s); ///< "poiseuille" or "series"
 std::string to_string(ConductanceLaw l);
 
 /// Where the wall pressures act (data-schema/flow.md "Boundary conditions").
@@ -40,7 +44,7 @@ struct FlowOptions {
   double viscosity = 1.0e-3; ///< dynamic viscosity mu (Pa s), water at 20 C
   double p_inlet = 1.0;      ///< pressure on the lower wall of the axis (Pa)
   double p_outlet = 0.0;     ///< pressure on the upper wall (Pa)
-  ConductanceLaw law = ConductanceLaw::poiseuille;
+  ConductanceLaw law = ConductanceLaw::series;
   double tolerance = 1e-12; ///< relative residual of the conjugate-gradient solve
 };
 
@@ -70,6 +74,17 @@ struct FlowResult {
 /// pore's centre to the constriction's), at least the inscribed radii it joins (a pore on a
 /// wall can have its centre on the wall's constriction).
 double conduit_length(const PoreGraph& g, const Constriction& c);
+
+/// The conduit split pore a / throat / pore b: each pore's share its inscribed radius (0 for
+/// the wall of a boundary constriction), the throat the rest of conduit_length, at least 1e-3
+/// of it (the Statoil export's link2 lengths).
+struct ConduitSegments {
+  double pore_a = 0.0, throat = 0.0, pore_b = 0.0;
+};
+ConduitSegments conduit_segments(const PoreGraph& g, const Constriction& c);
+
+/// Hydraulic conductance of a constriction (m3 / (Pa s)) under `law`.
+double conductance(const PoreGraph& g, const Constriction& c, ConductanceLaw law, double mu);
 
 FlowDomain flow_domain(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi);
 

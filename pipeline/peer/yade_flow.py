@@ -16,14 +16,18 @@ d = sys.argv[-1]
 p = json.load(open(os.path.join(d, "scene.json")))
 O.materials.append(FrictMat(young=1e8, poisson=0.5, frictionAngle=0.5, density=2600, label="m"))
 lo, hi = Vector3(*p["lo"]), Vector3(*p["hi"])
-walls = O.bodies.append(aabbWalls([lo, hi], thickness=0.1 * min(hi - lo), material="m"))
+# FlowEngine puts each boundary plane at the wall body's *centre* (FlowEngine.wallThickness is 0 in
+# 2023.02a, and even when set it only moves the bounding sphere, not Boundary::p). Zero-thickness walls
+# put the centre on the box face; thick aabbWalls leave a free-fluid gap of thickness/2 on every face.
+walls = O.bodies.append(aabbWalls([lo, hi], thickness=0.0, material="m"))
 for line in open(os.path.join(d, "spheres.txt")):
     x, y, z, r = map(float, line.split())
     O.bodies.append(sphere((x, y, z), r, material="m"))
 flow = FlowEngine(dead=1, viscosity=p["viscosity"], useSolver=3, permeabilityFactor=1.0,
                   meshUpdateInterval=1000000, defTolerance=-1,
                   bndCondIsPressure=[1, 1, 0, 0, 0, 0], bndCondValue=[p["p_in"], p["p_out"], 0, 0, 0, 0],
-                  boundaryUseMaxMin=[0, 0, 0, 0, 0, 0])
+                  boundaryUseMaxMin=[0, 0, 0, 0, 0, 0], wallThickness=0.0,
+                  slipBoundary=False)  # no-slip lateral walls (the 2023.02a default is True: symmetry planes)
 flow.wallIds = list(walls)  # x-, x+, y-, y+, z-, z+ (aabbWalls order = FlowEngine order)
 O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()]),
              InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
