@@ -21,3 +21,4 @@ for s in $SEEDS; do
 done
 /usr/bin/python3 pipeline/peer/peer_compact.py --bin $B --out $D/compact --phi 0 35 $clouds | tee $D/peer_compact.md
 /usr/bin/python3 pipeline/peer/peer_shear.py --bin $B --out $D $dense | tee $D/peer_shear.md
+/usr/bin/python3 pipeline/peer/peer_flow.py --bin $B --out $D/flow | tee $D/peer_flow.md

@@ -2,7 +2,7 @@
 packing: the permeability along x with the pressure fixed on the x walls, no flow through the
 others. Run as `yade -n -x yade_flow.py DIR`: DIR holds scene.json (lo, hi, viscosity) and
 spheres.txt (x y z r); writes DIR/yade_flow.json with k, the flux and the cross-section used.
-Called by pipeline/peer/peer_flow.py."""
+Called by pipeline/peer/peer_flow.py (and tests/py/test_flow_peer.py)."""
 import json
 import os
 import sys
