@@ -2,10 +2,14 @@
 // clogging logic, and the transport-fines tool (eroded state, fates file, bad input).
 #include "io/porenet_io.hpp"
 #include "io/state_io.hpp"
+#include "io/h5.hpp"
+#include "porenet/detach.hpp"
 #include "porenet/transport.hpp"
 #include "test_porenet_fixtures.hpp"
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -369,4 +373,73 @@ TEST_CASE("transport-fines tool: bad input", "[transport-fines]") {
   CHECK_FALSE(fs::exists(out));
   CHECK_FALSE(fs::exists(fa));
   fs::remove_all(d);
+}
+
+TEST_CASE("detachment under a gradient: the seepage force against the contact forces",
+          "[transport]") {
+  // a uniform simple cubic lattice: the banded flow is the linear field, so every pore's
+  // steepest drop per length is the mean gradient (G_P = 1) and a fine held by contacts of
+  // total normal force T detaches at i = T / (V rho_w g); one without contacts at i = 0
+  const int n = 4;
+  Scene s = lattice_with_fines(n, 0.95 * d_con);
+  const PoreGraph g = network(s);
+  io::StateFile sf = state_of(s); // every fine: one contact of 0.1 N
+  const int base = (n + 1) * (n + 1) * (n + 1);
+  sf.state.contacts.erase(std::remove_if(sf.state.contacts.begin(), sf.state.contacts.end(),
+                                         [&](const Contact& c) { return c.a == base; }),
+                          sf.state.contacts.end()); // the first fine is free
+  sf.state.contacts.push_back({base + 1, -1, 0.2, Vec3::Zero()}); // the second: + a wall contact
+  FlowOptions fo;
+  fo.band = R;
+  fo.p_inlet = 0.0;
+  fo.p_outlet = 1.0;
+  const FlowResult unit = solve_flow(g, s.p.lo, s.p.hi, fo);
+  const std::vector<double> ic = detachment_gradient(g, unit, fo, s.p.lo, s.p.hi, sf.state,
+                                                     s.fines, start_pores(g, s.p.pos, s.fines));
+  const double V = 4.0 / 3.0 * M_PI * std::pow(0.95 * d_con / 2, 3);
+  for (std::size_t i = 0; i < ic.size(); ++i) {
+    if (!s.fines[i]) {
+      CHECK(std::isnan(ic[i]));
+      continue;
+    }
+    INFO("fine " << i);
+    if (static_cast<int>(i) == base)
+      CHECK(ic[i] == 0.0);
+    else if (static_cast<int>(i) == base + 1)
+      CHECK(ic[i] == Approx(0.3 / (V * 9810.0)).epsilon(1e-9));
+    else
+      CHECK(ic[i] == Approx(0.1 / (V * 9810.0)).epsilon(1e-9));
+  }
+  SECTION("the tool: eroded mass against i") {
+    sf.state.contacts.pop_back(); // the wall contact out: 63 fines at one i, one free
+    const fs::path d = tmpdir();
+    const std::string in = (d / "in.h5").string(), out = (d / "eroded.h5").string(),
+                      fa = (d / "fates.h5").string();
+    io::write_state_file(in, sf);
+    const double i1 = 0.1 / (V * 9810.0);
+    char args[256];
+    std::snprintf(args, sizeof args, " --weight flux --gradients %.9g 0 %.9g", 1.01 * i1,
+                  0.99 * i1);
+    REQUIRE(run("-i " + in + " -o " + out + " --fates " + fa + args) == 0);
+    h5::File f = h5::File::open_read(fa);
+    const auto gi = f.read_double("/gradient/i");
+    REQUIRE(gi.size() == 3);
+    CHECK(gi[0] == 0.0);
+    CHECK(gi[1] == Approx(0.99 * i1).epsilon(1e-8));
+    CHECK(gi[2] == Approx(1.01 * i1).epsilon(1e-8));
+    CHECK(f.read_int64("/gradient/n_detached") == std::vector<std::int64_t>{1, 1, n * n * n});
+    CHECK(f.read_int64("/gradient/n_eroded") == std::vector<std::int64_t>{1, 1, n * n * n});
+    const auto mu = f.read_double("/gradient/mu_e");
+    CHECK(mu[0] > 0.0);
+    CHECK(mu[2] == Approx(n * n * n * mu[0]).epsilon(1e-12));
+    CHECK(io::read_state_file(out).summary.get("mu_e") == Approx(mu[2]).epsilon(1e-12));
+    const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
+                          "/data-schema/validate.py " + fa + " >/dev/null 2>&1";
+    CHECK(std::system(v.c_str()) == 0);
+    CHECK(run("-i " + in + " -o " + out + "2 --fates " + fa + "2 --gradients 1") == 2); // area
+    CHECK(run("-i " + in + " -o " + out + "2 --fates " + fa + "2 --weight flux --gradients -1") ==
+          2);
+    CHECK_FALSE(fs::exists(out + "2"));
+    fs::remove_all(d);
+  }
 }

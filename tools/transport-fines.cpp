@@ -6,6 +6,7 @@
 #include "io/porenet_io.hpp"
 #include "io/state_io.hpp"
 #include "measure/skeleton.hpp"
+#include "porenet/detach.hpp"
 #include "porenet/transport.hpp"
 #include <cmath>
 #include <cstdio>
@@ -68,6 +69,14 @@ int main(int argc, char** argv) {
                    "flow-porenet's default: a fine that reaches the outlet band is eroded)")
         ->capture_default_str();
     auto band = std::make_shared<double>(0.0);
+    auto gradients = std::make_shared<std::vector<double>>();
+    app.add_option("--gradients", *gradients,
+                   "--weight flux: hydraulic gradients i (dh/dx); a detachable fine detaches at "
+                   "i when the seepage force V rho_w g i G_P (G_P its pore's steepest pressure "
+                   "drop per length, in units of the mean gradient) exceeds the sum of its "
+                   "contacts' normal forces (none: any i); each i is a transport of the intact "
+                   "sample's detached fines, /gradient in the fates file; the outputs are those "
+                   "of the largest i");
     app.add_option("--band", *band,
                    "--weight flux: width of the flow's end bands (m); default: the largest radius "
                    "of the skeleton's particles")
@@ -88,6 +97,11 @@ int main(int argc, char** argv) {
         throw UsageError("--direction must be -1 or +1");
       if (*weight != "area" && *weight != "size2" && *weight != "flux")
         throw UsageError("--weight must be area, size2 or flux");
+      if (!gradients->empty() && *weight != "flux")
+        throw UsageError("--gradients needs --weight flux");
+      for (double gi : *gradients)
+        if (!(gi >= 0.0) || !std::isfinite(gi))
+          throw UsageError("--gradients: each i must be a finite number >= 0");
       check_distinct_files({{"--input", *in}, {"--network", *netf}},
                            {{"--output", *out}, {"--fates", *fates}});
       h5::check_writable(*out, "--output");
@@ -135,6 +149,7 @@ int main(int argc, char** argv) {
       }
       const double t_network = tnet.seconds();
 
+      io::Summary sm;
       porenet::TransportOptions to;
       to.axis = *axis - 1;
       to.direction = *dir;
@@ -152,8 +167,43 @@ int main(int argc, char** argv) {
           if (cls.in_skeleton[i])
             to.band = std::max(to.band, s.radius[i]);
       WallTimer twalk;
-      const porenet::TransportResult res = porenet::transport_fines(g, s.pos, s.radius, detach, to);
-      const porenet::ErodedSample es = porenet::erode(s, g, res);
+      porenet::TransportResult res;
+      porenet::ErodedSample es;
+      if (gradients->empty()) {
+        res = porenet::transport_fines(g, s.pos, s.radius, detach, to);
+        es = porenet::erode(s, g, res);
+      } else {
+        // the unit flow of the transport (mean gradient dp/L), the gradient each fine
+        // detaches at, then one transport per i of the fines detached at i
+        porenet::FlowOptions fo;
+        fo.axis = to.axis;
+        fo.band = to.band;
+        fo.p_inlet = to.direction > 0 ? 1.0 : 0.0;
+        fo.p_outlet = to.direction > 0 ? 0.0 : 1.0;
+        const porenet::FlowResult unit = porenet::solve_flow(g, to.box_lo, to.box_hi, fo);
+        const std::vector<double> icrit = porenet::detachment_gradient(
+            g, unit, fo, to.box_lo, to.box_hi, s, detach, porenet::start_pores(g, s.pos, detach));
+        std::vector<double> is = *gradients;
+        std::sort(is.begin(), is.end());
+        for (double gi : is) {
+          std::vector<std::uint8_t> m(detach.size(), 0);
+          io::TransportMeta::GradientRow row;
+          row.i = gi;
+          for (std::size_t i = 0; i < m.size(); ++i) {
+            m[i] = detach[i] && icrit[i] <= gi;
+            row.n_detached += m[i];
+          }
+          res = porenet::transport_fines(g, s.pos, s.radius, m, to);
+          es = porenet::erode(s, g, res);
+          row.n_eroded = res.n_eroded;
+          row.mu_e = es.mu_e;
+          meta.gradients.push_back(row);
+          std::printf("i = %.6g: %ld detached, %ld eroded, mu_e %.6f\n", gi, row.n_detached,
+                      row.n_eroded, row.mu_e);
+        }
+        sm.set("i_max", is.back());
+        sm.set("n_detached", double(meta.gradients.back().n_detached));
+      }
       const double t_walk = twalk.seconds();
       io::StateFile ef;
       ef.kind = "eroded";
@@ -164,7 +214,6 @@ int main(int argc, char** argv) {
       const long n_moved = es.n_moved, n_flagged = es.n_flagged;
       const auto& place = es.placement;
 
-      io::Summary sm;
       sm.set("mu_e", mu_e);
       sm.set("eroded_mass", m_er);
       sm.set("reference_mass", ref);

@@ -337,6 +337,24 @@ void write_transport_file(const std::string& path, const porenet::TransportResul
     f.attr("/fates/path_length", "unit", "m");
     f.write("/fates/exit_constriction", ex, {F});
     f.write("/fates/placement", placement, {F});
+    if (!meta.gradients.empty()) { // eroded mass against the hydraulic gradient
+      const hsize_t K = meta.gradients.size();
+      std::vector<double> gi(K), mu(K);
+      std::vector<std::int64_t> nd(K), ne(K);
+      for (std::size_t i = 0; i < K; ++i) {
+        gi[i] = meta.gradients[i].i;
+        nd[i] = meta.gradients[i].n_detached;
+        ne[i] = meta.gradients[i].n_eroded;
+        mu[i] = meta.gradients[i].mu_e;
+      }
+      f.group("/gradient");
+      f.write("/gradient/i", gi, {K});
+      f.write("/gradient/n_detached", nd, {K});
+      f.write("/gradient/n_eroded", ne, {K});
+      f.write("/gradient/mu_e", mu, {K});
+      f.attr("/gradient/i", "unit", "1");
+      f.attr("/gradient/mu_e", "unit", "1");
+    }
     if (!res.flow.empty()) { // --weight flux: k as the sample clogs
       const hsize_t K = res.flow.size();
       std::vector<std::int64_t> done(K), plug(K);

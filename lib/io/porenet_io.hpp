@@ -49,6 +49,13 @@ struct TransportMeta {
   bool clogging = false;
   std::uint64_t seed = 1;
   std::string network = "built"; ///< "built" (in memory) or the network file path
+  /// --gradients: per hydraulic gradient i (ascending) the fines detached and eroded, and mu_e
+  struct GradientRow {
+    double i = 0.0;
+    long n_detached = 0, n_eroded = 0;
+    double mu_e = 0.0;
+  };
+  std::vector<GradientRow> gradients;
   Provenance provenance;
 };
 
