@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
         "of the centre-to-centre length, in series; poiseuille: g = pi r^4 / (8 mu L) of the\n"
         "constriction's radius r over the whole length L), --p-inlet on the\n"
         "lower and --p-outlet on the upper wall of the axis, no flow through any wall. By\n"
-        "default (--boundary band) the pores centred within --band of either end wall take\n"
+        "default (--boundary band) the pores centred within --band (default the largest grain\n"
+        "diameter) of either end wall take\n"
         "the pressure of the linear field between the walls and k is that of the interior;\n"
         "--boundary hull puts the wall pressures on the hull's boundary constrictions (the\n"
         "hull of a flat wall layer is a few large facets: k is then 5x too low and\n"
@@ -55,8 +56,8 @@ int main(int argc, char** argv) {
                    "boundary constrictions)")
         ->capture_default_str();
     app.add_option("--band", *band,
-                   "width of each end band (m); default: the largest particle radius of the "
-                   "network (/parameters@max_radius)")
+                   "width of each end band (m); default: the largest particle diameter of the "
+                   "network (2 /parameters@max_radius)")
         ->check(CLI::PositiveNumber);
     return [=, &app]() -> int {
       WallTimer timer;
@@ -80,7 +81,7 @@ int main(int argc, char** argv) {
         if (!(net.meta.max_radius > 0.0))
           throw UsageError(*in + " predates /parameters@max_radius (build-porenet before "
                                  "2026-12-16): give --band or rebuild the network");
-        o->band = net.meta.max_radius;
+        o->band = 2.0 * net.meta.max_radius; // one largest grain diameter
       }
       std::vector<io::FlowFileEntry> flows;
       for (int a : *axes) {

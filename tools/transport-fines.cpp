@@ -78,8 +78,8 @@ int main(int argc, char** argv) {
                    "sample's detached fines, /gradient in the fates file; the outputs are those "
                    "of the largest i");
     app.add_option("--band", *band,
-                   "--weight flux: width of the flow's end bands (m); default: the largest radius "
-                   "of the skeleton's particles")
+                   "--weight flux: width of the flow's end bands (m); default: the largest "
+                   "diameter of the skeleton's particles")
         ->check(CLI::PositiveNumber);
     app.add_flag("--clogging", *clog, "enable clogging (see below)");
     auto reflow = std::make_shared<long>(100);
@@ -165,7 +165,7 @@ int main(int argc, char** argv) {
       if (!(to.band > 0.0))
         for (std::size_t i = 0; i < s.size(); ++i)
           if (cls.in_skeleton[i])
-            to.band = std::max(to.band, s.radius[i]);
+            to.band = std::max(to.band, 2.0 * s.radius[i]); // one largest grain diameter
       WallTimer twalk;
       porenet::TransportResult res;
       porenet::ErodedSample es;

@@ -32,7 +32,7 @@ def main():
         check(len(rows) == 3, "three porosities")
         ratios = [w["k_yade"] / w["k_erodem"] for w in rows]
         for w, q in zip(rows, ratios):
-            # measured 2026-12-16: 4.2, 4.7, 4.1 (series law)
+            # measured 2026-12-16: 3.6, 3.1, 3.3 (series law, bands of D_max)
             check(1.0 <= q <= 10.0, f"phi_c {w['phi_c']:g}: YADE / erodem = {q:.2f} within 1-10")
         check(max(ratios) / min(ratios) < 1.5, f"the ratio does not drift with porosity {ratios}")
         for key in ("k_erodem", "k_yade"):
