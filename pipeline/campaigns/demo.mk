@@ -6,7 +6,7 @@
 FCS ?= 0.2 0.3
 MUS ?= 0.05
 DENSITIES ?= loose dense dr0.5 ec1.25
-METHODS ?= level1 random forcechain moment level3
+METHODS ?= level1 random forcechain moment level3 level3flow
 SEED ?= 1
 GENERATE_OPTS ?= --coarse 20
 COMPACT_OPTS ?=

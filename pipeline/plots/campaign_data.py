@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import h5py
 import numpy as np
 
-METHOD_ORDER = ["intact", "level1", "random", "forcechain", "moment", "level3"]
+METHOD_ORDER = ["intact", "level1", "random", "forcechain", "moment", "level3", "level3flow"]
 METHOD_LABEL = {
     "intact": "intact",
     "level1": "level 1 (reconstituted at fc')",
@@ -23,8 +23,9 @@ METHOD_LABEL = {
     "forcechain": "level 2, force chain",
     "moment": "level 2, internal moment",
     "level3": "level 3, transport",
+    "level3flow": "level 3 under flow (largest i)",
 }
-BRANCH_RE = re.compile(r"^(intact|level3|(level1|random|forcechain|moment)-([0-9.eE+-]+))$")
+BRANCH_RE = re.compile(r"^(intact|level3flow|level3|(level1|random|forcechain|moment)-([0-9.eE+-]+))$")
 
 
 def density_key(d):
@@ -155,7 +156,7 @@ class Branch:
     fc: float
     density: str
     method: str
-    mu_tok: str  # None for intact and level3
+    mu_tok: str  # None for intact, level3 and level3flow
     mu: float
     state: str
     shear: str = None
@@ -280,6 +281,15 @@ def load(root, name=None):
     c.branches.sort(key=lambda b: (b.fc, density_key(b.density), METHOD_ORDER.index(b.method),
                                    b.mu or 0.0))
     return c
+
+
+def read_flow_fates(path):
+    """A level3flow fates file: k before and after clogging, and mu_e against the gradient."""
+    with h5py.File(path, "r") as f:
+        s = _attrs(f["summary"]) if "summary" in f else {}
+        g = {k: f["gradient"][k][()].tolist() for k in ("i", "n_detached", "n_eroded", "mu_e")} \
+            if "gradient" in f else {}
+    return {"summary": s, "gradient": g}
 
 
 def summary_json(path):

@@ -24,7 +24,8 @@ import campaign_data as cd  # noqa: E402
 plt.rcParams.update({"figure.constrained_layout.use": True, "figure.dpi": 100, "savefig.dpi": 110, "font.size": 9,
                      "axes.grid": True, "grid.alpha": 0.3, "svg.hashsalt": "erodem"})
 METHOD_COLOR = {"intact": "black", "level1": "tab:purple", "random": "tab:blue",
-                "forcechain": "tab:red", "moment": "tab:green", "level3": "tab:orange"}
+                "forcechain": "tab:red", "moment": "tab:green", "level3": "tab:orange",
+                "level3flow": "tab:brown"}
 MU_STYLES = ["-", "--", ":", "-."]
 STATE_STYLE = {"initial": ("o", "-"), "peak": ("s", "--"), "end": ("^", ":")}
 

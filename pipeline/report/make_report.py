@@ -164,6 +164,41 @@ def section_porenet(c):
                   "pore D50 volume (mm)", "Dc35 (mm)", "Dc50 (mm)", "file"], rows, left=(1, 2, 9))
 
 
+def section_flow(c):
+    """level3flow: k of the banded flow before and after clogging, mu_e against i."""
+    rows, grads = [], []
+    found = []
+    for b in c.branches:
+        if b.method != "level3flow":
+            continue
+        fp = b.state[:-3] + ".fates.h5"
+        if not os.path.exists(fp):
+            continue
+        ff = cd.read_flow_fates(fp)
+        found.append((b, fp, ff))
+        for i in ff["gradient"].get("i", []):
+            if i not in grads:
+                grads.append(i)
+    if not found:
+        return ('<p class="skip">No level3flow branch (METHODS without level3flow, or '
+                'transport-fines not run).</p>')
+    grads.sort()
+    for b, fp, ff in found:
+        s, g = ff["summary"], ff["gradient"]
+        by_i = dict(zip(g.get("i", []), g.get("mu_e", [])))
+        rows.append([f"{b.fc:g}", esc(cd.density_label(b.density)), fmt(s.get("k_initial")),
+                     fmt(s.get("k_final")),
+                     fmt(s["k_final"] / s["k_initial"], 3) if s.get("k_initial") else "–"] +
+                    [fmt(by_i[i], 4) if i in by_i else "–" for i in grads] + [link(c, fp)])
+    return ("<p>Level 3 under flow (transport-fines --weight flux --gradients, "
+            "data-schema/transport.md): k (m2) of the banded pore-network flow along the transport "
+            "axis before the fines move and after the clogging they cause, and the eroded mass "
+            "fraction mu_e at each hydraulic gradient i.</p>" +
+            table(["fc", "density", "k before", "k after", "after / before"] +
+                  [f"mu_e at i = {i:g}" for i in grads] + ["file"], rows,
+                  left=(1, 5 + len(grads))))
+
+
 def section_files(c):
     rows, cost = [], collections.OrderedDict()
     for p in c.files:
@@ -229,7 +264,8 @@ def build(root, campaign):
              "provenance.</p>",
              "<nav><b>Contents</b>: <a href='#sizes'>samples</a> · <a href='#voids'>void ratios</a> · "
              "<a href='#shear'>(q/p)_max and residual</a> · <a href='#loss'>loss of strength</a> · "
-             "<a href='#porenet'>pore networks</a> · <a href='#figures'>figures</a> · "
+             "<a href='#porenet'>pore networks</a> · <a href='#flow'>flow</a> · "
+             "<a href='#figures'>figures</a> · "
              "<a href='#provenance'>provenance</a></nav>",
              "<div id='sizes'></div>", section_sizes(c), section_missing(c),
              # the headline tables first, the figures after them (each figure links its data)
@@ -237,6 +273,8 @@ def build(root, campaign):
              "<h2 id='shear'>Shear: (q/p)_max and residual</h2>", section_shear(c),
              "<h2 id='loss'>Loss of strength by method and mu_e</h2>", section_loss(c),
              "<h2 id='porenet'>Pore networks</h2>", section_porenet(c),
+             "<h2 id='flow'>Level 3 under flow: permeability and eroded mass against i</h2>",
+             section_flow(c),
              "<h2 id='figures'>Figures</h2>"]
     skipped = [i for i in items if isinstance(i, mp.Skipped)]
     if skipped:

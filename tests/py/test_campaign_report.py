@@ -70,10 +70,12 @@ def main(bin_dir):
         runs = os.path.join(tmp, "runs")
         out = os.path.join(runs, "test")
         porenet = os.access(os.path.join(bin_dir, "build-porenet"), os.X_OK)
+        flow = os.access(os.path.join(bin_dir, "transport-fines"), os.X_OK)
         env = dict(os.environ)
         env.pop("MAKEFLAGS", None)
         r = subprocess.run(["make", "--no-print-directory", "-f", "Makefile.runs", "CAMPAIGN=test", f"RUNS={runs}",
-                            f"BIN={bin_dir}", "-j2", "DENSITIES=loose dense", "METHODS=random",
+                            f"BIN={bin_dir}", "-j2", "DENSITIES=loose dense",
+                            "METHODS=random" + (" level3flow" if flow else ""),
                             "PORENET_CRITERIA=" + ("new shire" if porenet else "")],
                            cwd=REPO, env=env, capture_output=True, text=True)
         if not check(r.returncode == 0, "reduced test campaign runs"):
@@ -106,6 +108,12 @@ def main(bin_dir):
         check("not drawn" not in text or not porenet, "no figure skipped when every kind is present")
         for cell in ("(q/p)_max", "Loss of strength", "Void ratios", "Provenance"):
             check(cell in text, f"section {cell} present")
+        if flow:
+            sec = text[text.find("id='flow'"):]
+            sec = sec[:sec.find("<h2", 10)]
+            check("k before" in sec and "mu_e at i = 10000" in sec and
+                  sec.count("level3flow.fates.h5") >= 2,
+                  "the flow section has k before/after and mu_e against i for both densities")
 
         # a folder with compacted states only: the page says what is absent
         part = os.path.join(tmp, "partial", "p")
