@@ -144,32 +144,33 @@ TEST_CASE("flow with end bands: a chain between two banded pores", "[flow]") {
 
 TEST_CASE("flow on cubic lattices: mass conserved, k isotropic and ~ R^2", "[flow]") {
   for (const ConductanceLaw law : {ConductanceLaw::series, ConductanceLaw::poiseuille})
-  for (const FlowBoundary b : {FlowBoundary::band, FlowBoundary::hull})
-  for (const bool fcc_lattice : {false, true}) {
-    const double R = 0.002;
-    const Packing p = fcc_lattice ? fcc(2, R) : simple_cubic(3, R);
-    const PoreGraph g = network_of(p);
-    FlowResult rx;
-    const double kx = k_along(g, p, 0, &rx, b, R, law), ky = k_along(g, p, 1, nullptr, b, R, law),
-                 kz = k_along(g, p, 2, nullptr, b, R, law);
-    INFO((fcc_lattice ? "fcc" : "simple cubic") << " boundary " << to_string(b) << " law "
-                                                << to_string(law) << ": k = " << kx << " " << ky
-                                                << " " << kz);
-    CHECK(kx > 0);
-    CHECK(rx.max_imbalance < 1e-10);
-    CHECK(rx.inflow == Approx(rx.outflow).epsilon(1e-10));
-    CHECK(ky == Approx(kx).epsilon(1e-9));
-    CHECK(kz == Approx(kx).epsilon(1e-9));
-    // every length scaled by 2: g ~ r^4 / L ~ 8, Q ~ 8, k = mu Q L / (A dp) ~ 4
-    Packing q = p;
-    for (auto& x : q.pos)
-      x *= 2;
-    for (auto& r : q.radius)
-      r *= 2;
-    q.lo *= 2;
-    q.hi *= 2;
-    CHECK(k_along(network_of(q), q, 0, nullptr, b, 2 * R, law) == Approx(4 * kx).epsilon(1e-9));
-  }
+    for (const FlowBoundary b : {FlowBoundary::band, FlowBoundary::hull})
+      for (const bool fcc_lattice : {false, true}) {
+        const double R = 0.002;
+        const Packing p = fcc_lattice ? fcc(2, R) : simple_cubic(3, R);
+        const PoreGraph g = network_of(p);
+        FlowResult rx;
+        const double kx = k_along(g, p, 0, &rx, b, R, law),
+                     ky = k_along(g, p, 1, nullptr, b, R, law),
+                     kz = k_along(g, p, 2, nullptr, b, R, law);
+        INFO((fcc_lattice ? "fcc" : "simple cubic")
+             << " boundary " << to_string(b) << " law " << to_string(law) << ": k = " << kx << " "
+             << ky << " " << kz);
+        CHECK(kx > 0);
+        CHECK(rx.max_imbalance < 1e-10);
+        CHECK(rx.inflow == Approx(rx.outflow).epsilon(1e-10));
+        CHECK(ky == Approx(kx).epsilon(1e-9));
+        CHECK(kz == Approx(kx).epsilon(1e-9));
+        // every length scaled by 2: g ~ r^4 / L ~ 8, Q ~ 8, k = mu Q L / (A dp) ~ 4
+        Packing q = p;
+        for (auto& x : q.pos)
+          x *= 2;
+        for (auto& r : q.radius)
+          r *= 2;
+        q.lo *= 2;
+        q.hi *= 2;
+        CHECK(k_along(network_of(q), q, 0, nullptr, b, 2 * R, law) == Approx(4 * kx).epsilon(1e-9));
+      }
 }
 
 TEST_CASE("flow with end bands on a simple cubic lattice: the closed-form k", "[flow]") {

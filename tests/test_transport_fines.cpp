@@ -1,13 +1,13 @@
 // METHODS 6.5 transport of detached fines: exact outcomes on simple cubic lattices,
 // clogging logic, and the transport-fines tool (eroded state, fates file, bad input).
+#include "io/h5.hpp"
 #include "io/porenet_io.hpp"
 #include "io/state_io.hpp"
-#include "io/h5.hpp"
 #include "porenet/detach.hpp"
 #include "porenet/transport.hpp"
 #include "test_porenet_fixtures.hpp"
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -235,7 +235,7 @@ TEST_CASE("transport --weight flux with clogging: the flow is solved again and k
   o.band = R;
   o.reflow_every = 1;
   const TransportResult r = transport_fines(g, s.p.pos, s.p.radius, s.fines, o);
-  CHECK(r.n_eroded == n * n);           // the outlet layer
+  CHECK(r.n_eroded == n * n);            // the outlet layer
   CHECK(r.n_blocked == (n - 1) * n * n); // all others
   // a fine whose pore the flux no longer leaves (cut off by earlier plugs) plugs nothing
   CHECK(r.plugged_constrictions <= r.n_blocked);
@@ -387,15 +387,15 @@ TEST_CASE("detachment under a gradient: the seepage force against the contact fo
   const int base = (n + 1) * (n + 1) * (n + 1);
   sf.state.contacts.erase(std::remove_if(sf.state.contacts.begin(), sf.state.contacts.end(),
                                          [&](const Contact& c) { return c.a == base; }),
-                          sf.state.contacts.end()); // the first fine is free
+                          sf.state.contacts.end());               // the first fine is free
   sf.state.contacts.push_back({base + 1, -1, 0.2, Vec3::Zero()}); // the second: + a wall contact
   FlowOptions fo;
   fo.band = R;
   fo.p_inlet = 0.0;
   fo.p_outlet = 1.0;
   const FlowResult unit = solve_flow(g, s.p.lo, s.p.hi, fo);
-  const std::vector<double> ic = detachment_gradient(g, unit, fo, s.p.lo, s.p.hi, sf.state,
-                                                     s.fines, start_pores(g, s.p.pos, s.fines));
+  const std::vector<double> ic = detachment_gradient(g, unit, fo, s.p.lo, s.p.hi, sf.state, s.fines,
+                                                     start_pores(g, s.p.pos, s.fines));
   const double V = 4.0 / 3.0 * M_PI * std::pow(0.95 * d_con / 2, 3);
   for (std::size_t i = 0; i < ic.size(); ++i) {
     if (!s.fines[i]) {

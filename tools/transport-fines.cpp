@@ -65,7 +65,8 @@ int main(int argc, char** argv) {
                    "random-walk weight of a constriction: area (void area of its faces, m2), "
                    "size2 (diameter squared) or flux (the constriction's flux in the steady flow "
                    "towards the outlet wall, flow-porenet's model; downstream = where the flux "
-                   "leaves the pore; with --clogging solved again as constrictions plug, see --reflow-every; the flow's end bands as "
+                   "leaves the pore; with --clogging solved again as constrictions plug, see "
+                   "--reflow-every; the flow's end bands as "
                    "flow-porenet's default: a fine that reaches the outlet band is eroded)")
         ->capture_default_str();
     auto band = std::make_shared<double>(0.0);

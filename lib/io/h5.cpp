@@ -10,6 +10,7 @@
 #include <openssl/evp.h>
 #include <signal.h>
 #include <sstream>
+#include <sys/wait.h>
 #include <unistd.h>
 
 namespace erodem::h5 {
@@ -190,12 +191,89 @@ void stamp_checksum(const std::string& path) {
     throw IoError(path + ": cannot write the content checksum");
 }
 
+namespace {
+// reads every attribute and dataset of an open file (what h5dump would), converting each to
+// its native type; the probe child's work
+// every element of an attribute or dataset of type t and space sp, read as its native type
+// (at most `cap` bytes; VL data are leaked: the child exits at once)
+template <class Read> void read_native(hid_t t, hid_t sp, std::size_t cap, Read&& read) {
+  const hid_t nt = t >= 0 ? H5Tget_native_type(t, H5T_DIR_ASCEND) : -1;
+  const hssize_t n = sp >= 0 ? H5Sget_simple_extent_npoints(sp) : -1;
+  const std::size_t sz = nt >= 0 ? H5Tget_size(nt) : 0;
+  if (n >= 0 && sz > 0 && std::size_t(n) < cap / sz) {
+    std::vector<unsigned char> buf(std::size_t(n) * sz + 1);
+    read(nt, buf.data());
+  }
+}
+
+herr_t read_attr(hid_t loc, const char* name, const H5A_info_t*, void*) {
+  const hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+  if (a < 0)
+    return 0;
+  read_native(H5Aget_type(a), H5Aget_space(a), std::size_t(1) << 30,
+              [&](hid_t nt, void* buf) { H5Aread(a, nt, buf); });
+  H5Aclose(a);
+  return 0;
+}
+
+herr_t read_object(hid_t root, const char* name, const H5L_info_t*, void*) {
+  const hid_t o = H5Oopen(root, name, H5P_DEFAULT);
+  if (o < 0)
+    return 0;
+  hsize_t idx = 0;
+  H5Aiterate2(o, H5_INDEX_NAME, H5_ITER_INC, &idx, read_attr, nullptr);
+  if (H5Iget_type(o) == H5I_DATASET)
+    read_native(H5Dget_type(o), H5Dget_space(o), std::size_t(1) << 33,
+                [&](hid_t nt, void* buf) { H5Dread(o, nt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf); });
+  H5Oclose(o);
+  return 0;
+}
+
+// A file without our checksum (another program's, or ours before 2026-12-16) is read once in
+// a child process first: libhdf5 1.10 can crash (SIGSEGV in H5HG_read) or loop for ever on a
+// corrupted one (tests/fuzz, make fuzz), and a crash must be a refusal, not our crash.
+void probe_unstamped(const std::string& path) {
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(path, ec);
+  const unsigned limit = 20u + unsigned((ec ? 0 : bytes) >> 24); // + 1 s per 16 MB
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0)
+    return; // cannot probe: read it directly as before
+  if (pid == 0) {
+    ::signal(SIGALRM, SIG_DFL);
+    ::alarm(limit);
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f >= 0) {
+      hsize_t idx = 0;
+      H5Aiterate2(f, H5_INDEX_NAME, H5_ITER_INC, &idx, read_attr, nullptr); // the root's
+      H5Lvisit(f, H5_INDEX_NAME, H5_ITER_INC, read_object, nullptr);
+    }
+    ::_exit(0); // no atexit: the parent's open files are not touched
+  }
+  int st = 0;
+  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFSIGNALED(st)) {
+    const int sig = WTERMSIG(st);
+    throw InputError(path + (sig == SIGALRM
+                                 ? ": damaged file: reading it did not finish in " +
+                                       std::to_string(limit) + " s (the HDF5 library loops on it)"
+                                 : ": damaged file: the HDF5 library crashed reading it (signal " +
+                                       std::to_string(sig) + ")"));
+  }
+}
+} // namespace
+
 void verify_checksum(const std::string& path) {
   std::string want;
   switch (read_block(path, want)) {
   case Block::none:
   case Block::empty:
-    return; // written before 2026-12-16 or by another program: nothing to check
+    // written before 2026-12-16 or by another program: no checksum; read it in a child first
+    if (H5Fis_hdf5(path.c_str()) > 0)
+      probe_unstamped(path);
+    return;
   case Block::damaged:
     throw InputError(path + ": damaged file: the user block before the HDF5 data holds no "
                             "valid erodem checksum");

@@ -140,8 +140,10 @@ void check_writable(const std::string& path, const std::string& option = "--outp
 /// Writes the content checksum into the (empty, 512-byte) user block of a closed HDF5 file
 /// made by File::create; does nothing to other files. AtomicOutput::commit calls it.
 void stamp_checksum(const std::string& path);
-/// InputError when a file's content does not match the checksum in its user block (files
-/// without one are not checked). File::open_read calls it before HDF5 opens the file.
+/// InputError when a file's content does not match the checksum in its user block. A file
+/// without one is read whole once in a child process, and is refused when that child crashes
+/// or hangs (libhdf5 can on a corrupted file). File::open_read calls it before HDF5 opens the
+/// file.
 void verify_checksum(const std::string& path);
 
 /// SHA-256 of a file's bytes, lower-case hex (IoError if unreadable).

@@ -49,7 +49,7 @@ std::vector<double> detachment_gradient(const PoreGraph& g, const FlowResult& un
     steep[std::size_t(c.pore_a)] = std::max(steep[std::size_t(c.pore_a)], gr);
     steep[std::size_t(c.pore_b)] = std::max(steep[std::size_t(c.pore_b)], gr);
   }
-  std::vector<double> hold(n, 0.0); // T: sum of the contacts' normal forces
+  std::vector<double> hold(n, 0.0);   // T: sum of the contacts' normal forces
   for (const Contact& c : s.contacts) // a wall contact (b < 0) holds its particle too
     for (const std::int64_t p : {c.a, c.b})
       if (p >= 0 && std::size_t(p) < n)

@@ -65,8 +65,8 @@ double conductance(const PoreGraph& g, const Constriction& c, ConductanceLaw law
   const double ra = g.pores[std::size_t(c.pore_a)].radius;
   const double rb = c.pore_b >= 0 ? g.pores[std::size_t(c.pore_b)].radius : r;
   // a pore narrower than its constriction (merged pores, rounding) conducts as the throat
-  const double sum = resist(s.pore_a, std::max(ra, r)) + resist(s.throat, r) +
-                     resist(s.pore_b, std::max(rb, r));
+  const double sum =
+      resist(s.pore_a, std::max(ra, r)) + resist(s.throat, r) + resist(s.pore_b, std::max(rb, r));
   return sum > 0.0 ? k8 / sum : 0.0;
 }
 
@@ -124,7 +124,8 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
       // layer of a lattice, whose centres lie one grain diameter from the wall)
       const bool lo_face = pores[i].walls & (1u << w_in), hi_face = pores[i].walls & (1u << w_out);
       res.band_side[i] = x < wlo + opt.band || lo_face ? -1 : x > whi - opt.band || hi_face ? 1 : 0;
-      p_fixed[i] = opt.p_inlet + std::clamp((x - wlo) / wlen, 0.0, 1.0) * (opt.p_outlet - opt.p_inlet);
+      p_fixed[i] =
+          opt.p_inlet + std::clamp((x - wlo) / wlen, 0.0, 1.0) * (opt.p_outlet - opt.p_inlet);
     }
   }
   auto fixed = [&](std::size_t i) { return banded && res.band_side[i] != 0; };

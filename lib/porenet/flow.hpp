@@ -38,7 +38,7 @@ FlowBoundary parse_flow_boundary(const std::string& s); ///< "band" or "hull" (U
 std::string to_string(FlowBoundary b);
 
 struct FlowOptions {
-  int axis = 0;              ///< flow axis, 0-based (0 = x, METHODS axis 1)
+  int axis = 0; ///< flow axis, 0-based (0 = x, METHODS axis 1)
   FlowBoundary boundary = FlowBoundary::band;
   double band = 0.0;         ///< FlowBoundary::band: width of each end band (m), > 0
   double viscosity = 1.0e-3; ///< dynamic viscosity mu (Pa s), water at 20 C
@@ -63,11 +63,11 @@ struct FlowResult {
   double outflow = 0.0;            ///< flux into the outlet band (or the outlet wall), m3/s
   /// per pore: -1 in the lower band of the axis, +1 in the upper band, 0 free (FlowBoundary::band)
   std::vector<std::int8_t> band_side;
-  double permeability = 0.0;       ///< Darcy k = mu Q L / (A (p_in - p_out)) of the domain (m2)
-  FlowDomain domain;               ///< L and A of k: the hull between the walls' constrictions
-  double max_imbalance = 0.0;      ///< max over free connected pores of |sum of fluxes| / inflow
-  int iterations = 0;              ///< of the solver
-  std::size_t isolated_pores = 0;  ///< pores with no path to either fixed-pressure wall
+  double permeability = 0.0;      ///< Darcy k = mu Q L / (A (p_in - p_out)) of the domain (m2)
+  FlowDomain domain;              ///< L and A of k: the hull between the walls' constrictions
+  double max_imbalance = 0.0;     ///< max over free connected pores of |sum of fluxes| / inflow
+  int iterations = 0;             ///< of the solver
+  std::size_t isolated_pores = 0; ///< pores with no path to either fixed-pressure wall
 };
 
 /// Length of a constriction's conduit: from pore centre to pore centre (on a wall: from the

@@ -314,7 +314,7 @@ namespace {
 struct Dom {
   std::vector<int> tets, verts, nbrs;
   Ball ball;
-  int ctet = -1;          // tetrahedron containing the ball centre (nearest hull one if outside)
+  int ctet = -1;         // tetrahedron containing the ball centre (nearest hull one if outside)
   bool c_inside = false; // the centre is inside the convex hull (in a tetrahedron)
   int ver = 0;
   bool alive = true;
@@ -404,7 +404,8 @@ private:
       // rule 2: a centre in the void between the hull and a wall is in no sub-domain,
       // so it asks no merge (data-schema/porenet.md "Boundary handling"); counting the
       // hull tetrahedron nearest it chained wall pores into sheets along the walls
-      const bool centre = (A.c_inside && dom_of_[A.ctet] == b) || (B.c_inside && dom_of_[B.ctet] == a);
+      const bool centre =
+          (A.c_inside && dom_of_[A.ctet] == b) || (B.c_inside && dom_of_[B.ctet] == a);
       if (xi > 0)
         return xi;
       return centre ? 0.0 : -1.0;

@@ -242,7 +242,8 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
     }
     res.fates.push_back(f);
     ++processed;
-    if (opt.weight == Weight::flux && opt.reflow_every > 0 && plugs_since_flow >= opt.reflow_every) {
+    if (opt.weight == Weight::flux && opt.reflow_every > 0 &&
+        plugs_since_flow >= opt.reflow_every) {
       solve_fluxes(processed, false);
       plugs_since_flow = 0;
     }

@@ -57,7 +57,7 @@ struct ParticleFate {
   std::uint8_t fate = blocked;
   int start_pore = -1, final_pore = -1;
   int moves = 0;
-  double path_length = 0;     ///< sum of the centre-to-centre distances travelled (m)
+  double path_length = 0; ///< sum of the centre-to-centre distances travelled (m)
   /// eroded: the outlet constriction used (Weight::flux: the one into the outlet band, -1 when
   /// it started there); blocked: -1
   int exit_constriction = -1;
