@@ -220,8 +220,8 @@ TEST_CASE("transport: clogging closes the outlet to followers", "[transport]") {
 
 TEST_CASE("transport --weight flux with clogging: the flow is solved again and k only falls",
           "[transport]") {
-  // fines too large for any constriction: those in the outlet layer are eroded at once, every
-  // other one is blocked and plugs a constriction the flux leaves its pore through; closing
+  // fines too large for any constriction: all are blocked, and each one outside the outlet
+  // layer plugs a constriction the flux leaves its pore through; closing
   // conductances never raises k (Rayleigh's monotonicity law), so the k history is
   // non-increasing, and its first entry is the unclogged flow's
   const int n = 4;
@@ -235,8 +235,9 @@ TEST_CASE("transport --weight flux with clogging: the flow is solved again and k
   o.band = R;
   o.reflow_every = 1;
   const TransportResult r = transport_fines(g, s.p.pos, s.p.radius, s.fines, o);
-  CHECK(r.n_eroded == n * n);            // the outlet layer
-  CHECK(r.n_blocked == (n - 1) * n * n); // all others
+  // none passes any constriction, the outlet layer's included: all blocked
+  CHECK(r.n_eroded == 0);
+  CHECK(r.n_blocked == n * n * n);
   // a fine whose pore the flux no longer leaves (cut off by earlier plugs) plugs nothing
   CHECK(r.plugged_constrictions <= r.n_blocked);
   CHECK(r.plugged_constrictions > r.n_blocked / 2);

@@ -254,6 +254,10 @@ void probe_unstamped(const std::string& path) {
   int st = 0;
   while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
   }
+  // a sanitizer or fuzzer build catches the crash and exits 1 instead of dying by the signal
+  if (WIFEXITED(st) && WEXITSTATUS(st) != 0)
+    throw InputError(path + ": damaged file: the HDF5 library crashed reading it (exit " +
+                     std::to_string(WEXITSTATUS(st)) + ")");
   if (WIFSIGNALED(st)) {
     const int sig = WTERMSIG(st);
     throw InputError(path + (sig == SIGALRM

@@ -45,6 +45,8 @@ std::vector<double> detachment_gradient(const PoreGraph& g, const FlowResult& un
                  pb = unit.pressure[std::size_t(c.pore_b)];
     if (std::isnan(pa) || std::isnan(pb))
       continue;
+    // the magnitude: the seepage force follows |grad p| (a pore of the outlet band has no
+    // neighbour downstream, only upstream ones)
     const double gr = std::abs(pa - pb) / conduit_length(g, c) / mean;
     steep[std::size_t(c.pore_a)] = std::max(steep[std::size_t(c.pore_a)], gr);
     steep[std::size_t(c.pore_b)] = std::max(steep[std::size_t(c.pore_b)], gr);

@@ -14,8 +14,9 @@ struct DetachOptions {
 
 /// Per particle the hydraulic gradient i at which it detaches (NaN where not in `mask`):
 /// i_crit = T / (V rho_w g G_P), with V the particle's volume, T the sum of the normal forces of
-/// its contacts (0 with none: any gradient detaches it) and G_P the steepest pressure drop per
-/// length from its pore to a neighbour, (p_P - p_Q) / L_PQ, in units of the mean gradient of
+/// its contacts (0 with none: any gradient detaches it) and G_P the steepest pressure
+/// difference per length between its pore and a neighbour, |p_P - p_Q| / L_PQ (an estimate of
+/// |grad p| there), in units of the mean gradient of
 /// `unit` (a banded flow, FlowBoundary::band; 1 on a uniform lattice). +inf where G_P = 0 (no
 /// flow through the pore). `pore_of_particle`: the pore each particle starts in (-1: none).
 std::vector<double> detachment_gradient(const PoreGraph& g, const FlowResult& unit,

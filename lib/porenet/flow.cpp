@@ -150,9 +150,33 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
         fixed_link[std::size_t(c.pore_a)] = 1;
     }
   }
-  if (banded)
+  if (banded) {
     for (std::size_t i = 0; i < np; ++i)
       fixed_link[i] = fixed(i);
+    // an open path from the lower band to the upper one, else k = 0 (clogged through): the
+    // bands' linear field would drive circulations and CG noise through what is left
+    std::vector<char> seen(np, 0);
+    std::vector<std::size_t> todo;
+    bool through = false;
+    for (std::size_t i = 0; i < np; ++i)
+      if (res.band_side[i] == -1) {
+        seen[i] = 1;
+        todo.push_back(i);
+      }
+    while (!todo.empty() && !through) {
+      const std::size_t u = todo.back();
+      todo.pop_back();
+      for (std::size_t v : adj[u])
+        if (!seen[v]) {
+          seen[v] = 1;
+          through = through || res.band_side[v] == 1;
+          todo.push_back(v);
+        }
+    }
+    if (!through)
+      throw InputError("flow: no open path joins the inlet band to the outlet band of axis " +
+                       std::to_string(opt.axis + 1) + " (k = 0)");
+  }
   std::vector<char> live(np, 0);
   std::vector<std::size_t> stack;
   for (std::size_t i = 0; i < np; ++i)

@@ -87,7 +87,7 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
     FlowResult fr;
     try {
       fr = solve_flow(g, opt.box_lo, opt.box_hi, fo, plugged);
-    } catch (const InputError&) {
+    } catch (const Error&) { // InputError (no open path), NumericalError (no convergence)
       if (first)
         throw;
       // clogged through: no open path is left, nothing moves downstream any more
@@ -138,6 +138,12 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
     return opt.weight == Weight::area ? k.area : 4.0 * k.radius * k.radius;
   };
   std::vector<double> filled(np, 0.0);
+  std::vector<double> widest(np, 0.0); // per pore, its widest constriction's radius
+  for (const Constriction& k : g.constrictions) {
+    widest[std::size_t(k.pore_a)] = std::max(widest[std::size_t(k.pore_a)], k.radius);
+    if (k.pore_b >= 0)
+      widest[std::size_t(k.pore_b)] = std::max(widest[std::size_t(k.pore_b)], k.radius);
+  }
   long plugs_since_flow = 0, processed = 0;
 
   std::vector<int> order;
@@ -161,8 +167,15 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
     const double d = 2 * radius[i];
     const double vol = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
     Vec3 here = pos[i];
-    if (!outlet_band.empty() && outlet_band[std::size_t(P)])
-      f.fate = eroded; // it starts in the outlet band
+    // starting in the outlet band: out if one of its pore's constrictions (the outlet wall's
+    // included) lets it pass, else blocked there
+    bool stuck = false;
+    if (!outlet_band.empty() && outlet_band[std::size_t(P)]) {
+      if (2 * widest[std::size_t(P)] > d)
+        f.fate = eroded;
+      else
+        stuck = true; // blocked in its first pore (below)
+    }
     while (f.fate != eroded) {
       cand.clear();
       w.clear();
@@ -176,7 +189,7 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
         w.push_back(weight(c));
         sum += w.back();
       }
-      if (cand.empty() || f.moves >= opt.max_moves) {
+      if (cand.empty() || stuck || f.moves >= opt.max_moves) {
         f.fate = blocked;
         if (opt.clogging) {
           // plug one downstream constriction it could not pass, drawn by weight

@@ -2,7 +2,7 @@
 """Files without erodem's checksum (another program's, or ours from before 2026-12-16) are read
 once in a child process before the real read (lib/io/h5.cpp probe_unstamped): libhdf5 1.10.8
 crashes (SIGSEGV in H5HG_read) on tests/data/fuzz/crash-d406bd18.h5 and loops for ever on
-timeout-3bae3b9.h5 (libFuzzer findings of make fuzz, user block cleared). Every reader must
+timeout-3bae3b.h5 (libFuzzer findings of make fuzz, user block cleared). Every reader must
 refuse both with exit 3 and a "damaged file" message, write nothing, and still accept an
 undamaged unstamped file.
 usage: test_unstamped_damaged.py BIN_DIR"""
