@@ -423,6 +423,7 @@ TEST_CASE("detachment under a gradient: the seepage force against the contact fo
                   0.99 * i1);
     REQUIRE(run("-i " + in + " -o " + out + " --fates " + fa + args) == 0);
     h5::File f = h5::File::open_read(fa);
+    CHECK(f.attr_double("/parameters", "band") == Approx(2 * R).epsilon(1e-12)); // the default
     const auto gi = f.read_double("/gradient/i");
     REQUIRE(gi.size() == 3);
     CHECK(gi[0] == 0.0);

@@ -239,6 +239,10 @@ int main(int argc, char** argv) {
       meta.direction = *dir;
       meta.weight = *weight;
       meta.clogging = *clog;
+      if (to.weight == porenet::Weight::flux) {
+        meta.band = to.band;
+        meta.reflow_every = *clog ? to.reflow_every : 0;
+      }
       meta.seed = *seed;
       for (io::Provenance* pv : {&meta.provenance, &ef.provenance}) {
         pv->tool = "transport-fines";

@@ -308,6 +308,8 @@ void write_transport_file(const std::string& path, const porenet::TransportResul
     f.attr("/parameters", "clogging", std::int64_t(meta.clogging));
     f.attr("/parameters", "seed", static_cast<std::int64_t>(meta.seed));
     f.attr("/parameters", "network", meta.network);
+    f.attr("/parameters", "band", meta.band);
+    f.attr("/parameters", "reflow_every", std::int64_t(meta.reflow_every));
     const hsize_t F = res.fates.size();
     std::vector<std::int64_t> id(F), idx(F), sp(F), fp(F), mv(F), ex(F);
     std::vector<std::uint8_t> fate(F);

@@ -49,6 +49,8 @@ struct TransportMeta {
   bool clogging = false;
   std::uint64_t seed = 1;
   std::string network = "built"; ///< "built" (in memory) or the network file path
+  double band = 0.0;             ///< --weight flux: the flow's end band used (m); 0 otherwise
+  long reflow_every = 0;         ///< --weight flux with clogging: plugs between flow solves
   /// --gradients: per hydraulic gradient i (ascending) the fines detached and eroded, and mu_e
   struct GradientRow {
     double i = 0.0;
