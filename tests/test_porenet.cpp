@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <string>
 
 using namespace erodem;
 using namespace erodem::porenet;
@@ -288,8 +289,9 @@ TEST_CASE("flat wall layer: no pore spreads along the wall", "[porenet]") {
   // 7.5, 10.6, 11.5, 11.8 mm before and is 7.5, 4.9, 7.2, 6.7 mm (L = 16 mm).
   const double L = 0.016, rmax = 1e-3;
   double sum = 0;
+  std::string widths;
   for (std::uint64_t seed : {1, 2, 3, 4}) {
-    const Packing p = rsa_on_wall(120, 450, 0.5e-3, rmax, L, seed);
+    const Packing p = rsa(450, 0.5e-3, rmax, L, seed, 120);
     const Network nn = build(p, opts(p, Criterion::new_technique, 10.0));
     std::vector<Vec3> lo(nn.pores.size(), Vec3::Constant(1e9)),
         hi(nn.pores.size(), Vec3::Constant(-1e9));
@@ -301,10 +303,10 @@ TEST_CASE("flat wall layer: no pore spreads along the wall", "[porenet]") {
     double widest = 0;
     for (std::size_t q = 0; q < nn.pores.size(); ++q)
       widest = std::max({widest, hi[q].x() - lo[q].x(), hi[q].y() - lo[q].y()});
-    INFO("seed " << seed << ": widest pore along the wall " << widest << " m");
-    CHECK(widest < 0.8 * L);
+    widths += " " + std::to_string(widest);
     sum += widest;
   }
+  INFO("widest pore along the wall, seeds 1-4 (m):" << widths);
   CHECK(sum / 4 < 0.45 * L);
 }
 

@@ -62,30 +62,9 @@ inline Packing simple_cubic(int n, double R) {
 }
 
 /// random sequential addition of n non-overlapping spheres, radii uniform in
-/// [rmin, rmax], in a cube of edge L (a loose random packing), seeded
-inline Packing rsa(int n, double rmin, double rmax, double L, std::uint64_t seed) {
-  erodem::Rng rng(seed);
-  Packing p;
-  while (static_cast<int>(p.pos.size()) < n) {
-    const double r = rng.uniform(rmin, rmax);
-    const Vec3 x(rng.uniform(r, L - r), rng.uniform(r, L - r), rng.uniform(r, L - r));
-    bool ok = true;
-    for (std::size_t i = 0; i < p.pos.size() && ok; ++i)
-      ok = (x - p.pos[i]).norm() >= r + p.radius[i];
-    if (ok) {
-      p.pos.push_back(x);
-      p.radius.push_back(r);
-    }
-  }
-  p.lo = Vec3::Zero();
-  p.hi = Vec3::Constant(L);
-  return p;
-}
-
-/// `rsa` with its first `n_wall` spheres touching the wall z = 0 (a flat wall layer, as a
-/// compacted sample has on each of its six walls)
-inline Packing rsa_on_wall(int n_wall, int n, double rmin, double rmax, double L,
-                           std::uint64_t seed) {
+/// [rmin, rmax], in a cube of edge L (a loose random packing), seeded; the first `n_wall`
+/// spheres touch the wall z = 0 (a flat wall layer, as a compacted sample has on each wall)
+inline Packing rsa(int n, double rmin, double rmax, double L, std::uint64_t seed, int n_wall = 0) {
   erodem::Rng rng(seed);
   Packing p;
   while (static_cast<int>(p.pos.size()) < n) {

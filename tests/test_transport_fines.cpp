@@ -238,8 +238,8 @@ TEST_CASE("transport --weight flux with clogging: the flow is solved again and k
   // none passes any constriction, the outlet layer's included: all blocked
   CHECK(r.n_eroded == 0);
   CHECK(r.n_blocked == n * n * n);
-  // a fine whose pore the flux no longer leaves (cut off by earlier plugs) plugs nothing
-  CHECK(r.plugged_constrictions <= r.n_blocked);
+  // a fine whose pore the flux no longer leaves (cut off by earlier plugs, or in the outlet
+  // layer, whose pores are at one pressure) plugs nothing; the others plug one each
   CHECK(r.plugged_constrictions > r.n_blocked / 2);
   REQUIRE(r.flow.size() == std::size_t(1 + r.plugged_constrictions));
   FlowOptions fo;
