@@ -445,3 +445,160 @@ TEST_CASE("detachment under a gradient: the seepage force against the contact fo
     fs::remove_all(d);
   }
 }
+
+namespace {
+// exact exit distribution of the flux-weighted walk from pore P0 (no clogging, fines that pass
+// every constriction): the walk is a Markov chain on the flow's DAG (the flux goes from high
+// to low pressure), the pores taken in decreasing pressure; a pore passes its probability
+// to the constrictions the flux leaves it through in proportion to that flux (`uniform`:
+// equally, the power check), and mass entering the outlet band through constriction c is
+// the probability of exiting through c
+std::vector<double> exit_probability(const PoreGraph& g, const FlowResult& fr, int P0,
+                                     bool uniform) {
+  const std::size_t np = g.pores.size();
+  std::vector<std::vector<std::pair<int, int>>> down(np);
+  for (int c = 0; c < static_cast<int>(g.constrictions.size()); ++c) {
+    const Constriction& k = g.constrictions[std::size_t(c)];
+    const double q = fr.flux[std::size_t(c)];
+    if (k.pore_b < 0 || q == 0.0 || fr.conductance[std::size_t(c)] <= 0.0)
+      continue;
+    if (q > 0)
+      down[std::size_t(k.pore_a)].push_back({c, k.pore_b});
+    else
+      down[std::size_t(k.pore_b)].push_back({c, k.pore_a});
+  }
+  std::vector<int> order(np);
+  for (std::size_t i = 0; i < np; ++i)
+    order[i] = int(i);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return fr.pressure[std::size_t(a)] > fr.pressure[std::size_t(b)];
+  });
+  std::vector<double> mass(np, 0.0), exit(g.constrictions.size(), 0.0);
+  mass[std::size_t(P0)] = 1.0;
+  for (int P : order) {
+    const double m = mass[std::size_t(P)];
+    if (m == 0.0 || fr.band_side[std::size_t(P)] == -1) // outlet band (direction -1): absorbed
+      continue;
+    double sum = 0;
+    for (auto [c, Q] : down[std::size_t(P)])
+      sum += uniform ? 1.0 : std::abs(fr.flux[std::size_t(c)]);
+    if (!(sum > 0))
+      continue; // a dead end: the walk is blocked there (no exit)
+    for (auto [c, Q] : down[std::size_t(P)]) {
+      const double p = m * (uniform ? 1.0 : std::abs(fr.flux[std::size_t(c)])) / sum;
+      if (fr.band_side[std::size_t(Q)] == -1)
+        exit[std::size_t(c)] += p;
+      else
+        mass[std::size_t(Q)] += p;
+    }
+  }
+  return exit;
+}
+
+// Pearson's X^2 of counts against n * p over the bins of expectation >= 5 (the rest pooled
+// into one bin, merged into the smallest kept one if it is itself below 5); df = bins - 1
+std::pair<double, int> chi_square(const std::vector<long>& count, const std::vector<double>& p,
+                                  long n) {
+  std::vector<std::pair<double, double>> bins; // (expected, observed)
+  double pool_e = 0, pool_o = 0;
+  for (std::size_t c = 0; c < p.size(); ++c) {
+    const double e = n * p[c];
+    if (e >= 5)
+      bins.push_back({e, double(count[c])});
+    else {
+      pool_e += e;
+      pool_o += double(count[c]);
+    }
+  }
+  std::sort(bins.begin(), bins.end());
+  if (pool_e >= 5 || bins.empty())
+    bins.push_back({pool_e, pool_o});
+  else {
+    bins.front().first += pool_e;
+    bins.front().second += pool_o;
+  }
+  double x2 = 0;
+  for (auto [e, o] : bins)
+    x2 += e > 0 ? (o - e) * (o - e) / e : (o > 0 ? 1e300 : 0.0);
+  return {x2, static_cast<int>(bins.size()) - 1};
+}
+} // namespace
+
+TEST_CASE("transport --weight flux: exits split as the fluxes do (chi-square)", "[transport]") {
+  // a random loose packing (no symmetry), N fines far smaller than any constriction at one
+  // point upstream: each walk is independent, so the counts of the constriction each one
+  // enters the outlet band through are multinomial with the exact probabilities of the
+  // flux-weighted chain (exit_probability); Pearson's X^2 must lie within 3 sigma of its
+  // mean df (sigma sqrt(2 df)), and against the uniform choice among the same downstream
+  // constrictions it must not (the test tells flux weighting from another weighting)
+  const double rmin = 0.8e-3, rmax = 1.2e-3, L = 14e-3;
+  const porenet_fixtures::Packing p = porenet_fixtures::rsa(260, rmin, rmax, L, 3);
+  std::vector<Vec3> pos = p.pos;
+  std::vector<double> radius = p.radius;
+  std::vector<std::uint8_t> skeleton(pos.size(), 1);
+  Options no;
+  no.wall_lo = p.lo;
+  no.wall_hi = p.hi;
+  const PoreGraph g = graph_of(build_network(pos, radius, skeleton, no));
+  // the start: the void point of an upstream pore (the flow runs from x = L to x = 0)
+  FlowOptions fo;
+  fo.band = 2 * rmax;
+  fo.p_inlet = 0.0;
+  fo.p_outlet = 1.0;
+  const FlowResult fr = solve_flow(g, p.lo, p.hi, fo);
+  int P0 = -1;
+  double best = 1e300;
+  for (std::size_t i = 0; i < g.pores.size(); ++i) {
+    const double dx = (g.pores[i].centre - Vec3(0.75 * L, 0.5 * L, 0.5 * L)).norm();
+    if (fr.band_side[i] == 0 && dx < best) {
+      best = dx;
+      P0 = int(i);
+    }
+  }
+  REQUIRE(P0 >= 0);
+  const Vec3 x0 = g.pores[std::size_t(P0)].centre;
+  REQUIRE(g.tet_pore[std::size_t(locate_walk(g, pos, x0))] == P0);
+  const long N = 20000;
+  std::vector<std::uint8_t> fine(pos.size(), 0);
+  for (long i = 0; i < N; ++i) {
+    pos.push_back(x0);
+    radius.push_back(1e-3 * rmin);
+    fine.push_back(1);
+  }
+  TransportOptions o;
+  o.weight = Weight::flux;
+  o.box_lo = p.lo;
+  o.box_hi = p.hi;
+  o.band = fo.band;
+  o.seed = 7;
+  const TransportResult r = transport_fines(g, pos, radius, fine, o);
+  REQUIRE(r.n_eroded == N);
+  std::vector<long> count(g.constrictions.size(), 0);
+  long no_exit = 0;
+  for (const ParticleFate& f : r.fates)
+    if (f.exit_constriction >= 0)
+      ++count[std::size_t(f.exit_constriction)];
+    else
+      ++no_exit;
+  CHECK(no_exit == 0); // each one entered the outlet band through a constriction
+  const std::vector<double> pf = exit_probability(g, fr, P0, false);
+  double total = 0;
+  int reachable = 0;
+  for (double q : pf) {
+    total += q;
+    reachable += q > 0;
+  }
+  CHECK(total == Approx(1.0).epsilon(1e-9)); // every walk ends in the outlet band
+  CHECK(reachable >= 10);                    // a real split, not one path
+  for (std::size_t c = 0; c < pf.size(); ++c)
+    if (pf[c] == 0.0)
+      CHECK(count[c] == 0); // no exit the chain cannot reach
+  const auto [x2, df] = chi_square(count, pf, N);
+  const double bound = df + 3 * std::sqrt(2.0 * df);
+  INFO("flux: X^2 " << x2 << " df " << df << " (3-sigma bound " << bound << ")");
+  CHECK(df >= 5);
+  CHECK(x2 < bound);
+  const auto [x2u, dfu] = chi_square(count, exit_probability(g, fr, P0, true), N);
+  INFO("uniform choice: X^2 " << x2u << " df " << dfu);
+  CHECK(x2u > dfu + 3 * std::sqrt(2.0 * dfu));
+}
