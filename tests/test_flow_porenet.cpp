@@ -13,8 +13,7 @@ using erodem::test::run_tool;
 namespace fs = std::filesystem;
 
 namespace {
-void write_lattice(const std::string& path) {
-  const auto p = porenet_fixtures::fcc(2, 0.003);
+void write_packing(const std::string& path, const porenet_fixtures::Packing& p) {
   io::StateFile sf;
   sf.kind = "compacted";
   sf.state.resize(p.pos.size());
@@ -28,6 +27,9 @@ void write_lattice(const std::string& path) {
   sf.state.box.reference_size = p.hi - p.lo;
   sf.provenance.tool = "test";
   io::write_state_file(path, sf);
+}
+void write_lattice(const std::string& path) {
+  write_packing(path, porenet_fixtures::fcc(2, 0.003));
 }
 } // namespace
 
@@ -57,6 +59,18 @@ TEST_CASE("flow-porenet: k of an FCC lattice is the same along x, y and z", "[fl
   CHECK(run_tool("flow-porenet", d + "/s.h5 -o " + d + "/x.h5") == 3); // a state, not a network
   CHECK(run_tool("flow-porenet", d + "/missing.h5 -o " + d + "/x.h5") == 4);
   CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/n.h5") == 2); // the input
+  CHECK_FALSE(fs::exists(d + "/x.h5"));
+  fs::remove_all(d);
+}
+
+TEST_CASE("flow-porenet: a sample too short for the default end bands is refused",
+          "[flow-porenet]") {
+  // one cube of 8 touching spheres: 4 R between the walls, exactly two default bands (the
+  // largest diameter each)
+  const std::string d = test::temp_dir("flow_porenet_short");
+  write_packing(d + "/s.h5", porenet_fixtures::simple_cubic(1, 0.003));
+  REQUIRE(run_tool("build-porenet", "-i " + d + "/s.h5 -o " + d + "/n.h5") == 0);
+  CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/x.h5") == 3);
   CHECK_FALSE(fs::exists(d + "/x.h5"));
   fs::remove_all(d);
 }

@@ -371,6 +371,13 @@ TEST_CASE("transport-fines tool: bad input", "[transport-fines]") {
     io::write_state_file(in, sf);
     CHECK(run("-i " + in + " -o " + out + " --fates " + fa + " --axis 4") == 2);
   }
+  SECTION("flow options without the flow") {
+    io::write_state_file(in, sf);
+    const std::string io = "-i " + in + " -o " + out + " --fates " + fa;
+    CHECK(run(io + " --band 0.01") == 2);
+    CHECK(run(io + " --weight flux --reflow-every 5") == 2); // no --clogging
+    CHECK(run(io + " --clogging --reflow-every 5") == 2);    // area walk
+  }
   CHECK_FALSE(fs::exists(out));
   CHECK_FALSE(fs::exists(fa));
   fs::remove_all(d);

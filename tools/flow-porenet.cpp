@@ -82,6 +82,15 @@ int main(int argc, char** argv) {
           throw UsageError(*in + " predates /parameters@max_radius (build-porenet before "
                                  "2026-12-16): give --band or rebuild the network");
         o->band = 2.0 * net.meta.max_radius; // one largest grain diameter
+        for (int a : *axes) {
+          const double len = net.meta.box_hi[a - 1] - net.meta.box_lo[a - 1];
+          if (!(len > 2.0 * o->band))
+            throw InputError(*in + ": the sample (" + std::to_string(len) + " m along axis " +
+                             std::to_string(a) +
+                             ") is too short for the default end bands (the largest grain "
+                             "diameter, " +
+                             std::to_string(o->band) + " m each): give a narrower --band");
+        }
       }
       std::vector<io::FlowFileEntry> flows;
       for (int a : *axes) {

@@ -78,17 +78,19 @@ int main(int argc, char** argv) {
                    "contacts' normal forces (none: any i); each i is a transport of the intact "
                    "sample's detached fines, /gradient in the fates file; the outputs are those "
                    "of the largest i");
-    app.add_option("--band", *band,
-                   "--weight flux: width of the flow's end bands (m); default: the largest "
-                   "diameter of the skeleton's particles")
-        ->check(CLI::PositiveNumber);
+    CLI::Option* band_opt =
+        app.add_option("--band", *band,
+                       "--weight flux: width of the flow's end bands (m); default: the largest "
+                       "diameter of the skeleton's particles")
+            ->check(CLI::PositiveNumber);
     app.add_flag("--clogging", *clog, "enable clogging (see below)");
     auto reflow = std::make_shared<long>(100);
-    app.add_option("--reflow-every", *reflow,
-                   "--weight flux with --clogging: solve the flow again (plugged constrictions "
-                   "closed) after every N new plugs; 0: never")
-        ->check(CLI::NonNegativeNumber)
-        ->capture_default_str();
+    CLI::Option* reflow_opt =
+        app.add_option("--reflow-every", *reflow,
+                       "--weight flux with --clogging: solve the flow again (plugged constrictions "
+                       "closed) after every N new plugs; 0: never")
+            ->check(CLI::NonNegativeNumber)
+            ->capture_default_str();
     app.add_option("--seed", *seed, "RNG seed (GSL mt19937)")->capture_default_str();
     return [=, &app]() -> int {
       WallTimer timer;
@@ -100,6 +102,11 @@ int main(int argc, char** argv) {
         throw UsageError("--weight must be area, size2 or flux");
       if (!gradients->empty() && *weight != "flux")
         throw UsageError("--gradients needs --weight flux");
+      // options that would do nothing are refused, not silently ignored
+      if (band_opt->count() > 0 && *weight != "flux")
+        throw UsageError("--band needs --weight flux (the area and size2 walks have no flow)");
+      if (reflow_opt->count() > 0 && (*weight != "flux" || !*clog))
+        throw UsageError("--reflow-every needs --weight flux and --clogging");
       for (double gi : *gradients)
         if (!(gi >= 0.0) || !std::isfinite(gi))
           throw UsageError("--gradients: each i must be a finite number >= 0");
@@ -167,6 +174,13 @@ int main(int argc, char** argv) {
         for (std::size_t i = 0; i < s.size(); ++i)
           if (cls.in_skeleton[i])
             to.band = std::max(to.band, 2.0 * s.radius[i]); // one largest grain diameter
+      if (to.weight == porenet::Weight::flux && band_opt->count() == 0 &&
+          !(s.box.hi[to.axis] - s.box.lo[to.axis] > 2.0 * to.band))
+        throw InputError(*in + ": the sample (" +
+                         std::to_string(s.box.hi[to.axis] - s.box.lo[to.axis]) +
+                         " m along --axis) is too short for the default end bands of the flow "
+                         "(the largest grain diameter, " +
+                         std::to_string(to.band) + " m each): give a narrower --band");
       WallTimer twalk;
       porenet::TransportResult res;
       porenet::ErodedSample es;
