@@ -10,6 +10,7 @@
 #include <openssl/evp.h>
 #include <signal.h>
 #include <sstream>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -237,10 +238,14 @@ void probe_unstamped(const std::string& path) {
   const auto bytes = std::filesystem::file_size(path, ec);
   const unsigned limit = 20u + unsigned((ec ? 0 : bytes) >> 24); // + 1 s per 16 MB
   std::fflush(nullptr);
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0)
     return; // cannot probe: read it directly as before
   if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL); // a killed parent takes the probe with it
+    if (::getppid() != parent)
+      ::_exit(0); // it died before the prctl
     ::signal(SIGALRM, SIG_DFL);
     ::alarm(limit);
     const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
