@@ -59,6 +59,10 @@ int main(int argc, char** argv) {
                    "width of each end band (m); default: the largest particle diameter of the "
                    "network (2 /parameters@max_radius)")
         ->check(CLI::PositiveNumber);
+    app.add_option("--threads", o->threads,
+                   "threads of the sparse solve (0: the OpenMP default; the result is the same)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     return [=, &app]() -> int {
       WallTimer timer;
       if (!std::isfinite(o->p_inlet) || !std::isfinite(o->p_outlet) || o->p_inlet == o->p_outlet)
@@ -76,6 +80,8 @@ int main(int argc, char** argv) {
       h5::check_writable(*out, "--output");
       check_distinct_files({{"input", *in}}, {{"--output", *out}});
       const io::PorenetFile net = io::read_porenet_file(*in);
+      const double t_read = timer.seconds();
+      double t_solve = 0.0;
       o->band = *band;
       if (o->boundary == porenet::FlowBoundary::band && !(o->band > 0.0)) {
         if (!(net.meta.max_radius > 0.0))
@@ -96,8 +102,10 @@ int main(int argc, char** argv) {
       for (int a : *axes) {
         porenet::FlowOptions fo = *o;
         fo.axis = a - 1;
+        WallTimer ts;
         io::FlowFileEntry e{fo,
                             porenet::solve_flow(net.graph, net.meta.box_lo, net.meta.box_hi, fo)};
+        t_solve += ts.seconds();
         const auto& r = e.result;
         std::printf("axis %d: k = %.6g m2  Q = %.6g m3/s  |balance| %.2e  %d CG iterations  "
                     "%zu isolated pores  (boundary %s",
@@ -115,7 +123,8 @@ int main(int argc, char** argv) {
       pv.inputs.push_back(io::input_ref(*in));
       pv.wall_time_s = timer.seconds();
       io::write_flow_file(*out, flows, pv);
-      std::printf("wrote %s in %.3f s\n", out->c_str(), timer.seconds());
+      std::printf("timings (s): read %.3f, solve %.3f; wrote %s in %.3f s\n", t_read, t_solve,
+                  out->c_str(), timer.seconds());
       return 0;
     };
   });

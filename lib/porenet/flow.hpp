@@ -46,6 +46,9 @@ struct FlowOptions {
   double p_outlet = 0.0;     ///< pressure on the upper wall (Pa)
   ConductanceLaw law = ConductanceLaw::series;
   double tolerance = 1e-12; ///< relative residual of the conjugate-gradient solve
+  /// threads of Eigen's sparse products in the solve (0: the OpenMP default); the result does
+  /// not depend on it (each row's product is one thread's)
+  int threads = 1;
 };
 
 /// The flow domain, whose lower and upper planes carry p_inlet and p_outlet. FlowBoundary::band:
