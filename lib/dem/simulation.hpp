@@ -52,7 +52,7 @@ struct Options {
   /// of inertia number servo_max_inertia at the target stress (METHODS 2.3, 2.4), or twice
   /// the fastest imposed strain rate if that is larger (0: no cap). Without
   /// it a loose cloud is closed at I ~ 1e-2: the coarse skeleton hits the fines
-  /// dynamically (overlaps > 25 %) and e depends on the servo speed (README, issue 3).
+  /// dynamically (overlaps > 25 %) and e depends on the servo speed (README "DEM decisions").
   double servo_max_inertia = 1e-3;
   bool health_checks = true; ///< NaN/Inf, blow-up, overlap checks (METHODS 2.2)
   /// overlap limit, fraction of the smaller radius (the check is for blow-ups and
@@ -153,7 +153,7 @@ public:
   const std::vector<Vec3>& velocities() const { return v_; }
   const std::vector<double>& radii() const { return r_; }
   const std::vector<Vec3>& forces() const { return f_; } ///< resultant contact force (N)
-  double mean_mass() const { return m_mean_; } ///< over particles (kg)
+  double mean_mass() const { return m_mean_; }           ///< over particles (kg)
   /// mean of the simulated masses (= mean_mass() without density scaling)
   double mean_simulated_mass() const { return m_mean_sim_; }
   /// per-particle simulated mass (kg): rho V, times (r_s/r)^2 under density scaling

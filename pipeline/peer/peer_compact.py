@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Isotropic compaction of the same generated clouds in erodem and YADE (issue 11 item 7,
+"""Isotropic compaction of the same generated clouds in erodem and YADE (`make peer-check`,
 METHODS 3.2 and Appendix A): prints e, N_C^CC, Z_mech-free coordination and the step counts of
 both codes per cloud and phi_c, then the mean and spread over the clouds. Both results are
 measured by the same code here (e from the box and the radii, N_C^CC = 2 n_CC / N_C from the

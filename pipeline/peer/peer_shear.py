@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Drained triaxial shear of the same compacted packing in erodem and YADE (issue 11 item 7,
+"""Drained triaxial shear of the same compacted packing in erodem and YADE (`make peer-check`,
 METHODS Appendix A): prints (q/p)_max, its strain, eps_v at the end and the largest lateral
 stress error of both codes. YADE gets positions and radii only (no contact history) and
 re-stabilises at the confining stress first; the same fixed dt as erodem's shear.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The campaign's figures (issue 7), PNG and SVG, from the HDF5 files with h5py.
+"""The campaign's figures (README "Campaigns"), PNG and SVG, from the HDF5 files with h5py.
 
     /usr/bin/python3 pipeline/plots/make_plots.py runs/demo [--out runs/demo/fig]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The campaign's static HTML report: runs/<campaign>/index.html (issue 7).
+"""The campaign's static HTML report: runs/<campaign>/index.html (README "Campaigns").
 
     /usr/bin/python3 pipeline/report/make_report.py --dir runs/demo [--campaign demo]
 

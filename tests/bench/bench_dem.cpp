@@ -1,4 +1,4 @@
-// DEM benchmark (issue 3): a dense gap-graded fc = 30 % mixture of ~10,000 spheres in
+// DEM benchmark (README "Performance"): a dense gap-graded fc = 30 % mixture of ~10,000 spheres in
 // the shear-stage step loop (friction 35 deg, axis 1 strain-controlled, axes 2 and 3
 // servo-controlled at 100 kPa, damping 0.3, fixed dt), cost in microseconds per
 // particle-step on 1 and 2 threads (median of repeats). Also writes the same packing

@@ -1,5 +1,6 @@
-// Benchmark (issue 6): full pore network of a gap-graded "GG" sample (METHODS 1.2:
-// 0.7-10 mm, ~20 % fines) with the new criterion, gamma_th = 0, one thread.
+// Pore-network benchmark (METHODS 6; run by hand from build/bench/): full pore network of a
+// gap-graded "GG" sample (METHODS 1.2: 0.7-10 mm, ~20 % fines) with the new criterion,
+// gamma_th = 0, one thread.
 // The packing: random sequential addition at full radii, largest first, of the GG
 // PSD (sample::generate_cloud with radius_factor 1 at the densest initial porosity
 // RSA reaches), i.e. a plausible loose random packing, not a compacted one.
