@@ -5,6 +5,7 @@
 // Output: state file kind "compacted" (summary keys: data-schema/compact.md).
 #include "checkpoint.hpp"
 #include "common.hpp"
+#include "core/sphere.hpp"
 #include "dem/density_search.hpp"
 #include "dem/rigidity.hpp"
 #include "dem/simulation.hpp"
@@ -247,8 +248,8 @@ int main(int argc, char** argv) {
       double rmin = r_target[0];
       for (double r : r_target)
         rmin = std::min(rmin, r);
-      const double dt_est = m.dt_safety * std::sqrt(m.density * 4.0 / 3.0 * 3.14159265358979 *
-                                                    rmin * rmin * rmin / (m.kn_over_d * 2 * rmin));
+      const double dt_est =
+          m.dt_safety * std::sqrt(sphere_mass(rmin, m.density) / (m.kn_over_d * 2 * rmin));
       if (!(dt_est >= 1e-12))
         throw InputError(cf.input + ": radii and stiffness give a time step of " +
                          std::to_string(dt_est) + " s (< 1e-12 s)");

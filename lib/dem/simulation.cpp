@@ -1,18 +1,19 @@
 #include "dem/simulation.hpp"
 #include "core/error.hpp"
+#include "core/sphere.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/inertia.hpp"
 #include "dem/neighbour.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <omp.h>
 #include <sstream>
 
 namespace erodem::dem {
 
 namespace {
-constexpr double pi = 3.14159265358979323846;
 inline double sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));
 }
@@ -62,7 +63,7 @@ Simulation::Simulation(const State& s, const Options& opt) : opt_(opt) {
       !(mat_.friction_deg >= 0 && mat_.friction_deg < 90))
     throw InputError("dem: material parameters out of range");
   friction_deg_ = mat_.friction_deg;
-  tan_phi_ = std::tan(friction_deg_ * pi / 180.0);
+  tan_phi_ = std::tan(friction_deg_ * std::numbers::pi / 180.0);
   zeta_ = mat_.damping;
   box_ = s.box;
   for (int k = 0; k < 3; ++k)
@@ -131,7 +132,7 @@ void Simulation::update_particle_properties(bool rescale_radius) {
   double msum = 0.0, dsum = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const double r = r_[i];
-    const double m = mat_.density * 4.0 / 3.0 * pi * r * r * r;
+    const double m = sphere_mass(r, mat_.density);
     msum += m;
     dsum += 2.0 * r;
     m_[i] = r < rs ? m * (rs / r) * (rs / r) : m; // simulated (scaled) mass
@@ -632,7 +633,7 @@ void Simulation::set_friction(double deg) {
   if (!(deg >= 0.0 && deg < 90.0))
     throw UsageError("dem: friction angle must be in [0, 90) deg");
   friction_deg_ = deg;
-  tan_phi_ = std::tan(deg * pi / 180.0);
+  tan_phi_ = std::tan(deg * std::numbers::pi / 180.0);
   for (std::size_t c = 0; c < ft_.size(); ++c) {
     const double fmax = pfn_[c] * tan_phi_;
     const double f2 = ft_[c].squaredNorm();

@@ -1,9 +1,9 @@
 #include "erosion/select.hpp"
 #include "core/error.hpp"
+#include "core/sphere.hpp"
 #include "measure/skeleton.hpp"
 #include "measure/stress.hpp"
 #include <algorithm>
-#include <numbers>
 #include <numeric>
 
 namespace erodem::erosion {
@@ -22,7 +22,7 @@ const char* criterion_name(Criterion c) {
 
 double particle_mass(const State& s, std::size_t i) {
   const double r = s.radius[i];
-  return s.material.density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  return sphere_mass(r, s.material.density);
 }
 
 double fine_mass(const State& s) {

@@ -1,5 +1,6 @@
 #pragma once
 // Void ratios and masses of a state (METHODS 3.4).
+#include "core/sphere.hpp"
 #include "core/state.hpp"
 
 namespace erodem::measure {
@@ -20,10 +21,8 @@ struct VoidRatios {
   double e_f = 0.0;         ///< interfine void ratio e / fc; NaN at fc = 0
 };
 
-/// Volume of a sphere of radius r (m3).
-inline double sphere_volume(double r) {
-  return 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
-}
+/// Volume of a sphere of radius r (m3), the one in core/sphere.hpp.
+using erodem::sphere_volume;
 
 /// METHODS 3.4 on the current state (fc = the current fine content).
 VoidRatios void_ratios(const State& s);

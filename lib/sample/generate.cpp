@@ -1,20 +1,14 @@
 #include "sample/generate.hpp"
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "core/sphere.hpp"
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <numbers>
 #include <numeric>
 #include <sstream>
 
 namespace erodem::sample {
-namespace {
-double sphere_mass(double d, double rho) {
-  return rho * std::numbers::pi / 6.0 * d * d * d;
-}
-} // namespace
-
 void draw_diameters(const Psd& psd, const GenerateOptions& opt, double rho,
                     std::vector<double>& diameter, std::vector<std::uint8_t>& fraction,
                     GenerateReport& rep) {
@@ -74,7 +68,7 @@ void draw_diameters(const Psd& psd, const GenerateOptions& opt, double rho,
     double d = psd.draw(coarse, rng);
     diameter.push_back(d);
     fraction.push_back(coarse);
-    mass_c += sphere_mass(d, rho);
+    mass_c += sphere_mass(0.5 * d, rho);
   }
   if (hasF) {
     if (hasC)
@@ -91,7 +85,7 @@ void draw_diameters(const Psd& psd, const GenerateOptions& opt, double rho,
                        " of one erodem run");
     while (true) {
       double d = psd.draw(fine, rng);
-      double m = sphere_mass(d, rho);
+      double m = sphere_mass(0.5 * d, rho);
       if (mass_f + 0.5 * m > fine_mass_target)
         break;
       diameter.push_back(d);
@@ -232,7 +226,7 @@ State generate_cloud(const Psd& psd, const GenerateOptions& opt, GenerateReport&
   draw_diameters(psd, opt, rho, d, fr, rep);
   double vs = 0;
   for (double x : d)
-    vs += std::numbers::pi / 6.0 * x * x * x;
+    vs += sphere_volume(0.5 * x);
   rep.solid_volume = vs;
   rep.d_max = d.front();
   const double edge = std::cbrt(vs / (1 - opt.initial_porosity));
@@ -273,7 +267,7 @@ State generate_cloud(const Psd& psd, const GenerateOptions& opt, GenerateReport&
   }
   double mass = 0;
   for (double x : d)
-    mass += sphere_mass(x, rho);
+    mass += sphere_mass(0.5 * x, rho);
   s.original_solid_mass = mass;
   spatial_order(s);
   return s;
@@ -318,7 +312,7 @@ State read_text_packing(const std::string& path, double fine_below, const Materi
   s.box.reference_size = hi - lo;
   double mass = 0;
   for (double r : s.radius)
-    mass += sphere_mass(2 * r, m.density);
+    mass += sphere_mass(r, m.density);
   s.original_solid_mass = mass;
   return s;
 }

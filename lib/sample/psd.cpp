@@ -1,9 +1,9 @@
 #include "sample/psd.hpp"
 #include "core/error.hpp"
+#include "core/sphere.hpp"
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <numbers>
 #include <sstream>
 
 namespace erodem::sample {
@@ -77,7 +77,8 @@ double Psd::mean_mass(Fraction f, double rho) const {
   for (auto& s : segments) {
     if (s.fraction != f || s.mass_fraction <= 0)
       continue;
-    double m1 = rho * std::numbers::pi / 6.0 * mean_d3(s.d_lo, s.d_hi); // mean particle mass
+    // mean particle mass rho pi/6 E[d^3]: a unit-diameter sphere's mass times E[d^3]
+    double m1 = sphere_mass(0.5, rho) * mean_d3(s.d_lo, s.d_hi);
     count += s.mass_fraction / m1;
     mass += s.mass_fraction;
   }
