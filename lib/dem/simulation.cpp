@@ -17,6 +17,17 @@ namespace {
 inline double sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));
 }
+/// METHODS 1.3: the normal stiffness of a particle-wall contact, K_n = k_n/2 (frictionless
+/// walls), from the particle's k_n (N/m)
+inline double wall_stiffness(double kn) {
+  return 0.5 * kn;
+}
+/// Overlap of a sphere (centre x, radius r) with wall w of box b (m): > 0 in contact, minus
+/// the gap otherwise
+inline double wall_overlap(const Vec3& x, double r, const Box& b, int w) {
+  const int k = w / 2;
+  return r - (w % 2 == 0 ? x[k] - b.lo[k] : b.hi[k] - x[k]);
+}
 } // namespace
 
 const char* dt_rule_name(DtRule r) {
@@ -207,8 +218,7 @@ void Simulation::rebuild() {
   wstart_.assign(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     for (int w = 0; w < n_walls; ++w) {
-      const int k = w / 2;
-      const double gap = (w % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]) - r_[i];
+      const double gap = -wall_overlap(x_[i], r_[i], box_, w);
       if (gap < skin_) {
         wp_.push_back(static_cast<std::int32_t>(i));
         ww_.push_back(static_cast<std::int8_t>(w));
@@ -285,10 +295,8 @@ template <bool Friction> void Simulation::compute_forces() {
 #pragma omp for schedule(static) reduction(max : worst)
     for (std::int64_t e = 0; e < nw; ++e) {
       const std::int32_t i = wp_[e];
-      const int w = ww_[e], k = w / 2;
-      const double delta = r_[i] - (w % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]);
-      // METHODS 1.3: wall contact K_n = k_n/2, frictionless
-      wfn_[e] = delta > 0.0 ? 0.5 * kn_[i] * delta : 0.0;
+      const double delta = wall_overlap(x_[i], r_[i], box_, ww_[e]);
+      wfn_[e] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0; // frictionless
       worst = std::max(worst, delta / r_[i]);
     }
   }
@@ -315,9 +323,8 @@ void Simulation::compute_forces_static() {
   const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
   for (std::int64_t e = 0; e < nw; ++e) {
     const std::int32_t i = wp_[e];
-    const int w = ww_[e], k = w / 2;
-    const double delta = r_[i] - (w % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]);
-    wfn_[e] = delta > 0.0 ? 0.5 * kn_[i] * delta : 0.0;
+    const double delta = wall_overlap(x_[i], r_[i], box_, ww_[e]);
+    wfn_[e] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0;
   }
   gather(tan_phi_ > 0.0);
 }
@@ -332,7 +339,7 @@ void Simulation::gather(bool friction) {
   for (std::size_t e = 0; e < wp_.size(); ++e) {
     if (wfn_[e] > 0.0) {
       wall_force_[ww_[e]] += wfn_[e];
-      wall_stiff_[ww_[e]] += 0.5 * kn_[wp_[e]];
+      wall_stiff_[ww_[e]] += wall_stiffness(kn_[wp_[e]]);
     }
   }
 }
@@ -537,7 +544,7 @@ double Simulation::critical_dt() const {
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
       if (wfn_[e] > 0.0) {
         any = true;
-        ktr[ww_[e] / 2] += 0.5 * kn_[i];
+        ktr[ww_[e] / 2] += wall_stiffness(kn_[i]);
       }
     double d = std::numeric_limits<double>::infinity();
     if (!any) {
@@ -600,8 +607,8 @@ Simulation::Overlap Simulation::worst_overlap() const {
   }
   for (std::size_t e = 0; e < wp_.size(); ++e) {
     const std::int32_t i = wp_[e];
-    const int wl = ww_[e], k = wl / 2;
-    const double delta = r_[i] - (wl % 2 == 0 ? x_[i][k] - box_.lo[k] : box_.hi[k] - x_[i][k]);
+    const int wl = ww_[e];
+    const double delta = wall_overlap(x_[i], r_[i], box_, wl);
     if (delta / r_[i] > w.rel) {
       w.rel = delta / r_[i];
       w.particle = i;
@@ -750,7 +757,7 @@ double Simulation::elastic_energy() const {
   }
   for (std::size_t e2 = 0; e2 < wp_.size(); ++e2)
     if (wfn_[e2] > 0.0)
-      e += wfn_[e2] * wfn_[e2] / (2.0 * 0.5 * kn_[wp_[e2]]);
+      e += wfn_[e2] * wfn_[e2] / (2.0 * wall_stiffness(kn_[wp_[e2]]));
   return e;
 }
 
