@@ -59,6 +59,11 @@ int main(int argc, char** argv) {
                    "width of each end band (m); default: the largest particle diameter of the "
                    "network (2 /parameters@max_radius)")
         ->check(CLI::PositiveNumber);
+    app.add_option("--tolerance", o->tolerance,
+                   "relative residual of the conjugate-gradient solve (README \"Flow on the "
+                   "pore network\": k's error and the time against it)")
+        ->check(CLI::Range(1e-15, 1e-3))
+        ->capture_default_str();
     app.add_option("--threads", o->threads,
                    "threads of the sparse solve (0: the OpenMP default; the result is the same)")
         ->check(CLI::NonNegativeNumber)
@@ -79,7 +84,7 @@ int main(int argc, char** argv) {
         throw UsageError("--band must be finite");
       h5::check_writable(*out, "--output");
       check_distinct_files({{"input", *in}}, {{"--output", *out}});
-      const io::PorenetFile net = io::read_porenet_file(*in);
+      const io::PorenetFile net = io::read_porenet_file(*in, false); // no tetrahedra
       const double t_read = timer.seconds();
       double t_solve = 0.0;
       o->band = *band;

@@ -193,7 +193,7 @@ void write_porenet_file(const std::string& path, const Network& net, const Poren
   out.commit();
 }
 
-PorenetFile read_porenet_file(const std::string& path) {
+PorenetFile read_porenet_file(const std::string& path, bool tetrahedra) {
   h5::File f = h5::File::open_read(path);
   if (!f.has_attr("/", "schema") || f.attr_string("/", "schema") != porenet_schema)
     f.fail("/", std::string("not a pore-network file (root attribute schema != ") + porenet_schema +
@@ -226,10 +226,11 @@ PorenetFile read_porenet_file(const std::string& path) {
   const std::int64_t N = static_cast<std::int64_t>(m.used.size());
 
   porenet::PoreGraph& g = out.graph;
-  const auto tv = f.read_int64("/tetrahedra/vertices", {0, 4});
+  const auto tv =
+      tetrahedra ? f.read_int64("/tetrahedra/vertices", {0, 4}) : std::vector<std::int64_t>{};
   const std::size_t T = tv.size() / 4;
-  const auto tn = f.read_int64("/tetrahedra/neighbours", {T, 4});
-  const auto tp = f.read_int64("/tetrahedra/pore", {T});
+  const auto tn = tetrahedra ? f.read_int64("/tetrahedra/neighbours", {T, 4}) : tv;
+  const auto tp = tetrahedra ? f.read_int64("/tetrahedra/pore", {T}) : tv;
   const auto pc = f.read_double("/pores/centre", {0, 3});
   const std::size_t P = pc.size() / 3;
   const auto pr = f.read_double("/pores/inscribed_radius", {P});

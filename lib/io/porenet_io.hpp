@@ -36,7 +36,9 @@ struct PorenetFile {
 };
 
 /// Reads and checks shapes and index ranges; InputError naming file and object.
-PorenetFile read_porenet_file(const std::string& path);
+/// `tetrahedra` false: the graph's tet_* stay empty (the flow needs only pores and
+/// constrictions; the tetrahedra are most of a large file)
+PorenetFile read_porenet_file(const std::string& path, bool tetrahedra = true);
 
 inline constexpr const char* transport_schema = "erodem.transport";
 inline constexpr int transport_schema_version = 1;

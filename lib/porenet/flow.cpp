@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <span>
 
 namespace erodem::porenet {
 
@@ -106,7 +107,8 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
   res.flux.assign(nc, 0.0);
   res.pressure.assign(np, std::numeric_limits<double>::quiet_NaN());
   // conductances; which pores reach a fixed-pressure wall (connected components)
-  std::vector<std::vector<std::size_t>> adj(np);
+  // the open pore-to-pore links as one compressed adjacency (offsets, neighbours)
+  std::vector<std::size_t> adj_off(np + 1, 0), adj;
   std::vector<char> fixed_link(np, 0);
   // FlowBoundary::band: the pores of each end band have the pressure of the linear field
   // between the walls; they are the fixed nodes
@@ -138,8 +140,8 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
     if (c.pore_b >= 0) {
       res.conductance[k] = conductance(g, c, opt.law, opt.viscosity);
       if (res.conductance[k] > 0.0) { // a closed constriction connects nothing
-        adj[std::size_t(c.pore_a)].push_back(std::size_t(c.pore_b));
-        adj[std::size_t(c.pore_b)].push_back(std::size_t(c.pore_a));
+        ++adj_off[std::size_t(c.pore_a) + 1];
+        ++adj_off[std::size_t(c.pore_b) + 1];
       }
     } else {
       const int w = wall_of_code(c.pore_b);
@@ -150,6 +152,22 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
         fixed_link[std::size_t(c.pore_a)] = 1;
     }
   }
+  for (std::size_t i = 0; i < np; ++i)
+    adj_off[i + 1] += adj_off[i];
+  adj.resize(adj_off[np]);
+  {
+    std::vector<std::size_t> fill(adj_off.begin(), adj_off.end() - 1);
+    for (std::size_t k = 0; k < nc; ++k) {
+      const Constriction& c = cons[k];
+      if (c.pore_b >= 0 && res.conductance[k] > 0.0) {
+        adj[fill[std::size_t(c.pore_a)]++] = std::size_t(c.pore_b);
+        adj[fill[std::size_t(c.pore_b)]++] = std::size_t(c.pore_a);
+      }
+    }
+  }
+  auto neighbours = [&](std::size_t u) {
+    return std::span<const std::size_t>(adj.data() + adj_off[u], adj_off[u + 1] - adj_off[u]);
+  };
   if (banded) {
     for (std::size_t i = 0; i < np; ++i)
       fixed_link[i] = fixed(i);
@@ -166,7 +184,7 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
     while (!todo.empty() && !through) {
       const std::size_t u = todo.back();
       todo.pop_back();
-      for (std::size_t v : adj[u])
+      for (std::size_t v : neighbours(u))
         if (!seen[v]) {
           seen[v] = 1;
           through = through || res.band_side[v] == 1;
@@ -186,7 +204,7 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
       while (!stack.empty()) {
         const std::size_t u = stack.back();
         stack.pop_back();
-        for (std::size_t v : adj[u])
+        for (std::size_t v : neighbours(u))
           if (!live[v]) {
             live[v] = 1;
             stack.push_back(v);
@@ -208,6 +226,7 @@ FlowResult solve_flow(const PoreGraph& g, const Vec3& box_lo, const Vec3& box_hi
                             : "flow: no pore connects to the inlet or outlet wall of the axis");
   // sum_j g_ij (p_i - p_j) + sum_walls g_iw (p_i - p_w) = 0 for every live pore
   std::vector<Eigen::Triplet<double>> t;
+  t.reserve(4 * adj.size() / 2 + np);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(Eigen::Index(n));
   for (std::size_t k = 0; k < nc; ++k) {
     const Constriction& c = cons[k];
