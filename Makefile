@@ -1,7 +1,7 @@
 # erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
 JOBS ?= 2
 BUILD ?= build
-.PHONY: all bootstrap build build-tools test demo bench accuracy equilibrium peer-check rate stability sanitize fuzz format clean
+.PHONY: all bootstrap build build-tools test demo bench bench-flow accuracy equilibrium peer-check rate stability sanitize fuzz format clean
 all: build
 bootstrap:
 	@scripts/bootstrap.sh
@@ -17,6 +17,11 @@ demo: build-tools
 	$(MAKE) -f Makefile.runs CAMPAIGN=demo BIN=$(CURDIR)/$(BUILD)/bin
 bench: build
 	pipeline/bench/run_bench.sh $(BUILD)
+# the flow on a 180k-sphere network (mirror tiling of a compacted state; `make rate` makes the
+# default one) and k's error against the CG tolerance: README "Flow on the pore network"
+FLOW_STATE ?= runs/rate/dense.h5
+bench-flow: build-tools
+	/usr/bin/python3 pipeline/bench/flow_large.py --bin $(BUILD)/bin --state $(FLOW_STATE) --out runs/bench-flow $(BENCH_FLOW_OPTS)
 accuracy: build-tools
 	/usr/bin/python3 pipeline/accuracy/accuracy.py --bin $(BUILD)/bin --out runs/accuracy --jobs $(JOBS) $(ACCURACY_OPTS)
 equilibrium: build-tools

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Time of the flow on a large pore network (issue 16: under 5 s at 180k spheres).
+"""Time of the flow on a large pore network (README "Flow on the pore network": 180k spheres).
 
 A compacted state is tiled by mirror images across its walls (a sphere touching a wall touches
 its image, so the tiling is a valid packing with the sample's own pore geometry) until it
@@ -7,7 +7,11 @@ holds at least --target spheres, cropped along y to --target, imported (generate
 and its pore network built once; flow-porenet then runs --repeat times (one axis, and the
 three axes) and the medians are printed with the network's size.
 
-Usage: flow_large.py --bin BIN_DIR --state STATE --out DIR [--target 180000] [--repeat 3]"""
+Then the accuracy knob: k along x and the solve's time against the CG's --tolerance, the error
+against the tightest tolerance (1e-14).
+
+Usage: flow_large.py --bin BIN_DIR --state STATE --out DIR [--target 180000] [--repeat 3]
+                     [--tolerances 1e-6 1e-8 1e-10 1e-12 1e-14] [--threads 1 2]"""
 import argparse
 import os
 import statistics
@@ -31,6 +35,9 @@ def main(argv):
     ap.add_argument("--out", required=True)
     ap.add_argument("--target", type=int, default=180000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--tolerances", type=float, nargs="*", default=[1e-6, 1e-8, 1e-10, 1e-12, 1e-14])
+    ap.add_argument("--threads", type=int, nargs="*", default=[1, 2])
+    ap.add_argument("--reuse", action="store_true", help="keep DIR/net.h5 if it is there")
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
     with h5py.File(a.state, "r") as f:
@@ -49,37 +56,58 @@ def main(argv):
         axis = (axis + 1) % 3
     order = np.argsort(P[:, 1], kind="stable")[: a.target]  # crop along y
     P, R = P[order], R[order]
-    txt = os.path.join(a.out, "spheres.txt")
-    np.savetxt(txt, np.column_stack([P, R]), fmt="%.9e")
     b = a.bin
     st, net = os.path.join(a.out, "state.h5"), os.path.join(a.out, "net.h5")
-    sh(os.path.join(b, "generate"), "--from-text", txt, "--fine-below-mm", "%.6g" % fine_mm,
-       "-o", st)
-    t0 = time.time()
-    sh(os.path.join(b, "build-porenet"), "-i", st, "-o", net)
-    t_net = time.time() - t0
+    t_net = float("nan")
+    if not (a.reuse and os.path.exists(net)):
+        txt = os.path.join(a.out, "spheres.txt")
+        np.savetxt(txt, np.column_stack([P, R]), fmt="%.9e")
+        sh(os.path.join(b, "generate"), "--from-text", txt, "--fine-below-mm", "%.6g" % fine_mm,
+           "-o", st)
+        t0 = time.time()
+        sh(os.path.join(b, "build-porenet"), "-i", st, "-o", net)
+        t_net = time.time() - t0
     with h5py.File(net, "r") as f:
         n_pores = f["pores/inscribed_radius"].shape[0]
         n_con = f["constrictions/radius"].shape[0]
-    rows = []
-    for axes in (["1"], ["1", "2", "3"]):
-        ts, out = [], ""
-        for _ in range(a.repeat):
-            t0 = time.time()
-            out = sh(os.path.join(b, "flow-porenet"), net, "-o", os.path.join(a.out, "flow.h5"),
-                     "--axis", *axes)
-            ts.append(time.time() - t0)
-        rows.append((" ".join(axes), statistics.median(ts), min(ts), max(ts), out.strip()))
+    def run(*extra):
+        out = sh(os.path.join(b, "flow-porenet"), net, "-o", os.path.join(a.out, "flow.h5"),
+                 *extra)
+        tim = [l for l in out.splitlines() if l.startswith("timings")][0]
+        read = float(tim.split("read ")[1].split(",")[0])
+        solve = float(tim.split("solve ")[1].split(";")[0])
+        total = float(tim.split(" in ")[-1].split(" s")[0])
+        with h5py.File(os.path.join(a.out, "flow.h5"), "r") as f:
+            k = float(f["axis1"].attrs["permeability"])
+        return read, solve, total, k, out.strip()
+
     print("| spheres | pores | constrictions | build-porenet s |")
     print("|---|---|---|---|")
     print("| %d | %d | %d | %.1f |" % (len(R), n_pores, n_con, t_net))
     print()
-    print("| flow-porenet --axis | median s | min s | max s |")
-    print("|---|---|---|---|")
-    for axes, med, mn, mx, _ in rows:
-        print("| %s | %.2f | %.2f | %.2f |" % (axes, med, mn, mx))
+    print("| flow-porenet | threads | read s | solve s | whole tool s (median of %d) |" % a.repeat)
+    print("|---|---|---|---|---|")
+    last = ""
+    for axes in (["1"], ["1", "2", "3"]):
+        for th in a.threads:
+            r = [run("--axis", *axes, "--threads", str(th)) for _ in range(a.repeat)]
+            med = lambda j: statistics.median(x[j] for x in r)
+            print("| --axis %s | %d | %.2f | %.2f | %.2f |" % (" ".join(axes), th, med(0), med(1),
+                                                               med(2)))
+            last = r[-1][4]
     print()
-    print(rows[-1][4])
+    print(last)
+    print()
+    if a.tolerances:
+        res = {t: [run("--axis", "1", "--tolerance", "%g" % t) for _ in range(a.repeat)]
+               for t in a.tolerances}
+        kref = res[min(a.tolerances)][0][3]
+        print("| --tolerance | k along x (m2) | relative error | solve s (median) |")
+        print("|---|---|---|---|")
+        for t in a.tolerances:
+            k = res[t][0][3]
+            print("| %g | %.9g | %.1e | %.2f |" % (t, k, abs(k - kref) / kref,
+                                                  statistics.median(x[1] for x in res[t])))
     return 0
 
 
