@@ -31,6 +31,7 @@ find_package(CGAL REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(Catch2 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_path(CLI11_INCLUDE CLI/CLI.hpp REQUIRED)
 
 # ---- the library: every lib/<module>/*.cpp ------------------------------------
@@ -49,7 +50,7 @@ target_include_directories(erodem PRIVATE ${ERODEM_GEN})
 target_compile_definitions(erodem PUBLIC ERODEM_VERSION="${PROJECT_VERSION}"
   ERODEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" CGAL_DISABLE_ROUNDING_MATH_CHECK)
 target_link_libraries(erodem PUBLIC Eigen3::Eigen ${HDF5_C_LIBRARIES} GSL::gsl NLopt::nlopt
-  CGAL::CGAL OpenMP::OpenMP_CXX OpenSSL::Crypto)
+  CGAL::CGAL OpenMP::OpenMP_CXX OpenSSL::Crypto nlohmann_json::nlohmann_json)
 
 # ---- tools: one executable per tools/<name>.cpp (file name = command name) -----
 file(GLOB ERODEM_TOOLS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tools/*.cpp)

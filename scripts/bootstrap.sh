@@ -2,7 +2,8 @@
 # Idempotent set-up: installs the Debian packages erodem needs, only if missing.
 set -euo pipefail
 pkgs=(g++ cmake make libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libhdf5-dev hdf5-tools libgsl-dev
-      libnlopt-cxx-dev libssl-dev catch2 libcli11-dev python3 python3-h5py python3-numpy python3-matplotlib)
+      libnlopt-cxx-dev libssl-dev catch2 libcli11-dev nlohmann-json3-dev
+      python3 python3-h5py python3-numpy python3-matplotlib)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,6 +1,7 @@
 // Unit tests of lib/io: state round trip, atomic output, and rejection of bad files.
 #include "core/error.hpp"
 #include "io/h5.hpp"
+#include "io/json.hpp"
 #include "io/state_io.hpp"
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -8,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -301,4 +303,66 @@ TEST_CASE("sha256 of a known string", "[io]") {
   auto p = tmpdir() + "/abc.txt";
   std::ofstream(p) << "abc";
   CHECK(h5::sha256_file(p) == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+TEST_CASE("JSON text: doubles round-trip, NaN is null, any bytes give valid JSON", "[io]") {
+  const double xs[] = {0.1,
+                       1.0 / 3.0,
+                       -2.5e-300,
+                       std::numeric_limits<double>::denorm_min(),
+                       std::numeric_limits<double>::max(),
+                       6.02214076e23,
+                       -0.0};
+  io::Json j = io::Json::object();
+  j["b"] = 1;
+  j["a"] = io::Json::array();
+  for (double x : xs)
+    j["a"].push_back(x);
+  j["nan"] = std::numeric_limits<double>::quiet_NaN();
+  j["text"] = std::string("quote \" backslash \\ tab \t nul ") + '\0' + " bad \xff\xfe byte";
+  const std::string t = io::dump_json(j);
+  const auto r = io::Json::parse(t); // throws on invalid JSON
+  REQUIRE(r.at("a").size() == std::size(xs));
+  for (std::size_t i = 0; i < std::size(xs); ++i) {
+    const double y = r.at("a")[i].get<double>();
+    CHECK(y == xs[i]);
+    CHECK(std::signbit(y) == std::signbit(xs[i]));
+  }
+  CHECK(r.at("nan").is_null());
+  CHECK(r.begin().key() == "b"); // insertion order kept
+  CHECK(r.at("text").get<std::string>().find("quote \" backslash \\ tab \t nul ") == 0);
+  CHECK(io::dump_json(io::Json::parse(io::dump_json(j, 2))) == t);
+}
+
+TEST_CASE("same_json: equal values however spelled; text that is not JSON as text", "[io]") {
+  // compact's checkpoint tag as the hand writer of before spelled it, and as dump_json does
+  const std::string before = "{\"phi\": -1, \"dr\": 0.59999999999999998, \"threads\": 2, "
+                             "\"unbalanced_measure\": 2}";
+  io::Json j = io::Json::object();
+  j["phi"] = -1.0;
+  j["dr"] = 0.6;
+  j["threads"] = 2;
+  j["unbalanced_measure"] = 2.0;
+  CHECK(io::same_json(before, io::dump_json(j)));
+  CHECK(io::same_json(R"({"a": 1, "b": "x"})", R"({"b":"x","a":1e0})"));
+  j["dr"] = 0.6000000000000001;
+  CHECK(!io::same_json(before, io::dump_json(j)));
+  CHECK(!io::same_json(R"({"a": 1})", R"({"a": "1"})"));
+  CHECK(io::same_json("--input=a.h5;strain_origin=input;", "--input=a.h5;strain_origin=input;"));
+  CHECK(!io::same_json("--input=a.h5;", "--input=b.h5;"));
+}
+
+TEST_CASE("provenance parameters that are not a JSON object are not written", "[io]") {
+  auto d = tmpdir();
+  for (const char* bad : {"{\"a\": ", "[1, 2]", "a=1;"}) {
+    auto sf = small_file();
+    sf.provenance.parameters_json = bad;
+    try {
+      io::write_state_file(d + "/badparams.h5", sf);
+      FAIL("written with parameters " << bad);
+    } catch (const Error& e) {
+      CHECK(e.code() == Exit::internal);
+    }
+    CHECK(!fs::exists(d + "/badparams.h5"));
+  }
 }

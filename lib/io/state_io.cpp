@@ -2,6 +2,7 @@
 #include "core/version.hpp"
 #include "dem/neighbour.hpp"
 #include "io/h5.hpp"
+#include "io/json.hpp"
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -233,6 +234,9 @@ Provenance read_provenance(const h5::File& f) {
 } // namespace
 
 void write_provenance(h5::File& f, const Provenance& pv) {
+  if (!pv.parameters_json.empty() &&
+      !nlohmann::json::parse(pv.parameters_json, nullptr, false).is_object())
+    throw Error(Exit::internal, "provenance parameters are not a JSON object");
   f.group("/provenance");
   f.attr("/provenance", "tool", pv.tool);
   f.attr("/provenance", "project_version",
