@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 using namespace erodem;
@@ -107,9 +108,20 @@ TEST_CASE("analyze-micro of a state file: values, summary, schema", "[analyze-mi
   CHECK(v.at("time") == 1.5);
   CHECK(v.at("stress_mismatch") < 1e-12);
   CHECK(r.source_summary.at("qp_max") == 0.75);
-  const std::string js = test::slurp(d + "/a.summary.json");
-  CHECK(js.find("\"final\"") != std::string::npos);
-  CHECK(js.find("\"N_C_CC\"") != std::string::npos);
+  // the JSON summary: the same scalars, counts as integers, doubles to the last bit, NaN null
+  const auto js = nlohmann::json::parse(test::slurp(d + "/a.summary.json"));
+  CHECK(js.at("schema") == "erodem.analysis.summary");
+  CHECK(js.at("source_kind") == "compacted");
+  const auto& jf = js.at("analyses").at("final");
+  CHECK(jf.at("step").is_number_integer());
+  CHECK(jf.at("step") == 42);
+  CHECK(jf.at("time") == 1.5);
+  CHECK(jf.at("n_CC").is_number_integer());
+  CHECK(jf.at("n_CC") == 48);
+  CHECK(jf.at("p").get<double>() == v.at("p"));
+  CHECK(jf.at("alpha").get<double>() == v.at("alpha"));
+  for (const auto& [k, x] : v)
+    CHECK((std::isfinite(x) ? jf.at(k).get<double>() == x : jf.at(k).is_null()));
 
   // per-particle datasets: the centre's mean internal moment 2 R (f1 + f2 + f3)
   auto h = h5::File::open_read(d + "/a.h5");

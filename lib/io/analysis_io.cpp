@@ -1,11 +1,10 @@
 #include "io/analysis_io.hpp"
 #include "core/version.hpp"
 #include "io/h5.hpp"
+#include "io/json.hpp"
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <limits>
-#include <sstream>
 
 namespace erodem::io {
 
@@ -221,48 +220,36 @@ void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
   f.write(pp + "/particle_stress", sp, {n, 3, 3});
 }
 
-std::string json_string(const std::string& s) {
-  std::string o = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') {
-      o += '\\';
-      o += ch;
-    } else if (static_cast<unsigned char>(ch) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", ch);
-      o += buf;
-    } else {
-      o += ch;
-    }
-  }
-  return o + "\"";
-}
-std::string json_number(double v) {
+/// a summary value: integral values (counts) as JSON integers, others as doubles that
+/// round-trip; NaN and infinities as null (JSON has neither)
+Json json_number(double v) {
   if (!std::isfinite(v))
-    return "null"; // JSON has no NaN
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
+    return nullptr;
+  if (v == std::floor(v) && std::fabs(v) < 0x1p53)
+    return static_cast<std::int64_t>(v);
+  return v;
 }
 
 } // namespace
 
 std::string analysis_summary_json(const AnalysisFile& f) {
-  std::ostringstream o;
-  o << "{\n  \"schema\": \"erodem.analysis.summary\",\n  \"source\": " << json_string(f.source_path)
-    << ",\n  \"source_kind\": " << json_string(f.source_kind) << ",\n  \"analyses\": {";
-  for (std::size_t i = 0; i < f.entries.size(); ++i) {
-    const AnalysisEntry& e = f.entries[i];
-    o << (i ? "," : "") << "\n    " << json_string(e.label)
-      << ": {\n      \"time\": " << json_number(e.time) << ",\n      \"step\": " << e.step
-      << ",\n      \"category_name\": " << json_string(e.a.category.name)
-      << ",\n      \"category_basis\": " << json_string(e.a.category.basis);
+  Json analyses = Json::object();
+  for (const AnalysisEntry& e : f.entries) {
+    Json a = Json::object();
+    a["time"] = json_number(e.time);
+    a["step"] = e.step;
+    a["category_name"] = e.a.category.name;
+    a["category_basis"] = e.a.category.basis;
     for (const Scalar& s : analysis_scalars(e.a))
-      o << ",\n      " << json_string(s.name) << ": " << json_number(s.value);
-    o << "\n    }";
+      a[s.name] = json_number(s.value);
+    analyses[e.label] = std::move(a);
   }
-  o << "\n  }\n}\n";
-  return o.str();
+  Json j = Json::object();
+  j["schema"] = "erodem.analysis.summary";
+  j["source"] = f.source_path;
+  j["source_kind"] = f.source_kind;
+  j["analyses"] = std::move(analyses);
+  return dump_json(j, 2) + "\n";
 }
 
 void write_analysis_file(const std::string& path, const std::string& summary_json_path,
