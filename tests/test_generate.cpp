@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 using namespace erodem;
 using erodem::test::run_tool;
@@ -16,7 +17,14 @@ TEST_CASE("generate writes a valid sample with its provenance", "[generate]") {
   auto sf = io::read_state_file(d + "/s.h5", {true, {"sample"}});
   CHECK(sf.provenance.tool == "generate");
   CHECK(sf.provenance.seed == std::optional<std::uint64_t>(4));
-  CHECK(sf.provenance.parameters_json.find("\"fc\": \"0.2\"") != std::string::npos);
+  // every option as a string, in the order generate adds them
+  const auto pj = nlohmann::ordered_json::parse(sf.provenance.parameters_json);
+  CHECK(pj.at("fc") == "0.2");
+  CHECK(pj.at("coarse") == "20");
+  CHECK(pj.at("seed") == "4");
+  CHECK(pj.at("o,--output") == d + "/s.h5"); // an option with a short name: both, joined
+  for (const auto& [k, x] : pj.items())
+    CHECK(x.is_string());
   CHECK(sf.summary.get("n_coarse") == 20);
   CHECK(sf.summary.get("fc") == Approx(0.2).margin(0.01));
   CHECK(sf.summary.get("radius_factor") == 0.5);

@@ -3,6 +3,7 @@
 // a state file of kind "checkpoint" tagged with the parameters that must match to resume and
 // the SHA-256 of the input; a checkpoint with other tags is refused.
 #include "core/error.hpp"
+#include "io/json.hpp"
 #include "io/state_io.hpp"
 #include <string>
 
@@ -20,6 +21,8 @@ inline void tag_checkpoint(io::StateFile& f, const std::string& params, const st
 }
 
 /// Reads a checkpoint; UsageError when it was written for another input or other options.
+/// Parameters that are JSON (compact's) match when they hold the same values, however
+/// spelled (a checkpoint of the hand-written JSON of before resumes); others match as text.
 inline io::StateFile read_checkpoint(const std::string& path, const std::string& params,
                                      const std::string& sha, bool snapshots) {
   io::ReadOptions rc;
@@ -27,7 +30,7 @@ inline io::StateFile read_checkpoint(const std::string& path, const std::string&
   rc.accept_kinds = {"checkpoint"};
   io::StateFile ck = io::read_state_file(path, rc);
   const auto& t = ck.summary.text;
-  if (t.count("checkpoint_params") == 0 || t.at("checkpoint_params") != params ||
+  if (t.count("checkpoint_params") == 0 || !io::same_json(t.at("checkpoint_params"), params) ||
       t.count("checkpoint_input_sha256") == 0 || t.at("checkpoint_input_sha256") != sha)
     throw UsageError("--resume: " + path + " was written for another input or other options");
   return ck;

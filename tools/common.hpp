@@ -8,6 +8,7 @@
 //   }
 #include "core/error.hpp"
 #include "core/version.hpp"
+#include "io/json.hpp"
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -120,40 +121,11 @@ struct WallTimer {
   }
 };
 
-/// JSON string escape
-inline std::string json_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-    case '"':
-      o += "\\\"";
-      break;
-    case '\\':
-      o += "\\\\";
-      break;
-    case '\n':
-      o += "\\n";
-      break;
-    case '\t':
-      o += "\\t";
-      break;
-    default:
-      if (static_cast<unsigned char>(c) < 0x20) {
-        char b[8];
-        std::snprintf(b, sizeof b, "\\u%04x", c);
-        o += b;
-      } else
-        o += c;
-    }
-  }
-  return o;
-}
-
-/// Every option of the app (given or default) as a JSON object of strings: the full
-/// parameters of the run, written into the provenance of each output file.
+/// Every option of the app (given or default) as a JSON object of strings, in the order the
+/// options were added: the full parameters of the run, written into the provenance of each
+/// output file (/provenance@parameters).
 inline std::string params_json(const CLI::App& app) {
-  std::string out = "{";
-  bool first = true;
+  io::Json j = io::Json::object();
   for (const CLI::Option* o : app.get_options()) {
     std::string name = o->get_name(false, true);
     if (name.empty() || name == "--help" || name == "-h")
@@ -168,12 +140,9 @@ inline std::string params_json(const CLI::App& app) {
     } else {
       val = o->get_default_str();
     }
-    if (!first)
-      out += ", ";
-    first = false;
-    out += "\"" + json_escape(name) + "\": \"" + json_escape(val) + "\"";
+    j[name] = val;
   }
-  return out + "}";
+  return io::dump_json(j);
 }
 
 /// --density-scaling F (METHODS 2.2, dem::Options::density_scaling), one text for every

@@ -11,6 +11,7 @@
 #include "dem/simulation.hpp"
 #include "dem/stage.hpp"
 #include "io/h5.hpp"
+#include "io/json.hpp"
 #include "io/state_io.hpp"
 #include "measure/coordination.hpp"
 #include "measure/stress.hpp"
@@ -272,7 +273,7 @@ int main(int argc, char** argv) {
 
       auto num = [](double v) {
         char b[32];
-        std::snprintf(b, sizeof b, "%.17g", v); // exact: a resume must match bit for bit
+        std::snprintf(b, sizeof b, "%.17g", v); // every digit: the values refused differ
         return std::string(b);
       };
 
@@ -333,17 +334,22 @@ int main(int argc, char** argv) {
       const bool searching = cf.phi < 0;
 
       // parameters that must match to resume (not the step budgets or checkpoint interval)
-      std::string params = "{\"phi\": " + num(cf.phi) + ", \"dr\": " + num(cf.dr) +
-                           ", \"target_ec\": " + num(cf.target_ec) + ", \"tol\": " + num(cf.tol) +
-                           ", \"phi_shear\": " + num(cf.phi_shear) +
-                           ", \"stress\": " + num(cf.stress) +
-                           ", \"threads\": " + std::to_string(cf.threads) +
-                           ", \"growth_steps\": " + std::to_string(growth_steps) +
-                           ", \"unbalanced_tol\": " + num(cf.unbalanced_tol) +
-                           ", \"stress_tol\": " + num(cf.stress_tol) +
-                           ", \"servo_inertia\": " + num(cf.servo_inertia) +
-                           ", \"density_scaling\": " + num(cf.density_scaling) +
-                           ", \"unbalanced_measure\": " + num(unbalanced_measure_version) + "}";
+      io::Json pj = io::Json::object();
+      pj["phi"] = cf.phi;
+      pj["dr"] = cf.dr;
+      pj["target_ec"] = cf.target_ec;
+      pj["tol"] = cf.tol;
+      pj["phi_shear"] = cf.phi_shear;
+      pj["stress"] = cf.stress;
+      pj["threads"] = cf.threads;
+      pj["growth_steps"] = growth_steps;
+      pj["unbalanced_tol"] = cf.unbalanced_tol;
+      pj["stress_tol"] = cf.stress_tol;
+      pj["servo_inertia"] = cf.servo_inertia;
+      pj["density_scaling"] = cf.density_scaling;
+      pj["unbalanced_measure"] = unbalanced_measure_version;
+      // doubles in the digits that round-trip: a resume must match bit for bit
+      const std::string params = io::dump_json(pj);
 
       dem::Options dopt;
       dopt.threads = cf.threads;
