@@ -7,21 +7,6 @@
 
 namespace erodem::porenet {
 
-std::vector<int> start_pores(const PoreGraph& g, const std::vector<Vec3>& pos,
-                             const std::vector<std::uint8_t>& mask) {
-  std::vector<int> out(pos.size(), -1);
-  int hint = 0;
-  for (std::size_t i = 0; i < pos.size(); ++i)
-    if (mask[i]) {
-      const int t = locate_walk(g, pos, pos[i], hint);
-      if (t >= 0) {
-        hint = t;
-        out[i] = g.tet_pore[std::size_t(t)];
-      }
-    }
-  return out;
-}
-
 std::vector<double> detachment_gradient(const PoreGraph& g, const FlowResult& unit,
                                         const FlowOptions& uo, const Vec3& box_lo,
                                         const Vec3& box_hi, const State& s,

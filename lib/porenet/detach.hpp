@@ -26,9 +26,4 @@ std::vector<double> detachment_gradient(const PoreGraph& g, const FlowResult& un
                                         const std::vector<int>& pore_of_particle,
                                         const DetachOptions& opt = {});
 
-/// The pore each masked particle starts in (METHODS 6.5: the pore of the tetrahedron containing
-/// its centre, as transport_fines locates it); -1 elsewhere.
-std::vector<int> start_pores(const PoreGraph& g, const std::vector<Vec3>& pos,
-                             const std::vector<std::uint8_t>& mask);
-
 } // namespace erodem::porenet

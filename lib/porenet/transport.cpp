@@ -59,6 +59,21 @@ int locate_walk(const PoreGraph& g, const std::vector<Vec3>& pos, const Vec3& p,
   return best;
 }
 
+std::vector<int> start_pores(const PoreGraph& g, const std::vector<Vec3>& pos,
+                             const std::vector<std::uint8_t>& mask) {
+  std::vector<int> out(pos.size(), -1);
+  int hint = 0;
+  for (std::size_t i = 0; i < pos.size(); ++i)
+    if (mask[i]) {
+      const int t = locate_walk(g, pos, pos[i], hint);
+      if (t >= 0) {
+        hint = t;
+        out[i] = g.tet_pore[std::size_t(t)];
+      }
+    }
+  return out;
+}
+
 TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos,
                                 const std::vector<double>& radius,
                                 const std::vector<std::uint8_t>& detachable,
@@ -154,15 +169,15 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
   for (std::size_t i = order.size(); i > 1; --i) // Fisher-Yates, portable
     std::swap(order[i - 1], order[rng.index(i)]);
 
-  int hint = 0;
+  const std::vector<int> start = start_pores(g, pos, detachable); // as detachment_gradient's
   std::vector<int> cand;
   std::vector<double> w;
   for (int i : order) {
     ParticleFate f;
     f.particle = i;
-    const int t = locate_walk(g, pos, pos[i], hint);
-    hint = t;
-    int P = g.tet_pore[t];
+    int P = start[std::size_t(i)];
+    if (P < 0)
+      throw InputError("transport: particle " + std::to_string(i) + " lies in no tetrahedron");
     f.start_pore = P;
     const double d = 2 * radius[i];
     const double vol = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];

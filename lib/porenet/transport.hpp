@@ -23,6 +23,12 @@ PoreGraph graph_of(const Network& n);
 /// does not end. -1 when there is no tetrahedron.
 int locate_walk(const PoreGraph& g, const std::vector<Vec3>& pos, const Vec3& p, int start = 0);
 
+/// The pore each masked particle starts in (METHODS 6.5: the pore of the tetrahedron containing
+/// its centre, by locate_walk from the previous masked particle's tetrahedron, in index
+/// order); -1 elsewhere. transport_fines and detachment_gradient start from these.
+std::vector<int> start_pores(const PoreGraph& g, const std::vector<Vec3>& pos,
+                             const std::vector<std::uint8_t>& mask);
+
 /// Random-walk weight of a constriction (METHODS 6.5; Shire & O'Sullivan's
 /// area-biased walk is the anchor).
 enum class Weight {
