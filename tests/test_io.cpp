@@ -334,7 +334,7 @@ TEST_CASE("JSON text: doubles round-trip, NaN is null, any bytes give valid JSON
   CHECK(io::dump_json(io::Json::parse(io::dump_json(j, 2))) == t);
 }
 
-TEST_CASE("same_json: equal values however spelled; text that is not JSON as text", "[io]") {
+TEST_CASE("same_json: equal values however spelled, text that is not JSON as text", "[io]") {
   // compact's checkpoint tag as the hand writer of before spelled it, and as dump_json does
   const std::string before = "{\"phi\": -1, \"dr\": 0.59999999999999998, \"threads\": 2, "
                              "\"unbalanced_measure\": 2}";
