@@ -5,6 +5,7 @@
 // and scene for YADE (pipeline/bench/run_bench.sh runs it and prints the ratio).
 #include "dem/simulation.hpp"
 #include "dem/stage.hpp"
+#include "io/json.hpp"
 #include "io/state_io.hpp"
 #include "sample/generate.hpp"
 #include <CLI/CLI.hpp>
@@ -133,15 +134,22 @@ int main(int argc, char** argv) {
     t.precision(17);
     for (std::size_t i = 0; i < n; ++i)
       t << s.pos[i].x() << " " << s.pos[i].y() << " " << s.pos[i].z() << " " << s.radius[i] << "\n";
-    std::ofstream p(dir + "/scene.json");
-    p.precision(17);
-    p << "{\"young\": " << s.material.kn_over_d << ", \"poisson\": " << s.material.kt_over_kn
-      << ", \"density\": " << s.material.density << ", \"friction_deg\": 35, \"damping\": 0.3"
-      << ", \"dt\": " << dt << ", \"strain_rate\": 0.01, \"stress\": 100000.0"
-      << ", \"lo\": [" << s.box.lo.x() << ", " << s.box.lo.y() << ", " << s.box.lo.z() << "]"
-      << ", \"hi\": [" << s.box.hi.x() << ", " << s.box.hi.y() << ", " << s.box.hi.z() << "]"
-      << ", \"steps\": " << steps << ", \"warmup\": " << warm << ", \"repeats\": " << repeats
-      << ", \"particles\": " << n << "}\n";
+    io::Json p = io::Json::object();
+    p["young"] = s.material.kn_over_d;
+    p["poisson"] = s.material.kt_over_kn;
+    p["density"] = s.material.density;
+    p["friction_deg"] = 35;
+    p["damping"] = 0.3;
+    p["dt"] = dt;
+    p["strain_rate"] = 0.01;
+    p["stress"] = 100000.0;
+    p["lo"] = {s.box.lo.x(), s.box.lo.y(), s.box.lo.z()};
+    p["hi"] = {s.box.hi.x(), s.box.hi.y(), s.box.hi.z()};
+    p["steps"] = steps;
+    p["warmup"] = warm;
+    p["repeats"] = repeats;
+    p["particles"] = n;
+    std::ofstream(dir + "/scene.json") << io::dump_json(p) << "\n";
   }
   std::vector<double> medians, cpus;
   for (int t : threads) {
