@@ -22,7 +22,8 @@ TEST_CASE("generate writes a valid sample with its provenance", "[generate]") {
   CHECK(pj.at("fc") == "0.2");
   CHECK(pj.at("coarse") == "20");
   CHECK(pj.at("seed") == "4");
-  CHECK(pj.at("o,--output") == d + "/s.h5"); // an option with a short name: both, joined
+  CHECK(pj.at("output") == d + "/s.h5"); // -o,--output: its long name
+  CHECK_FALSE(pj.contains("help"));
   for (const auto& [k, x] : pj.items())
     CHECK(x.is_string());
   CHECK(sf.summary.get("n_coarse") == 20);

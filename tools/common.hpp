@@ -127,11 +127,13 @@ struct WallTimer {
 inline std::string params_json(const CLI::App& app) {
   io::Json j = io::Json::object();
   for (const CLI::Option* o : app.get_options()) {
-    std::string name = o->get_name(false, true);
-    if (name.empty() || name == "--help" || name == "-h")
+    // the key: the option's first long name without dashes (--output, -o: "output"), else
+    // its short one, else the positional's name
+    std::string name = !o->get_lnames().empty()   ? o->get_lnames().front()
+                       : !o->get_snames().empty() ? o->get_snames().front()
+                                                  : o->get_name();
+    if (name.empty() || name == "help")
       continue;
-    while (!name.empty() && name.front() == '-')
-      name.erase(name.begin());
     std::string val;
     if (o->count() > 0) {
       auto r = o->results();

@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
                    "flow sense along the axis: -1 towards the lower wall (outlet = lower wall), "
                    "+1 towards the upper wall")
         ->capture_default_str();
-    app.add_option("--weight", *weight,
+    app.add_option("--weight,--walk", *weight,
                    "random-walk weight of a constriction: area (void area of its faces, m2), "
                    "size2 (diameter squared) or flux (the constriction's flux in the steady flow "
                    "towards the outlet wall, flow-porenet's model; downstream = where the flux "
