@@ -57,8 +57,13 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
     CHECK(slurp(log).find("--phi -1") != std::string::npos);
     std::filesystem::remove(log);
   }
-  CHECK(run(s + " -o " + out + " --relative-density 0.5") == 2); // needs the e files
-  CHECK(run(s + " -o " + out + " --phi 10 --stress -5") == 2);
+  CHECK(run(s + " -o " + out + " --relative-density 0.5") == 2);  // needs the e files
+  CHECK(run(s + " -o " + out + " --phi 10 --stress -5") == 2);    // the old name
+  CHECK(run(s + " -o " + out + " --phi 10 --confining -5") == 2); // one name per quantity
+  CHECK(run(s + " -o " + out + " --phi 10 --friction 95") == 2);
+  CHECK(run(s + " -o " + out + " --phi 10 --phi-shear 95") == 2);
+  CHECK(run(s + " -o " + out + " --phi 10 --stress 1e5 --confining 1e5") == 2); // both names
+  CHECK(run(s + " -o " + out + " --phi 10 --phi-shear 30 --friction 30") == 2);
   CHECK(run(s + " -o " + out + " --phi 10 --servo-inertia -1") == 2);
   CHECK(run(s + " -o " + out + " --phi 10 --density-scaling 0.5") == 2);
   CHECK(run(s + " -o " + (d / "missing_dir/out.h5") + " --phi 10") == 4); // I/O failure
@@ -91,6 +96,8 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
     // the same material at 1 kPa passes the up-front check (one step: not refused, exit 5 for
     // no equilibrium yet)
     CHECK(run((d / "soft.h5") + " -o " + out + " --phi 10 --stress 1000 --max-steps 1") == 5);
+    fs::remove(out);
+    CHECK(run((d / "soft.h5") + " -o " + out + " --phi 10 --confining 1000 --max-steps 1") == 5);
     fs::remove(out);
   }
   {

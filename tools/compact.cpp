@@ -113,8 +113,9 @@ int main(int argc, char** argv) {
   return tool_main("compact", argc, argv, [&](CLI::App& app) {
     app.description(
         "Isotropic compaction of a generated sample (METHODS 3.2): radius expansion with the\n"
-        "compaction friction phi_c (walls fixed), six-wall servo to --stress until equilibrium,\n"
-        "friction reset to --phi-shear and re-stabilisation. Writes kind 'compacted'.\n"
+        "compaction friction phi_c (walls fixed), six-wall servo to --confining until "
+        "equilibrium,\n"
+        "friction reset to --friction and re-stabilisation. Writes kind 'compacted'.\n"
         "Exactly one mode: --phi, --relative-density (with --emax-file/--emin-file) or "
         "--target-ec.");
     auto c = std::make_shared<Config>();
@@ -136,9 +137,16 @@ int main(int argc, char** argv) {
     app.add_option("--max-evaluations", c->max_evaluations,
                    "search: at most this many compactions (including the bracket ends)")
         ->capture_default_str();
-    app.add_option("--phi-shear", c->phi_shear, "friction after compaction (deg)")
-        ->capture_default_str();
-    app.add_option("--stress", c->stress, "isotropic target stress (Pa)")->capture_default_str();
+    // one name per quantity across the tools (generate and shear: --friction; shear:
+    // --confining); the old names stay as hidden aliases, and both at once is an error
+    auto o_fric = app.add_option("--friction", c->phi_shear,
+                                 "the material's friction angle after compaction, as shear's (deg)")
+                      ->capture_default_str();
+    auto o_fric_old = app.add_option("--phi-shear", c->phi_shear)->group("");
+    auto o_conf = app.add_option("--confining", c->stress,
+                                 "isotropic target stress, shear's confining stress (Pa)")
+                      ->capture_default_str();
+    auto o_conf_old = app.add_option("--stress", c->stress)->group("");
     app.add_option("--threads", c->threads, "OpenMP threads (0: OpenMP default)")
         ->capture_default_str();
     app.add_option("--growth-steps", c->growth_steps,
@@ -185,10 +193,14 @@ int main(int argc, char** argv) {
         throw UsageError("--target-ec must be > 0");
       if (!(cf.tol > 0))
         throw UsageError("--tol must be > 0");
+      if (o_fric->count() > 0 && o_fric_old->count() > 0)
+        throw UsageError("--friction and its old name --phi-shear are given both");
+      if (o_conf->count() > 0 && o_conf_old->count() > 0)
+        throw UsageError("--confining and its old name --stress are given both");
       if (!(cf.phi_shear >= 0 && cf.phi_shear < 90))
-        throw UsageError("--phi-shear must be in [0, 90)");
+        throw UsageError("--friction must be in [0, 90)");
       if (!(cf.stress > 0))
-        throw UsageError("--stress must be > 0 Pa");
+        throw UsageError("--confining must be > 0 Pa");
       if (cf.threads < 0)
         throw UsageError("--threads must be >= 0");
       if (cf.growth_steps < 0 || cf.max_steps <= 0)
@@ -261,7 +273,7 @@ int main(int argc, char** argv) {
       const dem::RigidityCheck rig = dem::check_rigidity(m.kn_over_d, cf.stress, 2 * rmin, 2 * rmax,
                                                          dem::Options{}.max_overlap);
       if (rig.refuse)
-        throw UsageError(cf.input + " with --stress: " + rig.message);
+        throw UsageError(cf.input + " with --confining: " + rig.message);
       if (!rig.message.empty())
         std::fprintf(stderr, "compact: warning: %s\n", rig.message.c_str());
       // refuse what would not fit in memory (particles, Verlet pairs, grids: ~2.5 kB each)
