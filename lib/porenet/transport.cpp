@@ -61,6 +61,8 @@ int locate_walk(const PoreGraph& g, const std::vector<Vec3>& pos, const Vec3& p,
 
 std::vector<int> start_pores(const PoreGraph& g, const std::vector<Vec3>& pos,
                              const std::vector<std::uint8_t>& mask) {
+  if (mask.size() != pos.size())
+    throw UsageError("start_pores: one mask flag per particle");
   std::vector<int> out(pos.size(), -1);
   int hint = 0;
   for (std::size_t i = 0; i < pos.size(); ++i)
