@@ -16,5 +16,7 @@ if [ ! -f "$C/compacted.h5" ]; then
   $B/bin/analyze-micro "$C/compacted.h5" -o "$C/analysis.h5" --summary "$C/analysis.json" >/dev/null 2>&1 || true
   rm -f "$C/analysis.json"
 fi
-LSAN_OPTIONS=suppressions=$(pwd)/scripts/lsan.supp "$FB/fuzz/fuzz_readers" -max_total_time="$T" -seed=1 -timeout=20 -rss_limit_mb=4096 \
+# -timeout above the probe's own limit (20 s + 1 s per 16 MB, lib/io/h5.cpp probe_unstamped):
+# a file the HDF5 library loops on is refused by the probe (exit 3 "damaged file"), not a hang
+LSAN_OPTIONS=suppressions=$(pwd)/scripts/lsan.supp "$FB/fuzz/fuzz_readers" -max_total_time="$T" -seed=1 -timeout=60 -rss_limit_mb=4096 \
   -artifact_prefix="$FB/fuzz-findings/" "$C"
