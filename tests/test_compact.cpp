@@ -1,5 +1,6 @@
 // The compact tool: bad inputs are refused (exit code, nothing written); a small
 // sample compacts to equilibrium at 100 kPa; an interrupted run resumes exactly.
+#include "io/json.hpp"
 #include "io/state_io.hpp"
 #include <catch2/catch.hpp>
 #include <cstdlib>
@@ -137,9 +138,21 @@ TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 % and resu
   CHECK_FALSE(fs::exists(b));
   CHECK(fs::exists(b + ".checkpoint"));
   CHECK(run(s + " -o " + b + " --phi 20 --threads 1 --resume") == 2); // other options
-  REQUIRE(run(s + " -o " + b + " --phi 20 --threads 2 --resume --checkpoint-every 1000") == 0);
+  // resumed under the old option names with the default values: the same run
+  REQUIRE(
+      run(s + " -o " + b +
+          " --phi 20 --threads 2 --resume --checkpoint-every 1000 --phi-shear 35 --stress 1e5") ==
+      0);
   CHECK_FALSE(fs::exists(b + ".checkpoint"));
   const io::StateFile fb = io::read_state_file(b, ro);
+  {
+    // the value is recorded once, under the option's first name
+    const auto pj = io::Json::parse(fb.provenance.parameters_json);
+    CHECK(pj.at("friction") == "35");
+    CHECK(pj.at("confining") == "1e5");
+    CHECK_FALSE(pj.contains("phi-shear"));
+    CHECK_FALSE(pj.contains("stress"));
+  }
   CHECK(fb.state.pos == fa.state.pos);
   CHECK(fb.state.vel == fa.state.vel);
   CHECK(fb.state.box.lo == fa.state.box.lo);

@@ -138,15 +138,15 @@ int main(int argc, char** argv) {
                    "search: at most this many compactions (including the bracket ends)")
         ->capture_default_str();
     // one name per quantity across the tools (generate and shear: --friction; shear:
-    // --confining); the old names stay as hidden aliases, and both at once is an error
-    auto o_fric = app.add_option("--friction", c->phi_shear,
-                                 "the material's friction angle after compaction, as shear's (deg)")
-                      ->capture_default_str();
-    auto o_fric_old = app.add_option("--phi-shear", c->phi_shear)->group("");
-    auto o_conf = app.add_option("--confining", c->stress,
-                                 "isotropic target stress, shear's confining stress (Pa)")
-                      ->capture_default_str();
-    auto o_conf_old = app.add_option("--stress", c->stress)->group("");
+    // --confining); the old name is a second name of the same option, so the value is
+    // recorded once (provenance key: the first name) and giving both is refused
+    app.add_option("--friction,--phi-shear", c->phi_shear,
+                   "the material's friction angle after compaction, as shear's (deg; "
+                   "--phi-shear: the old name)")
+        ->capture_default_str();
+    app.add_option("--confining,--stress", c->stress,
+                   "isotropic target stress, shear's confining stress (Pa; --stress: the old name)")
+        ->capture_default_str();
     app.add_option("--threads", c->threads, "OpenMP threads (0: OpenMP default)")
         ->capture_default_str();
     app.add_option("--growth-steps", c->growth_steps,
@@ -193,10 +193,6 @@ int main(int argc, char** argv) {
         throw UsageError("--target-ec must be > 0");
       if (!(cf.tol > 0))
         throw UsageError("--tol must be > 0");
-      if (o_fric->count() > 0 && o_fric_old->count() > 0)
-        throw UsageError("--friction and its old name --phi-shear are given both");
-      if (o_conf->count() > 0 && o_conf_old->count() > 0)
-        throw UsageError("--confining and its old name --stress are given both");
       if (!(cf.phi_shear >= 0 && cf.phi_shear < 90))
         throw UsageError("--friction must be in [0, 90)");
       if (!(cf.stress > 0))

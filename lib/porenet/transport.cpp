@@ -1,6 +1,7 @@
 #include "porenet/transport.hpp"
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "core/sphere.hpp"
 #include "erosion/select.hpp"
 #include "porenet/flow.hpp"
 #include <algorithm>
@@ -182,7 +183,7 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
       throw InputError("transport: particle " + std::to_string(i) + " lies in no tetrahedron");
     f.start_pore = P;
     const double d = 2 * radius[i];
-    const double vol = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
+    const double vol = sphere_volume(radius[i]);
     Vec3 here = pos[i];
     // starting in the outlet band: out if one of its pore's constrictions (the outlet wall's
     // included) lets it pass, else blocked there
@@ -373,8 +374,8 @@ ErodedSample erode(const State& s, const PoreGraph& g, const TransportResult& re
   e.state = s;
   State& st = e.state;
   double solid = 0;
-  for (double r : s.radius)
-    solid += s.material.density * 4.0 / 3.0 * M_PI * r * r * r;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    solid += erosion::particle_mass(s, i);
   e.reference_mass = s.original_solid_mass > 0 ? s.original_solid_mass : solid;
   if (!(s.original_solid_mass > 0))
     st.original_solid_mass = solid;
@@ -385,7 +386,7 @@ ErodedSample erode(const State& s, const PoreGraph& g, const TransportResult& re
     if (e.placement[k] == porenet::gone) {
       gone.push_back(static_cast<std::size_t>(i));
       e.removed_id.push_back(s.id[i]);
-      e.eroded_mass += s.material.density * 4.0 / 3.0 * M_PI * std::pow(s.radius[i], 3);
+      e.eroded_mass += erosion::particle_mass(s, std::size_t(i));
     } else if (e.placement[k] == moved) {
       st.pos[i] = new_pos[i];
       st.vel[i] = Vec3::Zero();
