@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
     auto tol = std::make_shared<double>(1e-6);
     auto skel = std::make_shared<bool>(false);
     auto nowalls = std::make_shared<bool>(false);
+    auto threads = std::make_shared<int>(0);
     add_input(app, *in, "input state file (erodem.state)");
     app.add_option("-o,--output", *out, "output pore-network file (erodem.porenet)")->required();
     app.add_option("--criterion", *crit,
@@ -61,18 +62,25 @@ int main(int argc, char** argv) {
                  "triangulate the solid skeleton only (needs contacts in the state)");
     app.add_flag("--ignore-walls", *nowalls,
                  "do not use the box walls as constraints of the void spheres");
+    app.add_option("--threads", *threads,
+                   "OpenMP threads (0: OMP_NUM_THREADS or all cores); the network is the same "
+                   "for any count")
+        ->capture_default_str();
     return [=, &app]() -> int {
       WallTimer timer;
       if (!std::isfinite(*gamma) || *gamma < -1 || *gamma > 1)
         throw UsageError("--gamma-th must be in [-1, 1]");
       if (!(*tol > 0 && *tol < 0.1))
         throw UsageError("--tol must be in (0, 0.1)");
+      if (*threads < 0)
+        throw UsageError("--threads must be >= 0");
       porenet::Options o;
       o.criterion = porenet::parse_criterion(*crit);
       o.optimizer = porenet::parse_optimizer(*optim);
       o.gamma_th = *gamma;
       o.tol = *tol;
       o.walls = !*nowalls;
+      o.threads = *threads;
       check_distinct_files({{"--input", *in}}, {{"--output", *out}});
       h5::check_writable(*out, "--output");
       io::ReadOptions ro;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <omp.h>
 #include <queue>
 
 namespace erodem::porenet {
@@ -154,9 +155,8 @@ public:
         L.items[L.fill[cell[i]]++] = static_cast<int>(i);
       }
   }
-  /// spheres that the ball b cuts by more than tol (sorted)
-  std::vector<int> cutting(const Ball& b, double tol) const {
-    std::vector<int> out;
+  /// appends the spheres that the ball b cuts by more than tol (grid order, unsorted)
+  void cutting_into(const Ball& b, double tol, std::vector<int>& out) const {
     for (const Level& L : levels_) {
       const double reach = b.r + L.rmax;
       long c0[3], c1[3];
@@ -177,23 +177,43 @@ public:
             }
           }
     }
-    std::sort(out.begin(), out.end());
-    return out;
+  }
+  /// true when b cuts some sphere by more than tol
+  bool cuts_any(const Ball& b, double tol) const {
+    thread_local std::vector<int> c;
+    c.clear();
+    cutting_into(b, tol, c);
+    return !c.empty();
   }
   const Vec3& centre(int i) const { return pos_[i]; }
   double radius(int i) const { return rad_[i]; }
   /// the (at most) k spheres b cuts deepest, deepest first (ties by index)
   std::vector<int> deepest(const Ball& b, double tol, std::size_t k) const {
-    std::vector<int> c = cutting(b, tol);
-    auto depth = [&](int i) { return (b.c - pos_[i]).norm() - rad_[i]; };
-    std::stable_sort(c.begin(), c.end(), [&](int x, int y) { return depth(x) < depth(y); });
-    if (c.size() > k)
-      c.resize(k);
-    return c;
+    thread_local std::vector<int> c;
+    thread_local std::vector<std::pair<double, int>> d;
+    c.clear();
+    d.clear();
+    cutting_into(b, tol, c);
+    for (int i : c)
+      d.emplace_back((b.c - pos_[i]).norm() - rad_[i], i);
+    // (depth, index) order: a stable sort by depth of the index-sorted list
+    if (d.size() > k) {
+      std::partial_sort(d.begin(), d.begin() + static_cast<long>(k), d.end());
+      d.resize(k);
+    } else {
+      std::sort(d.begin(), d.end());
+    }
+    std::vector<int> out(d.size());
+    for (std::size_t i = 0; i < d.size(); ++i)
+      out[i] = d[i].second;
+    return out;
   }
   /// the ball shrunk (centre kept) until it cuts no sphere
   Ball shrink(Ball b) const {
-    for (int i : cutting(b, 0.0))
+    thread_local std::vector<int> c;
+    c.clear();
+    cutting_into(b, 0.0, c);
+    for (int i : c)
       b.r = std::max(0.0, std::min(b.r, (b.c - pos_[i]).norm() - rad_[i]));
     return b;
   }
@@ -246,6 +266,14 @@ Ball feasible_max_ball(BallProblem& p, const Ball& seed, const SphereGrid& g, co
 } // namespace
 
 namespace {
+
+void add_solve_stats(SolveStats& a, const SolveStats& b) {
+  a.calls += b.calls;
+  a.evaluations += b.evaluations;
+  a.failures += b.failures;
+  a.max_constraints = std::max(a.max_constraints, b.max_constraints);
+  a.max_evaluations = std::max(a.max_evaluations, b.max_evaluations);
+}
 
 bool inside_walls(const Ball& b, const Options& opt) {
   if (!opt.walls)
@@ -326,8 +354,10 @@ public:
             const Options& opt, const SphereGrid& grid)
       : net_(net), tri_(net.tri), pos_(pos), rad_(rad), opt_(opt), grid_(grid) {
     const int nt = static_cast<int>(tri_.n_tets());
+    nth_ = opt.threads > 0 ? opt.threads : omp_get_max_threads();
     d_.resize(nt);
     dom_of_.resize(nt);
+#pragma omp parallel for num_threads(nth_) schedule(dynamic, 1024)
     for (int t = 0; t < nt; ++t) {
       Dom& d = d_[t];
       d.tets = {t};
@@ -385,13 +415,26 @@ private:
   double rule1_xi(const Dom& a, const Dom& b) const {
     double best = -1;
     const double tolr = opt_.tol * a.ball.r;
-    for (int p : b.verts) {
+    auto test = [&](int p) {
       if (std::binary_search(a.verts.begin(), a.verts.end(), p))
-        continue;
+        return;
       const double delta = a.ball.r + rad_[p] - (a.ball.c - pos_[p]).norm();
       if (delta > tolr)
         best = std::max(best, delta / (2.0 * a.ball.r));
+    };
+    if (b.verts.size() <= 32) {
+      for (int p : b.verts)
+        test(p);
+      return best;
     }
+    // a large b: only the spheres near a's ball can cut it (grid superset at half the
+    // tolerance, then the same test; the max does not depend on the order)
+    thread_local std::vector<int> near;
+    near.clear();
+    grid_.cutting_into(a.ball, 0.5 * tolr, near);
+    for (int p : near)
+      if (std::binary_search(b.verts.begin(), b.verts.end(), p))
+        test(p);
     return best;
   }
 
@@ -417,6 +460,9 @@ private:
   long step(bool primary) {
     std::priority_queue<Item> q;
     const int nt = static_cast<int>(d_.size());
+    // the first keys in parallel (read-only), queued in domain order
+    std::vector<std::vector<Item>> first(nt);
+#pragma omp parallel for num_threads(nth_) schedule(dynamic, 1024)
     for (int a = 0; a < nt; ++a) {
       if (!d_[a].alive)
         continue;
@@ -425,9 +471,13 @@ private:
           continue;
         const double k = evaluate(a, b, primary);
         if (k >= 0)
-          q.push(Item{k, a, b, d_[a].ver, d_[b].ver});
+          first[a].push_back(Item{k, a, b, d_[a].ver, d_[b].ver});
       }
     }
+    for (auto& v : first)
+      for (const Item& it : v)
+        q.push(it);
+    first = {};
     long merges = 0;
     while (!q.empty()) {
       const Item it = q.top();
@@ -512,7 +562,7 @@ private:
     bool done = false;
     if (opt_.optimizer == Optimizer::constrained) {
       for (const Ball& s : seeds) {
-        if (clearance(p, s) >= -opt_.tol * s.r && grid_.cutting(s, opt_.tol * s.r).empty() &&
+        if (clearance(p, s) >= -opt_.tol * s.r && !grid_.cuts_any(s, opt_.tol * s.r) &&
             locked(p, s, 10 * opt_.tol * s.r)) {
           best = s;
           done = true;
@@ -543,6 +593,7 @@ private:
   const SphereGrid& grid_;
   std::vector<Dom> d_;
   std::vector<int> dom_of_;
+  int nth_ = 1;
 };
 
 // groups (union-find roots) -> pores numbered in order of first tetrahedron
@@ -572,22 +623,39 @@ struct FaceSizer {
   const std::vector<Vec3>& pos;
   const std::vector<double>& rad;
   const Options& opt;
-  Stats& st;
   const SphereGrid& grid;
+  std::vector<SolveStats> pst; ///< plane-solver counters per thread
   std::vector<double> r_sphere, r_disk;
   std::vector<Vec3> centre;
   std::vector<double> area;
 
   FaceSizer(const Triangulation& t, const std::vector<Vec3>& p, const std::vector<double>& r,
-            const Options& o, Stats& s, const SphereGrid& g)
-      : tri(t), pos(p), rad(r), opt(o), st(s), grid(g), r_sphere(4 * t.n_tets(), -1.0),
+            const Options& o, const SphereGrid& g, int nth)
+      : tri(t), pos(p), rad(r), opt(o), grid(g), pst(nth), r_sphere(4 * t.n_tets(), -1.0),
         r_disk(4 * t.n_tets(), -1.0), centre(4 * t.n_tets()), area(4 * t.n_tets(), 0.0) {}
+
+  /// sizes of the faces (t, k) of the list not yet computed, in parallel (each face is
+  /// independent and writes only its own and its twin's slots: the same for any thread count)
+  void compute(const std::vector<std::array<int, 2>>& list) {
+    const long n = static_cast<long>(list.size());
+    const int nth = static_cast<int>(pst.size());
+#pragma omp parallel for num_threads(nth) schedule(dynamic, 256)
+    for (long i = 0; i < n; ++i)
+      size(list[i][0], list[i][1]);
+  }
+  SolveStats stats() const {
+    SolveStats s;
+    for (const SolveStats& x : pst)
+      add_solve_stats(s, x);
+    return s;
+  }
 
   // METHODS 6.4: sizes of face k of tetrahedron t (cached; the twin face gets the same)
   double size(int t, int k) {
     const std::size_t f = 4 * static_cast<std::size_t>(t) + k;
     if (r_sphere[f] >= 0)
       return r_sphere[f];
+    SolveStats& sst = pst[omp_get_thread_num()];
     int v[3];
     for (int j = 0, n = 0; j < 4; ++j)
       if (j != k)
@@ -664,20 +732,20 @@ struct FaceSizer {
     }
     Ball bs = tb.ball;
     if (!ok_s) {
-      bs = max_plane_ball(ps, seed, opt.tol, st.plane_solver);
+      bs = max_plane_ball(ps, seed, opt.tol, sst);
       for (int it = 0; it < 40; ++it) {
         bool added = false;
         for (int j : grid.deepest(bs, opt.tol * bs.r, 12))
           added = add_s(j) || added;
         if (!added)
           break;
-        bs = max_plane_ball(ps, bs, opt.tol, st.plane_solver);
+        bs = max_plane_ball(ps, bs, opt.tol, sst);
       }
       bs = grid.shrink(bs);
     }
     double rd = tb.ball.r;
     if (!ok_d) {
-      Ball bd = max_plane_ball(pd, seed, opt.tol, st.plane_solver);
+      Ball bd = max_plane_ball(pd, seed, opt.tol, sst);
       for (int it = 0; it < 40; ++it) {
         bool added = false;
         int tries = 0;
@@ -689,7 +757,7 @@ struct FaceSizer {
         }
         if (!added)
           break;
-        bd = max_plane_ball(pd, bd, opt.tol, st.plane_solver);
+        bd = max_plane_ball(pd, bd, opt.tol, sst);
       }
       rd = bd.r;
     }
@@ -795,14 +863,24 @@ Network build_network(const std::vector<Vec3>& pos, const std::vector<double>& r
   net.time.triangulation = since(t0);
 
   t0 = Clock::now();
+  const int nth = opt.threads > 0 ? opt.threads : omp_get_max_threads();
   const SphereGrid grid(pos, radius, use);
   net.tet_ball.resize(nt);
+  // independent per tetrahedron: any thread count gives the same balls; the counters are
+  // summed (and maxima taken) per thread
+  std::vector<Stats> tst(nth);
+#pragma omp parallel for num_threads(nth) schedule(dynamic, 256)
   for (int t = 0; t < nt; ++t)
-    net.tet_ball[t] = tet_inscribed(tri, t, pos, radius, opt, st, grid);
+    net.tet_ball[t] = tet_inscribed(tri, t, pos, radius, opt, tst[omp_get_thread_num()], grid);
+  for (const Stats& s : tst) {
+    st.closed_form += s.closed_form;
+    st.closed_form_rejected += s.closed_form_rejected;
+    add_solve_stats(st.solver, s.solver);
+  }
   net.time.inscribed = since(t0);
 
   t0 = Clock::now();
-  FaceSizer fs(tri, pos, radius, opt, st, grid);
+  FaceSizer fs(tri, pos, radius, opt, grid, nth);
   if (opt.criterion == Criterion::new_technique) {
     NewMerger m(net, pos, radius, opt, grid);
     m.run();
@@ -821,27 +899,38 @@ Network build_network(const std::vector<Vec3>& pos, const std::vector<double>& r
 
   // METHODS 6.4 pores: volumes, void volumes (tet volume minus spherical sectors)
   t0 = Clock::now();
-  for (int t = 0; t < nt; ++t) {
-    const auto& v = tri.vert[t];
-    const std::array<Vec3, 4> c{pos[v[0]], pos[v[1]], pos[v[2]], pos[v[3]]};
-    const double vol = std::abs(tet_signed_volume(c[0], c[1], c[2], c[3]));
-    double sectors = 0;
-    bool overlap = false;
-    for (int i = 0; i < 4; ++i) {
-      const Vec3 &a = c[(i + 1) % 4], &b = c[(i + 2) % 4], &d = c[(i + 3) % 4];
-      const double ri = radius[v[i]];
-      // Omega_i R_i^3 / 3, corrected where the sphere crosses the opposite face
-      sectors += sphere_in_tet(c[i], ri, a, b, d);
-      for (int j = i + 1; j < 4; ++j)
-        if ((c[i] - c[j]).norm() < (ri + radius[v[j]]) * (1 - 1e-9))
-          overlap = true;
+  {
+    // per tetrahedron in parallel, summed per pore in tetrahedron order (the same sums)
+    std::vector<double> tvol(nt), tvoid(nt);
+    std::vector<std::uint8_t> tover(nt);
+#pragma omp parallel for num_threads(nth) schedule(dynamic, 1024)
+    for (int t = 0; t < nt; ++t) {
+      const auto& v = tri.vert[t];
+      const std::array<Vec3, 4> c{pos[v[0]], pos[v[1]], pos[v[2]], pos[v[3]]};
+      const double vol = std::abs(tet_signed_volume(c[0], c[1], c[2], c[3]));
+      double sectors = 0;
+      bool overlap = false;
+      for (int i = 0; i < 4; ++i) {
+        const Vec3 &a = c[(i + 1) % 4], &b = c[(i + 2) % 4], &d = c[(i + 3) % 4];
+        const double ri = radius[v[i]];
+        // Omega_i R_i^3 / 3, corrected where the sphere crosses the opposite face
+        sectors += sphere_in_tet(c[i], ri, a, b, d);
+        for (int j = i + 1; j < 4; ++j)
+          if ((c[i] - c[j]).norm() < (ri + radius[v[j]]) * (1 - 1e-9))
+            overlap = true;
+      }
+      tvol[t] = vol;
+      tvoid[t] = std::max(0.0, vol - sectors);
+      tover[t] = overlap;
     }
-    if (overlap)
-      ++st.overlap_tets;
-    Pore& P = net.pores[net.tet_pore[t]];
-    P.volume += vol;
-    P.void_volume += std::max(0.0, vol - sectors);
-    ++P.n_tets;
+    for (int t = 0; t < nt; ++t) {
+      if (tover[t])
+        ++st.overlap_tets;
+      Pore& P = net.pores[net.tet_pore[t]];
+      P.volume += tvol[t];
+      P.void_volume += tvoid[t];
+      ++P.n_tets;
+    }
   }
   net.time.pores = since(t0);
 
@@ -878,6 +967,12 @@ Network build_network(const std::vector<Vec3>& pos, const std::vector<double>& r
   std::sort(faces.begin(), faces.end(), [](const Face& x, const Face& y) {
     return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.t != y.t ? x.t < y.t : x.k < y.k;
   });
+  {
+    std::vector<std::array<int, 2>> need(faces.size());
+    for (std::size_t i = 0; i < faces.size(); ++i)
+      need[i] = {faces[i].t, faces[i].k};
+    fs.compute(need);
+  }
   for (std::size_t i0 = 0; i0 < faces.size();) {
     std::size_t i1 = i0;
     while (i1 < faces.size() && faces[i1].a == faces[i0].a && faces[i1].b == faces[i0].b)
@@ -927,6 +1022,7 @@ Network build_network(const std::vector<Vec3>& pos, const std::vector<double>& r
     i0 = i1;
   }
   net.face_radius = fs.r_sphere;
+  st.plane_solver = fs.stats();
   net.time.constrictions = since(t0);
 
   // METHODS 6.4 distributions (interior pores and constrictions; all if none)

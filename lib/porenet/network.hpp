@@ -35,6 +35,7 @@ struct Options {
   double tol = 1e-6; ///< relative tolerance: optimizer xtol_rel, geometric tests (x R)
   bool walls = true; ///< box walls constrain the void balls
   Vec3 wall_lo = Vec3::Zero(), wall_hi = Vec3::Zero(); ///< the box's inner faces (m)
+  int threads = 0; ///< OpenMP threads (0: the OpenMP default); the network is the same for any
 };
 
 struct Pore {

@@ -1,10 +1,11 @@
 // Pore-network benchmark (METHODS 6; run by hand from build/bench/): full pore network of a
 // gap-graded "GG" sample (METHODS 1.2: 0.7-10 mm, ~20 % fines) with the new criterion,
-// gamma_th = 0, one thread.
+// gamma_th = 0, one thread unless --threads.
 // The packing: random sequential addition at full radii, largest first, of the GG
 // PSD (sample::generate_cloud with radius_factor 1 at the densest initial porosity
 // RSA reaches), i.e. a plausible loose random packing, not a compacted one.
-// Usage: bench_porenet [--n 25000] [--seed 1] [--criterion new] [--compare-optimizers]
+// Usage: bench_porenet [--n 25000] [--seed 1] [--criterion new] [--threads 1]
+//                      [--compare-optimizers]
 #include "porenet/network.hpp"
 #include "sample/generate.hpp"
 #include "sample/psd.hpp"
@@ -22,15 +23,17 @@ int main(int argc, char** argv) {
   std::string crit = "new", psd_path = std::string(ERODEM_SOURCE_DIR) + "/pipeline/psd/GG.txt";
   double porosity = 0.55, gamma_th = 0.0;
   bool compare = false;
+  int threads = 1;
   app.add_option("--n", n, "total number of particles")->capture_default_str();
   app.add_option("--seed", seed, "RNG seed")->capture_default_str();
   app.add_option("--criterion", crit, "new | shire | l1")->capture_default_str();
   app.add_option("--gamma-th", gamma_th, "gamma_th (-)")->capture_default_str();
   app.add_option("--porosity", porosity, "initial porosity of the RSA box")->capture_default_str();
   app.add_option("--psd", psd_path, "PSD table")->capture_default_str();
+  app.add_option("--threads", threads, "OpenMP threads of build_network")->capture_default_str();
   app.add_flag("--compare-optimizers", compare, "also run --optimizer study and compare");
   CLI11_PARSE(app, argc, argv);
-  omp_set_num_threads(1);
+  omp_set_num_threads(std::max(1, threads));
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
 
   auto t0 = std::chrono::steady_clock::now();
@@ -57,15 +60,17 @@ int main(int argc, char** argv) {
   o.gamma_th = gamma_th;
   o.wall_lo = s.box.lo;
   o.wall_hi = s.box.hi;
+  o.threads = std::max(1, threads);
   const porenet::Network net = porenet::build_network(s.pos, s.radius, {}, o);
   const auto& t = net.time;
   const auto& st = net.stats;
   int big = 0;
   for (const auto& p : net.pores)
     big = std::max(big, p.n_tets);
-  std::printf("criterion %s gamma_th %g: %ld tets -> %zu pores (largest %d tets), %zu "
+  std::printf("threads %d, criterion %s gamma_th %g: %ld tets -> %zu pores (largest %d tets), %zu "
               "constrictions\n",
-              crit.c_str(), gamma_th, st.tets, net.pores.size(), big, net.constrictions.size());
+              o.threads, crit.c_str(), gamma_th, st.tets, net.pores.size(), big,
+              net.constrictions.size());
   std::printf("timings (s): triangulation %.3f  inscribed %.3f  merging %.3f  pores %.3f  "
               "constrictions %.3f  distributions %.3f  TOTAL %.3f\n",
               t.triangulation, t.inscribed, t.merging, t.pores, t.constrictions, t.distributions,
