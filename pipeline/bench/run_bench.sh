@@ -1,27 +1,168 @@
 #!/usr/bin/env bash
-# DEM benchmark (issue 3): erodem's cost per particle-step on 1 and 2 threads, the
-# same scene in YADE (when installed) and the ratio. Usage: run_bench.sh BUILD_DIR
-# (`make bench` passes build). Env: BENCH_PARTICLES (10000), BENCH_STEPS (400),
-# BENCH_REPEATS (5).
+# DEM benchmark (issue 12, README "Performance"): the shear-stage step loop (friction 35 deg,
+# axis 1 at a strain rate, axes 2 and 3 servo-controlled at 100 kPa, damping 0.3, fixed dt)
+# on real packings made by the pipeline itself (`generate` + `compact`), timed in erodem on 1
+# and 2 threads and, on the same packing, in LAMMPS (1 and 2 MPI ranks; OpenMP when its
+# OPENMP package is there) and YADE (-j1, -j2), with the ratios peer/erodem per worker count
+# and the load average. A peer that is not installed is skipped with a line saying so.
+#
+# Usage: run_bench.sh BUILD_DIR   (`make bench` passes build)
+# Env:
+#   BENCH_SCENES   scenes, "fc<F>-<dense|loose>-<N>[k]" each (default "fc0.3-dense-10k
+#                  fc0.2-dense-10k"). dense: compact --phi 0, loose: --phi 35; N: the
+#                  generate --total budget; Gr = 3 and seed 1. The full set of issue 12:
+#                  BENCH_SCENES="$(pipeline/bench/run_bench.sh --all-scenes)".
+#   BENCH_STEPS (400), BENCH_WARMUP (200), BENCH_REPEATS (5): per timed repeat, medians.
+#   BENCH_PEERS    "lammps yade" (default): the peers to run; "" for erodem alone.
+#   BENCH_COMPACT_THREADS (2): compact's threads when a scene is made.
+# Scenes are made once and cached in BUILD_DIR/bench/scenes/<scene>/state.h5 (a compaction
+# interrupted is resumed from its checkpoint on the next run: --checkpoint-every 20000
+# --resume). Making one on this 2-core machine: 10k dense ~15 min on 1 core, 50k several
+# hours, 200k a day or more (README "Performance"). Results: BUILD_DIR/bench/results.md.
 set -euo pipefail
-build=${1:-build}
-here=$(cd "$(dirname "$0")" && pwd)
-dir="$build/bench/dem"
-mkdir -p "$dir"
-"$build/bench/bench_dem" --dir "$dir" --particles "${BENCH_PARTICLES:-10000}" \
-  --steps "${BENCH_STEPS:-400}" --repeats "${BENCH_REPEATS:-5}" --threads 1 2
-echo "load average: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores"
-if ! command -v yade >/dev/null 2>&1; then
-  echo "YADE not installed (Debian package yade): no comparison"
+all_scenes="fc0.3-dense-10k fc0.2-dense-10k fc0.3-loose-10k fc0.2-loose-10k
+fc0.3-dense-50k fc0.2-dense-50k fc0.3-loose-50k fc0.2-loose-50k
+fc0.3-dense-200k fc0.2-dense-200k fc0.3-loose-200k fc0.2-loose-200k"
+if [ "${1:-}" = "--all-scenes" ]; then
+  echo $all_scenes
   exit 0
 fi
-for j in 1 2; do
-  line=$(yade -n -x -j$j "$here/yade_scene.py" "$dir" 2>/dev/null | grep '^YADE' | tail -2)
-  echo "$line" | sed "s/^/YADE -j$j: /"
-  y=$(echo "$line" | awk '/YADE_US_PER_PARTICLE_STEP/ {print $2}')
-  yc=$(echo "$line" | awk '/YADE_US_PER_PARTICLE_STEP/ {print $NF}')
-  o=$(awk -v t=$j '$1 == t {print $2}' "$dir/erodem.txt")
-  oc=$(awk -v t=$j '$1 == t {print $3}' "$dir/erodem.txt")
-  awk -v y="$y" -v o="$o" -v yc="$yc" -v oc="$oc" -v j=$j 'BEGIN {
-    printf "ratio YADE/erodem on %d thread(s): %.2fx wall time, %.2fx CPU time\n", j, y / o, yc / oc}'
+build=${1:-build}
+here=$(cd "$(dirname "$0")" && pwd)
+scenes=${BENCH_SCENES:-"fc0.3-dense-10k fc0.2-dense-10k"}
+steps=${BENCH_STEPS:-400}
+warmup=${BENCH_WARMUP:-200}
+repeats=${BENCH_REPEATS:-5}
+peers=${BENCH_PEERS-"lammps yade"}
+cthreads=${BENCH_COMPACT_THREADS:-2}
+py=/usr/bin/python3
+bench="$build/bench/bench_dem"
+results="$build/bench/results.md"
+mkdir -p "$build/bench"
+load() { cut -d' ' -f1-3 /proc/loadavg; }
+
+have_peer() { case " $peers " in *" $1 "*) return 0 ;; esac; return 1; }
+lammps=no
+if have_peer lammps; then
+  # (the help into a variable first: grep -q closing the pipe would fail lmp under pipefail)
+  lmp_help=$(lmp -h 2>/dev/null || true)
+  if command -v lmp >/dev/null 2>&1 && [[ $lmp_help == *gran/hooke/history* ]]; then
+    lammps=yes
+  else
+    echo "LAMMPS not installed (Debian package lammps, lmp with GRANULAR): no LAMMPS comparison"
+  fi
+fi
+yade=no
+if have_peer yade; then
+  if command -v yade >/dev/null 2>&1; then
+    yade=yes
+  else
+    echo "YADE not installed (Debian package yade): no YADE comparison"
+  fi
+fi
+state_ok=yes
+if ! "$bench" --help 2>/dev/null | grep -q -- '--state'; then
+  state_ok=no
+  echo "bench_dem has no --state: timing its built-in packing instead of the pipeline's scenes"
+  scenes=builtin-10k
+fi
+
+# make (or resume) one scene: generate + compact into the cache
+make_scene() {
+  local name=$1 cache=$2 fc dens n phi
+  if [[ ! $name =~ ^fc([0-9.]+)-(dense|loose)-([0-9]+)(k?)$ ]]; then
+    echo "scene name '$name' is not fc<F>-<dense|loose>-<N>[k]" >&2
+    return 2
+  fi
+  fc=${BASH_REMATCH[1]}
+  dens=${BASH_REMATCH[2]}
+  n=${BASH_REMATCH[3]}
+  [ -n "${BASH_REMATCH[4]}" ] && n=$((n * 1000))
+  phi=0
+  [ "$dens" = loose ] && phi=35
+  mkdir -p "$cache"
+  local t0=$SECONDS
+  if [ ! -f "$cache/g.h5" ]; then
+    "$build/bin/generate" -o "$cache/g.h5.tmp" --fc "$fc" --total "$n" --seed 1 >"$cache/generate.log"
+    mv "$cache/g.h5.tmp" "$cache/g.h5"
+  fi
+  echo "scene $name: compacting (generate --fc $fc --total $n --seed 1; compact --phi $phi" \
+    "--threads $cthreads), log $cache/compact.log"
+  "$build/bin/compact" "$cache/g.h5" -o "$cache/state.h5" --phi "$phi" --threads "$cthreads" \
+    --checkpoint-every 20000 --resume >>"$cache/compact.log" 2>&1
+  touch "$cache/ok"
+  echo "scene $name: made in $((SECONDS - t0)) s"
+}
+
+val() { awk -v t="$2" '$1 == t {print $'"$3"'}' "$1" 2>/dev/null; }
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a == "" || b == "" || b == 0) print "-"; else printf "%.2fx", a / b }'; }
+fmt() { if [ -z "$1" ]; then echo "-"; else printf "%.3f" "$1"; fi; }
+
+echo "DEM benchmark: scenes $scenes; $repeats x $steps steps after $warmup; $(nproc) cores;" \
+  "load average $(load) at $(date -u '+%Y-%m-%d %H:%M UTC')"
+rows=()
+for name in $scenes; do
+  dir="$build/bench/dem/$name"
+  mkdir -p "$dir"
+  rm -f "$dir/erodem.txt" "$dir/lammps.txt" "$dir/yade.txt"
+  args=(--dir "$dir" --steps "$steps" --warmup "$warmup" --repeats "$repeats" --threads 1 2)
+  if [ "$state_ok" = yes ]; then
+    cache="$build/bench/scenes/$name"
+    [ -f "$cache/ok" ] || make_scene "$name" "$cache"
+    args+=(--state "$cache/state.h5")
+  else
+    args+=(--particles 10000)
+  fi
+  l0=$(load)
+  echo "== $name (load average $l0)"
+  "$bench" "${args[@]}" | tee "$dir/erodem.log"
+  scene_line=$(grep '^scene:' "$dir/erodem.log" || true)
+  np=$(echo "$scene_line" | awk '{print $2}')
+  cpp=$(echo "$scene_line" | sed -n 's/.*, \([0-9.]*\) contacts per particle.*/\1/p')
+  zm=$(echo "$scene_line" | sed -n 's/.*Z_mech \([0-9.]*\).*/\1/p')
+  rat=$(echo "$scene_line" | sed -n 's/.*rattlers \([0-9.]*\) %.*/\1/p')
+  # contacts per particle at the end of the 1-worker timing, erodem's from its contact count
+  ecpp=$(sed -n 's/^erodem threads 1: .*; \([0-9]*\) contacts.*/\1/p' "$dir/erodem.log" |
+    awk -v n="$np" 'NF {printf "%.3f", $1 / n}')
+  e1=$(val "$dir/erodem.txt" 1 2)
+  e2=$(val "$dir/erodem.txt" 2 2)
+  l1="" l2="" lcpp="-" y1="" y2="" ycpp="-"
+  if [ "$lammps" = yes ]; then
+    "$py" "$here/lammps_scene.py" "$dir" --workers 1 2 | tee "$dir/lammps.log" || true
+    l1=$(val "$dir/lammps.txt" 1 2)
+    l2=$(val "$dir/lammps.txt" 2 2)
+    lcpp=$(val "$dir/lammps.txt" 1 4 | awk 'NF {printf "%.3f", $1}')
+    for j in 1 2; do
+      echo "ratio LAMMPS/erodem on $j worker(s): $(ratio "$(val "$dir/lammps.txt" $j 2)" "$(val "$dir/erodem.txt" $j 2)") wall time"
+    done
+  fi
+  if [ "$yade" = yes ]; then
+    : >"$dir/yade.txt"
+    for j in 1 2; do
+      out=$(yade -n -x -j$j "$here/yade_scene.py" "$dir" 2>/dev/null | grep '^YADE' || true)
+      echo "$out" | sed "s/^/YADE -j$j: /"
+      y=$(echo "$out" | awk '/YADE_US_PER_PARTICLE_STEP/ {print $2}')
+      yc=$(echo "$out" | awk '/YADE_US_PER_PARTICLE_STEP/ {print $NF}')
+      yn=$(echo "$out" | sed -n 's/.* \([0-9.]*\) contacts per particle.*/\1/p')
+      [ -n "$y" ] && echo "$j $y $yc ${yn:--}" >>"$dir/yade.txt"
+      echo "ratio YADE/erodem on $j thread(s): $(ratio "$y" "$(val "$dir/erodem.txt" $j 2)") wall time"
+    done
+    y1=$(val "$dir/yade.txt" 1 2)
+    y2=$(val "$dir/yade.txt" 2 2)
+    ycpp=$(val "$dir/yade.txt" 1 4)
+  fi
+  echo "load average after $name: $(load)"
+  rows+=("| $name | $np | $cpp | ${ecpp:--} / ${lcpp:--} / ${ycpp:--} | $zm | $rat | $(fmt "$e1") | $(fmt "$e2") | $(fmt "$l1") | $(fmt "$l2") | $(fmt "$y1") | $(fmt "$y2") | $(ratio "$l1" "$e1"), $(ratio "$l2" "$e2") | $(ratio "$y1" "$e1"), $(ratio "$y2" "$e2") | $l0 |")
 done
+{
+  echo "us per particle-step, wall, medians of $repeats x $steps steps after $warmup; workers:" \
+    "erodem threads, LAMMPS MPI ranks, YADE -j; contacts per particle: the compacted state's," \
+    "and in each code after its 1-worker timing; $(nproc) cores; $(date -u '+%Y-%m-%d %H:%M UTC'), load average" \
+    "at the end $(load)"
+  echo
+  echo "| scene | particles | contacts per particle | at the end: erodem / LAMMPS / YADE | Z_mech | rattlers % | erodem 1 | erodem 2 | LAMMPS 1 | LAMMPS 2 | YADE 1 | YADE 2 | LAMMPS/erodem 1, 2 | YADE/erodem 1, 2 | load at start |"
+  echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+  printf '%s\n' "${rows[@]}"
+} >"$results"
+echo
+cat "$results"

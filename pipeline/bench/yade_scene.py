@@ -1,4 +1,4 @@
-# YADE side of the DEM benchmark (issue 3, METHODS Appendix A). Run by run_bench.sh as
+# YADE side of the DEM benchmark (issues 3 and 12, METHODS Appendix A). Run by run_bench.sh as
 #   yade -n -x -j1 yade_scene.py <dir>
 # <dir> holds packing.txt ("x y z r" per line, m) and scene.json, both written by
 # build/bench/bench_dem from the same packing and scene as erodem's timing.
@@ -26,6 +26,10 @@ for k in range(p["repeats"]):
     cpu.append((time.process_time() - c0) / (p["steps"] * n) * 1e6)
 us.sort()
 cpu.sort()
-print("YADE spheres %d interactions %d" % (n, len(O.interactions)))
+# real sphere-sphere contacts (ids 0-5 are the walls), to compare with erodem's and LAMMPS's
+first = min(ids)
+cc = sum(1 for i in O.interactions if i.isReal and i.id1 >= first and i.id2 >= first)
+print("YADE spheres %d interactions %d, %.3f contacts per particle"
+      % (n, len(O.interactions), cc / n))
 print("YADE_US_PER_PARTICLE_STEP %.6f (median of %d x %d steps; min %.4f max %.4f) CPU %.6f"
       % (us[len(us) // 2], p["repeats"], p["steps"], us[0], us[-1], cpu[len(cpu) // 2]))
