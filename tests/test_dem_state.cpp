@@ -56,11 +56,74 @@ TEST_CASE("same scene on 1 and 2 threads gives bit-identical results", "[dem]") 
   o1.threads = 1;
   o2.threads = 2;
   o1.serial_below = o2.serial_below = 0; // really run the small scene on 2 threads
+  o1.force_chunk = o2.force_chunk = 16;  // 8 chunks of the 125 particles: cross pairs too
   dem::Simulation a(s, o1), b(s, o2);
   a.step(3000);
   b.step(3000);
   REQUIRE(a.contact_count() > 50);
   CHECK(same_bits(a.state(), b.state()));
+}
+
+namespace {
+/// Resultant forces and torques from a state's contact list, pair by pair with the contact
+/// law's static form (an independent gather: no chunks, no scatter).
+void reference_resultants(const State& s, std::vector<Vec3>& f, std::vector<Vec3>& t) {
+  f.assign(s.size(), Vec3::Zero());
+  t.assign(s.size(), Vec3::Zero());
+  for (const Contact& c : s.contacts) {
+    const auto a = static_cast<std::size_t>(c.a);
+    if (c.b < 0) { // wall w = -1 - b: its normal force pushes the particle into the box
+      const int w = static_cast<int>(-1 - c.b);
+      f[a][w / 2] += (w % 2 == 0) ? c.fn : -c.fn;
+      continue;
+    }
+    const auto b = static_cast<std::size_t>(c.b);
+    const double kna = s.material.kn_over_d * 2 * s.radius[a];
+    const double knb = s.material.kn_over_d * 2 * s.radius[b];
+    const dem::PairForce p =
+        dem::contact_force_static(s.pos[a], s.pos[b], s.radius[a], s.radius[b], kna, knb, c.ft);
+    f[a] += p.force;
+    f[b] -= p.force;
+    t[a] += p.la * p.n_cross_ft;
+    t[b] += p.lb * p.n_cross_ft;
+  }
+}
+} // namespace
+
+TEST_CASE("the scattered forces equal a pair-by-pair gather to 1e-12", "[dem]") {
+  // a dense frictional packing under shear; chunks of 16 and 1024 (one chunk) and 2 threads
+  State s = sheared_scene();
+  for (int chunk : {16, 1024}) {
+    dem::Options o;
+    o.threads = 2;
+    o.serial_below = 0;
+    o.force_chunk = chunk;
+    dem::Simulation sim(s, o);
+    sim.step(700);
+    const State st = sim.state();
+    REQUIRE(st.contacts.size() > 100);
+    std::vector<Vec3> f, t;
+    reference_resultants(st, f, t);
+    double fmean = 0.0, rmean = 0.0;
+    for (const Contact& c : st.contacts)
+      fmean += std::hypot(c.fn, c.ft.norm()) / double(st.contacts.size());
+    for (double r : st.radius)
+      rmean += r / double(st.size());
+    double ef = 0.0, et = 0.0;
+    for (std::size_t i = 0; i < st.size(); ++i) {
+      ef = std::max(ef, (sim.forces()[i] - f[i]).norm() / fmean);
+      et = std::max(et, (sim.torques()[i] - t[i]).norm() / (fmean * rmean));
+    }
+    INFO("chunk " << chunk << ": largest force error " << ef << ", torque error " << et
+                  << " (of the mean contact force, times the mean radius)");
+    CHECK(ef < 1e-12);
+    CHECK(et < 1e-12);
+    // the torques are not all zero (friction is on): the check is not vacuous
+    double tmax = 0.0;
+    for (const Vec3& v : t)
+      tmax = std::max(tmax, v.norm());
+    CHECK(tmax > 1e-3 * fmean * rmean);
+  }
 }
 
 TEST_CASE("export/import continues the same contacts bit-identically (resume)", "[dem]") {

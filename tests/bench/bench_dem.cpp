@@ -7,6 +7,7 @@
 #include "dem/stage.hpp"
 #include "io/json.hpp"
 #include "io/state_io.hpp"
+#include "measure/coordination.hpp"
 #include "sample/generate.hpp"
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -96,6 +97,11 @@ int main(int argc, char** argv) {
   app.add_option("--dir", dir, "directory for the cached packing and the YADE scene")
       ->capture_default_str();
   app.add_option("--seed", seed, "packing seed")->capture_default_str();
+  std::string state_path;
+  app.add_option("--state", state_path,
+                 "time this state (a compacted file of the pipeline: generate + compact) "
+                 "instead of the built-in packing")
+      ->check(CLI::ExistingFile);
   bool random_order = false;
   app.add_flag("--random-order", random_order,
                "shuffle the particles' storage order (generate writes them in Morton order)");
@@ -104,7 +110,9 @@ int main(int argc, char** argv) {
   const std::string cache = dir + "/packing_" + std::to_string(n_total) + "_" +
                             std::to_string(seed) + (random_order ? "_random" : "_morton") + ".h5";
   State s;
-  if (std::filesystem::exists(cache)) {
+  if (!state_path.empty()) {
+    s = io::read_state_file(state_path).state;
+  } else if (std::filesystem::exists(cache)) {
     s = io::read_state_file(cache).state;
   } else {
     s = make_packing(n_total, seed, random_order);
@@ -127,7 +135,14 @@ int main(int argc, char** argv) {
     dt = probe.dt();
   }
   const std::size_t n = s.size();
-  std::printf("scene: %zu particles, friction 35 deg, damping 0.3, fixed dt %.6g s\n", n, dt);
+  {
+    // what the scene is: a compacted sample has several contacts per coarse grain
+    const measure::Coordination co = measure::coordination(s);
+    std::printf("scene: %zu particles (%lld coarse), %.3f contacts per particle, Z_mech %.3f, "
+                "rattlers %.1f %%, friction 35 deg, damping 0.3, fixed dt %.6g s\n",
+                n, (long long)co.N_C, double(co.n_CC + co.n_CF + co.n_FF) / double(n), co.Z_mech,
+                100.0 * double(co.n_rattlers) / double(n), dt);
+  }
   // YADE: the same packing and scene
   {
     std::ofstream t(dir + "/packing.txt");
@@ -173,9 +188,11 @@ int main(int argc, char** argv) {
     medians.push_back(us[us.size() / 2]);
     cpus.push_back(cpu[cpu.size() / 2]);
     std::printf("erodem threads %d: %.4f us per particle-step wall (median of %d x %lld steps; min "
-                "%.4f max %.4f); process CPU %.4f us; %lld Verlet rebuilds; %zu contacts\n",
+                "%.4f max %.4f); process CPU %.4f us; %lld Verlet rebuilds; %zu contacts, %zu "
+                "Verlet pairs (%zu across chunks)\n",
                 t, medians.back(), repeats, (long long)steps, us.front(), us.back(), cpus.back(),
-                (long long)(sim.rebuilds() - rb0), sim.contact_count());
+                (long long)(sim.rebuilds() - rb0), sim.contact_count(), sim.pair_count(),
+                sim.cross_pair_count());
   }
   for (std::size_t k = 1; k < medians.size(); ++k)
     std::printf("erodem speed-up %d -> %d threads (wall): %.3fx\n", threads[0], threads[k],
