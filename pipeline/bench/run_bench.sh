@@ -42,8 +42,9 @@ mkdir -p "$build/bench"
 load() { cut -d' ' -f1-3 /proc/loadavg; }
 
 have_peer() { case " $peers " in *" $1 "*) return 0 ;; esac; return 1; }
-lammps=no
+lammps="not run (BENCH_PEERS)"
 if have_peer lammps; then
+  lammps="not installed"
   # (the help into a variable first: grep -q closing the pipe would fail lmp under pipefail)
   lmp_help=$(lmp -h 2>/dev/null || true)
   if command -v lmp >/dev/null 2>&1 && [[ $lmp_help == *gran/hooke/history* ]]; then
@@ -52,8 +53,9 @@ if have_peer lammps; then
     echo "LAMMPS not installed (Debian package lammps, lmp with GRANULAR): no LAMMPS comparison"
   fi
 fi
-yade=no
+yade="not run (BENCH_PEERS)"
 if have_peer yade; then
+  yade="not installed"
   if command -v yade >/dev/null 2>&1; then
     yade=yes
   else
@@ -61,7 +63,8 @@ if have_peer yade; then
   fi
 fi
 state_ok=yes
-if ! "$bench" --help 2>/dev/null | grep -q -- '--state'; then
+bench_help=$("$bench" --help 2>/dev/null || true)
+if [[ $bench_help != *--state* ]]; then
   state_ok=no
   echo "bench_dem has no --state: timing its built-in packing instead of the pipeline's scenes"
   scenes=builtin-10k
@@ -83,13 +86,14 @@ make_scene() {
   mkdir -p "$cache"
   local t0=$SECONDS
   if [ ! -f "$cache/g.h5" ]; then
-    "$build/bin/generate" -o "$cache/g.h5.tmp" --fc "$fc" --total "$n" --seed 1 >"$cache/generate.log"
-    mv "$cache/g.h5.tmp" "$cache/g.h5"
+    "$build/bin/generate" -o "$cache/g.h5.tmp" --fc "$fc" --total "$n" --seed 1 \
+      >"$cache/generate.log" 2>&1 || return 1
+    mv "$cache/g.h5.tmp" "$cache/g.h5" || return 1
   fi
   echo "scene $name: compacting (generate --fc $fc --total $n --seed 1; compact --phi $phi" \
     "--threads $cthreads), log $cache/compact.log"
   "$build/bin/compact" "$cache/g.h5" -o "$cache/state.h5" --phi "$phi" --threads "$cthreads" \
-    --checkpoint-every 20000 --resume >>"$cache/compact.log" 2>&1
+    --checkpoint-every 20000 --resume >>"$cache/compact.log" 2>&1 || return 1
   touch "$cache/ok"
   echo "scene $name: made in $((SECONDS - t0)) s"
 }
@@ -108,7 +112,10 @@ for name in $scenes; do
   args=(--dir "$dir" --steps "$steps" --warmup "$warmup" --repeats "$repeats" --threads 1 2)
   if [ "$state_ok" = yes ]; then
     cache="$build/bench/scenes/$name"
-    [ -f "$cache/ok" ] || make_scene "$name" "$cache"
+    if [ ! -f "$cache/ok" ] && ! make_scene "$name" "$cache"; then
+      echo "scene $name: could not be made (see $cache/*.log), skipped"
+      continue
+    fi
     args+=(--state "$cache/state.h5")
   else
     args+=(--particles 10000)
@@ -126,12 +133,8 @@ for name in $scenes; do
     awk -v n="$np" 'NF {printf "%.3f", $1 / n}')
   e1=$(val "$dir/erodem.txt" 1 2)
   e2=$(val "$dir/erodem.txt" 2 2)
-  l1="" l2="" lcpp="-" y1="" y2="" ycpp="-"
   if [ "$lammps" = yes ]; then
     "$py" "$here/lammps_scene.py" "$dir" --workers 1 2 | tee "$dir/lammps.log" || true
-    l1=$(val "$dir/lammps.txt" 1 2)
-    l2=$(val "$dir/lammps.txt" 2 2)
-    lcpp=$(val "$dir/lammps.txt" 1 4 | awk 'NF {printf "%.3f", $1}')
     for j in 1 2; do
       echo "ratio LAMMPS/erodem on $j worker(s): $(ratio "$(val "$dir/lammps.txt" $j 2)" "$(val "$dir/erodem.txt" $j 2)") wall time"
     done
@@ -147,21 +150,41 @@ for name in $scenes; do
       [ -n "$y" ] && echo "$j $y $yc ${yn:--}" >>"$dir/yade.txt"
       echo "ratio YADE/erodem on $j thread(s): $(ratio "$y" "$(val "$dir/erodem.txt" $j 2)") wall time"
     done
-    y1=$(val "$dir/yade.txt" 1 2)
-    y2=$(val "$dir/yade.txt" 2 2)
-    ycpp=$(val "$dir/yade.txt" 1 4)
   fi
-  echo "load average after $name: $(load)"
-  rows+=("| $name | $np | $cpp | ${ecpp:--} / ${lcpp:--} / ${ycpp:--} | $zm | $rat | $(fmt "$e1") | $(fmt "$e2") | $(fmt "$l1") | $(fmt "$l2") | $(fmt "$y1") | $(fmt "$y2") | $(ratio "$l1" "$e1"), $(ratio "$l2" "$e2") | $(ratio "$y1" "$e1"), $(ratio "$y2" "$e2") | $l0 |")
+  l1=$(load)
+  echo "load average after $name: $l1"
+  rows+=("| **$name** | $np particles, $cpp contacts per particle, Z_mech $zm, rattlers $rat % | load $l0 to $l1 | | | |")
+  # one row per code: wall (CPU) on 1 and 2 workers, ratio to erodem (wall) per worker count
+  row() { # name file contacts
+    local f=$2 w1 w2 c1 c2
+    w1=$(val "$f" 1 2) w2=$(val "$f" 2 2) c1=$(val "$f" 1 3) c2=$(val "$f" 2 3)
+    if [ -z "$w1$w2" ]; then
+      rows+=("| $1 | - | - | - | - | - |")
+      return
+    fi
+    rows+=("| $1 | $3 | $(fmt "$w1") ($(fmt "$c1")) | $(fmt "$w2") ($(fmt "$c2")) | $(ratio "$w1" "$e1") | $(ratio "$w2" "$e2") |")
+  }
+  row erodem "$dir/erodem.txt" "${ecpp:--}"
+  if [ "$lammps" = yes ]; then
+    row "LAMMPS (MPI ranks)" "$dir/lammps.txt" "$(val "$dir/lammps.txt" 1 4 | awk 'NF {printf "%.3f", $1}')"
+  else
+    rows+=("| LAMMPS | $lammps | | | | |")
+  fi
+  if [ "$yade" = yes ]; then
+    row "YADE (-jN)" "$dir/yade.txt" "$(val "$dir/yade.txt" 1 4)"
+  else
+    rows+=("| YADE | $yade | | | | |")
+  fi
 done
 {
-  echo "us per particle-step, wall, medians of $repeats x $steps steps after $warmup; workers:" \
-    "erodem threads, LAMMPS MPI ranks, YADE -j; contacts per particle: the compacted state's," \
-    "and in each code after its 1-worker timing; $(nproc) cores; $(date -u '+%Y-%m-%d %H:%M UTC'), load average" \
-    "at the end $(load)"
+  echo "us per particle-step, wall time (process CPU time in brackets), medians of $repeats x" \
+    "$steps steps after $warmup; workers: erodem threads, LAMMPS MPI ranks, YADE -j;" \
+    "contacts per particle: in each code after its 1-worker timing (the scene line: the" \
+    "compacted state's); $(nproc) cores; $(date -u '+%Y-%m-%d %H:%M UTC'), load average at the" \
+    "end $(load)"
   echo
-  echo "| scene | particles | contacts per particle | at the end: erodem / LAMMPS / YADE | Z_mech | rattlers % | erodem 1 | erodem 2 | LAMMPS 1 | LAMMPS 2 | YADE 1 | YADE 2 | LAMMPS/erodem 1, 2 | YADE/erodem 1, 2 | load at start |"
-  echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+  echo "| code | contacts per particle | 1 worker | 2 workers | / erodem, 1 | / erodem, 2 |"
+  echo "|---|---|---|---|---|---|"
   printf '%s\n' "${rows[@]}"
 } >"$results"
 echo
