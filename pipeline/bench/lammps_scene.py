@@ -45,7 +45,11 @@ import subprocess
 import sys
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+try:
+    from scipy.spatial import cKDTree
+except ImportError:  # python3-scipy is not in scripts/bootstrap.sh: mean-size Kn then
+    cKDTree = None
 
 
 def contacts(x, r):
@@ -93,7 +97,12 @@ def write_inputs(d, p, x, r, args):
     kn_d, ratio, rho = p["young"], p["poisson"], p["density"]
     kn = kn_d * 2.0 * r  # erodem per particle: k_n = (k_n/D) D
     m = rho * 4.0 / 3.0 * math.pi * r ** 3
-    cp = contacts(x, r)
+    if cKDTree is None:
+        print("LAMMPS scene: no scipy (python3-scipy): the packing's contacts are not counted, "
+              "Kn from two mean-size spheres")
+        cp = np.zeros((0, 2), dtype=np.int64)
+    else:
+        cp = contacts(x, r)
     kpair = kn[cp[:, 0]] * kn[cp[:, 1]] / (kn[cp[:, 0]] + kn[cp[:, 1]])
     meff_pair = m[cp[:, 0]] * m[cp[:, 1]] / (m[cp[:, 0]] + m[cp[:, 1]])
     rm = r.mean()
@@ -167,11 +176,12 @@ def write_inputs(d, p, x, r, args):
     ] + ["run %d" % steps] * reps
     with open(os.path.join(ld, "in.bench"), "w") as f:
         f.write("\n".join(lines) + "\n")
-    n_c = len(cp) / n
+    n_c = len(cp) / n if len(cp) else float("nan")
     print("LAMMPS scene: %d spheres, %d contacts in packing.txt (%.3f per particle); Kn %.4g N/m "
-          "(%s contact; two mean-size spheres %.4g, contacts %.4g-%.4g), Kt %.4g, gamma_n %.4g 1/s, "
+          "(%s; two mean-size spheres %.4g, contacts %.4g-%.4g), Kt %.4g, gamma_n %.4g 1/s, "
           "xmu %.4f, wall Kn %.4g, dt %.6g s, skin %.4g m, neighbour %s"
-          % (n, len(cp), n_c, K, "median" if args.kn == "median" else "mean-size", k_mean,
+          % (n, len(cp), n_c, K, "median contact" if args.kn == "median" and len(cp) else
+             "two mean-size spheres", k_mean,
              kpair.min() if len(kpair) else 0, kpair.max() if len(kpair) else 0, ratio * K,
              gamma_n, xmu, Kw, dt, skin, args.neigh))
     return ld, n_c
