@@ -341,6 +341,8 @@ namespace {
 
 struct Dom {
   std::vector<int> tets, verts, nbrs;
+  std::vector<int> extra; // sorted: vertices of the adjacent tetrahedra that are not in verts
+  std::vector<int> cut;   // spheres the ball may cut (grid superset for rule 1)
   Ball ball;
   int ctet = -1;         // tetrahedron containing the ball centre (nearest hull one if outside)
   bool c_inside = false; // the centre is inside the convex hull (in a tetrahedron)
@@ -367,7 +369,13 @@ public:
         if (u >= 0)
           d.nbrs.push_back(u);
       sort_unique(d.nbrs);
+      for (int u : d.nbrs)
+        for (int v : tri_.vert[u])
+          if (!std::binary_search(d.verts.begin(), d.verts.end(), v))
+            d.extra.push_back(v);
+      sort_unique(d.extra);
       d.ball = net.tet_ball[t];
+      find_cutters(d);
       d.ctet = tri_.locate(d.ball.c, t, &d.c_inside);
       dom_of_[t] = t;
     }
@@ -413,29 +421,26 @@ private:
   // METHODS 6.3 rule 1: xi = delta / d of the void sphere of `a` against the solid
   // spheres of `b` that are not its own; returns the largest (or -1 when none cut it)
   double rule1_xi(const Dom& a, const Dom& b) const {
+    // only the spheres of a.cut can cut a's ball (a superset; the max does not depend on
+    // the order)
     double best = -1;
     const double tolr = opt_.tol * a.ball.r;
-    auto test = [&](int p) {
-      if (std::binary_search(a.verts.begin(), a.verts.end(), p))
-        return;
+    for (int p : a.cut) {
+      if (!std::binary_search(b.verts.begin(), b.verts.end(), p) ||
+          std::binary_search(a.verts.begin(), a.verts.end(), p))
+        continue;
       const double delta = a.ball.r + rad_[p] - (a.ball.c - pos_[p]).norm();
       if (delta > tolr)
         best = std::max(best, delta / (2.0 * a.ball.r));
-    };
-    if (b.verts.size() <= 32) {
-      for (int p : b.verts)
-        test(p);
-      return best;
     }
-    // a large b: only the spheres near a's ball can cut it (grid superset at half the
-    // tolerance, then the same test; the max does not depend on the order)
-    thread_local std::vector<int> near;
-    near.clear();
-    grid_.cutting_into(a.ball, 0.5 * tolr, near);
-    for (int p : near)
-      if (std::binary_search(b.verts.begin(), b.verts.end(), p))
-        test(p);
     return best;
+  }
+
+  // the spheres that cut d's ball by more than half rule 1's tolerance (a superset of those
+  // rule 1 counts: the rounding of the two tests is far below the tolerance)
+  void find_cutters(Dom& d) const {
+    d.cut.clear();
+    grid_.cutting_into(d.ball, 0.5 * opt_.tol * d.ball.r, d.cut);
   }
 
   // violation key of the pair (a, b) for the primary (rules 1-2) or gamma (rule 3) step;
@@ -507,18 +512,35 @@ private:
       p.hi = p.hi.cwiseMax(pos_[v]);
     }
     p.n_own = static_cast<int>(d.verts.size());
-    std::vector<int> extra;
-    const int self = dom_of_[d.tets[0]];
-    for (int t : d.tets)
-      for (int u : tri_.nbr[t])
-        if (u >= 0 && dom_of_[u] != self)
-          for (int v : tri_.vert[u])
-            if (!std::binary_search(d.verts.begin(), d.verts.end(), v))
-              extra.push_back(v);
-    sort_unique(extra);
-    for (int v : extra)
+    for (int v : d.extra)
       p.add(pos_[v], rad_[v]);
     return p;
+  }
+
+  static constexpr std::size_t kNearAbove = 48; ///< above: solve near the seeds (constraints)
+
+  // the constraints of p whose gap to a seed ball is below twice the larger seed radius
+  // (in p's order)
+  static BallProblem near_seeds(const BallProblem& p, const Ball (&seeds)[2]) {
+    BallProblem q;
+    q.lo = p.lo;
+    q.hi = p.hi;
+    q.walls = p.walls;
+    q.wall_lo = p.wall_lo;
+    q.wall_hi = p.wall_hi;
+    const double reach = 2.0 * std::max(seeds[0].r, seeds[1].r);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3 x(p.x[i], p.y[i], p.z[i]);
+      bool keep = false;
+      for (const Ball& s : seeds)
+        keep = keep || (x - s.c).norm() - p.r[i] - s.r < reach;
+      if (keep) {
+        q.add(x, p.r[i]);
+        if (static_cast<int>(i) < p.n_own)
+          ++q.n_own;
+      }
+    }
+    return q;
   }
 
   int merge(int a, int b) {
@@ -535,8 +557,18 @@ private:
     std::set_union(S.verts.begin(), S.verts.end(), O.verts.begin(), O.verts.end(),
                    std::back_inserter(verts));
     S.verts.swap(verts);
-    S.nbrs.insert(S.nbrs.end(), O.nbrs.begin(), O.nbrs.end());
-    sort_unique(S.nbrs);
+    // the vertices of the tetrahedra adjacent to S u O, not its own: (extra(S) u extra(O))
+    // minus the merged vertices (the tetrahedra between S and O have only those)
+    std::vector<int> ex, ex2;
+    std::set_union(S.extra.begin(), S.extra.end(), O.extra.begin(), O.extra.end(),
+                   std::back_inserter(ex));
+    std::set_difference(ex.begin(), ex.end(), S.verts.begin(), S.verts.end(),
+                        std::back_inserter(ex2));
+    S.extra.swap(ex2);
+    std::vector<int> nb;
+    std::set_union(S.nbrs.begin(), S.nbrs.end(), O.nbrs.begin(), O.nbrs.end(),
+                   std::back_inserter(nb));
+    S.nbrs.swap(nb);
     S.nbrs.erase(
         std::remove_if(S.nbrs.begin(), S.nbrs.end(), [&](int x) { return x == a || x == b; }),
         S.nbrs.end());
@@ -555,6 +587,8 @@ private:
     O.verts.clear();
     O.verts.shrink_to_fit();
     O.nbrs.clear();
+    O.extra = {};
+    O.cut = {};
     ++S.ver;
     // METHODS 6.2: recompute the merged sub-domain's inscribed sphere, seeded by the parts'
     BallProblem p = problem(S);
@@ -572,6 +606,11 @@ private:
       }
     }
     if (!done) {
+      // a large sub-domain: the constrained solve starts from the spheres near the seeds
+      // only (the others cannot bind near them, and any the result cuts is added by
+      // feasible_max_ball from the grid), so its cost does not grow with the sub-domain
+      if (opt_.optimizer == Optimizer::constrained && p.size() > kNearAbove)
+        p = near_seeds(p, seeds);
       best = feasible_max_ball(p, seeds[0], grid_, opt_, net_.stats.solver);
       if (opt_.optimizer == Optimizer::constrained && seeds[1].r > 0 &&
           (seeds[1].c - seeds[0].c).norm() > opt_.tol * seeds[0].r) {
@@ -581,6 +620,7 @@ private:
       }
     }
     S.ball = best;
+    find_cutters(S);
     S.ctet = tri_.locate(best.c, hint, &S.c_inside);
     return a;
   }

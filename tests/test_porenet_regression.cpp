@@ -1,0 +1,82 @@
+// Pore-network regression (METHODS 6, issue 12 item 5): the network of a fixed gap-graded
+// packing keeps its counts and d50, and is the same for 1 and 2 threads.
+#include "porenet/network.hpp"
+#include "sample/generate.hpp"
+#include "sample/psd.hpp"
+#include <catch2/catch.hpp>
+
+using namespace erodem;
+using namespace erodem::porenet;
+
+namespace {
+// bench_porenet's packing at 2,000 particles: random sequential addition of the GG PSD
+// (METHODS 1.2) at full radii, seed 1
+State gg_packing() {
+  const sample::Psd psd =
+      sample::read_psd_table(std::string(ERODEM_SOURCE_DIR) + "/pipeline/psd/GG.txt", 2e-3);
+  sample::GenerateOptions go;
+  go.sizing.n_total = 2000;
+  go.radius_factor = 1.0;
+  go.initial_porosity = 0.55;
+  go.seed = 1;
+  go.max_attempts = 200000;
+  sample::GenerateReport rep;
+  return sample::generate_cloud(psd, go, rep);
+}
+
+Network build(const State& s, int threads) {
+  Options o;
+  o.wall_lo = s.box.lo;
+  o.wall_hi = s.box.hi;
+  o.threads = threads;
+  return build_network(s.pos, s.radius, {}, o);
+}
+} // namespace
+
+TEST_CASE("pore-network regression: gap-graded packing, counts, d50, 1 and 2 threads",
+          "[porenet]") {
+  const State s = gg_packing();
+  REQUIRE(s.size() == 1881); // n_total 2000: what RSA places
+  const Network a = build(s, 1);
+  // the values of the code before issue 12 (commit 959b76f, bench_porenet --n 2000: the
+  // same counts, solver calls and evaluations, d50 to the last printed digit); the faster
+  // code builds the same network here
+  CHECK(a.stats.tets == 10999);
+  CHECK(a.pores.size() == 1564);
+  CHECK(a.constrictions.size() == 5285);
+  CHECK(a.stats.solver.calls == 13662);
+  CHECK(a.stats.solver.evaluations == 85114);
+  CHECK(a.stats.plane_solver.calls == 7733);
+  CHECK(a.stats.fast_path == 8493);
+  CHECK(a.psd_number.quantile(0.5) == Approx(1.2245043407773035e-3).epsilon(1e-12));
+  CHECK(a.csd_number.quantile(0.5) == Approx(0.87552837964032548e-3).epsilon(1e-12));
+
+  const Network b = build(s, 2);
+  REQUIRE(b.pores.size() == a.pores.size());
+  REQUIRE(b.constrictions.size() == a.constrictions.size());
+  CHECK(b.tet_pore == a.tet_pore);
+  CHECK(b.face_radius == a.face_radius);
+  long differ = 0;
+  for (std::size_t t = 0; t < a.tet_ball.size(); ++t)
+    differ += a.tet_ball[t].c != b.tet_ball[t].c || a.tet_ball[t].r != b.tet_ball[t].r;
+  for (std::size_t i = 0; i < a.pores.size(); ++i) {
+    const Pore &p = a.pores[i], &q = b.pores[i];
+    differ += p.centre != q.centre || p.radius != q.radius || p.void_volume != q.void_volume ||
+              p.volume != q.volume || p.n_tets != q.n_tets || p.walls != q.walls ||
+              p.host_tet != q.host_tet;
+  }
+  for (std::size_t i = 0; i < a.constrictions.size(); ++i) {
+    const Constriction &p = a.constrictions[i], &q = b.constrictions[i];
+    differ += p.pore_a != q.pore_a || p.pore_b != q.pore_b || p.centre != q.centre ||
+              p.radius != q.radius || p.radius_disk != q.radius_disk || p.area != q.area ||
+              p.n_faces != q.n_faces;
+  }
+  CHECK(differ == 0);
+  CHECK(b.stats.solver.calls == a.stats.solver.calls);
+  CHECK(b.stats.solver.evaluations == a.stats.solver.evaluations);
+  CHECK(b.stats.plane_solver.calls == a.stats.plane_solver.calls);
+  CHECK(b.stats.closed_form == a.stats.closed_form);
+  CHECK(b.stats.overlap_tets == a.stats.overlap_tets);
+  CHECK(b.psd_volume.cum == a.psd_volume.cum);
+  CHECK(b.csd_number.size == a.csd_number.size);
+}
