@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <nlopt.hpp>
+#include <nlopt.h>
 
 namespace erodem::porenet {
 
@@ -63,6 +63,15 @@ bool locked(const BallProblem& p, const Ball& b, double act_tol) {
 }
 
 namespace {
+
+// an NLopt object, destroyed on scope exit
+struct Nlopt {
+  nlopt_opt o;
+  Nlopt(nlopt_algorithm a, unsigned n) : o(nlopt_create(a, n)) {}
+  ~Nlopt() { nlopt_destroy(o); }
+  Nlopt(const Nlopt&) = delete;
+  Nlopt& operator=(const Nlopt&) = delete;
+};
 
 // METHODS 6.2 constraint |x - x_i| - R_i >= R written as R + R_i - |x - x_i| <= 0.
 void ball_constraints(unsigned m, double* res, unsigned n, const double* v, double* grad,
@@ -136,27 +145,27 @@ Ball max_ball(const BallProblem& p, const Ball& seed, Optimizer which, double to
     c0[a] = std::clamp(c0[a], p.lo[a], p.hi[a]);
   const double r0 = free_radius(p, c0);
   const double scale = (p.hi - p.lo).norm();
-  std::vector<double> v{c0.x(), c0.y(), c0.z(), which == Optimizer::study ? seed.r : r0};
-  std::vector<double> lb{p.lo.x(), p.lo.y(), p.lo.z(), 0.0};
-  std::vector<double> ub{p.hi.x(), p.hi.y(), p.hi.z(), scale};
+  double v[4] = {c0.x(), c0.y(), c0.z(), which == Optimizer::study ? seed.r : r0};
+  const double lb[4] = {p.lo.x(), p.lo.y(), p.lo.z(), 0.0};
+  const double ub[4] = {p.hi.x(), p.hi.y(), p.hi.z(), scale};
   v[3] = std::clamp(v[3], 0.0, scale);
   double f = 0;
   if (which == Optimizer::constrained) {
-    nlopt::opt o(nlopt::LD_SLSQP, 4);
-    o.set_lower_bounds(lb);
-    o.set_upper_bounds(ub);
+    // NLopt's C interface: the same solver as the C++ one without its copies
+    Nlopt o(NLOPT_LD_SLSQP, 4);
+    nlopt_set_lower_bounds(o.o, lb);
+    nlopt_set_upper_bounds(o.o, ub);
     long evals = 0;
-    o.set_max_objective(objective_radius, &evals);
+    nlopt_set_max_objective(o.o, objective_radius, &evals);
     const unsigned m = static_cast<unsigned>(p.size() + (p.walls ? 6 : 0));
-    o.add_inequality_mconstraint(ball_constraints, const_cast<BallProblem*>(&p),
-                                 std::vector<double>(m, 1e-12 * scale));
-    o.set_xtol_rel(tol);
-    o.set_maxeval(500);
-    try {
-      o.optimize(v, f);
-    } catch (const std::exception&) {
+    thread_local std::vector<double> ctol;
+    ctol.assign(m, 1e-12 * scale);
+    nlopt_add_inequality_mconstraint(o.o, m, ball_constraints, const_cast<BallProblem*>(&p),
+                                     ctol.data());
+    nlopt_set_xtol_rel(o.o, tol);
+    nlopt_set_maxeval(o.o, 500);
+    if (nlopt_optimize(o.o, v, &f) < 0)
       ++st.failures; // roundoff-limited etc.: v holds the last point, made feasible below
-    }
     st.evaluations += evals;
     st.max_constraints = std::max<long>(st.max_constraints, static_cast<long>(p.size()));
     st.max_evaluations = std::max(st.max_evaluations, evals);
@@ -166,21 +175,19 @@ Ball max_ball(const BallProblem& p, const Ball& seed, Optimizer which, double to
       out = Ball{c0, r0}; // never worse than the (feasible) seed
     return out;
   }
-  nlopt::opt o(nlopt::LN_NELDERMEAD, 4);
-  o.set_lower_bounds(lb);
-  o.set_upper_bounds(ub);
+  Nlopt o(NLOPT_LN_NELDERMEAD, 4);
+  nlopt_set_lower_bounds(o.o, lb);
+  nlopt_set_upper_bounds(o.o, ub);
   StudyData sd;
   sd.p = &p;
-  o.set_min_objective(study_cost, &sd);
+  nlopt_set_min_objective(o.o, study_cost, &sd);
   const double step = std::max(0.1 * std::max(seed.r, r0), 1e-6 * scale);
-  o.set_initial_step(std::vector<double>{step, step, step, step});
-  o.set_xtol_rel(tol);
-  o.set_maxeval(2000);
-  try {
-    o.optimize(v, f);
-  } catch (const std::exception&) {
+  const double steps[4] = {step, step, step, step};
+  nlopt_set_initial_step(o.o, steps);
+  nlopt_set_xtol_rel(o.o, tol);
+  nlopt_set_maxeval(o.o, 2000);
+  if (nlopt_optimize(o.o, v, &f) < 0)
     ++st.failures;
-  }
   st.evaluations += sd.evals;
   return Ball{Vec3(v[0], v[1], v[2]), v[3]};
 }
@@ -273,22 +280,22 @@ Ball max_plane_ball(const PlaneProblem& p, const Ball& seed, double tol, SolveSt
   double smin = std::min({d.ts[0], d.ts[1], d.ts[2]}), smax = std::max({d.ts[0], d.ts[1], d.ts[2]});
   double tmin = std::min({d.tt[0], d.tt[1], d.tt[2]}), tmax = std::max({d.tt[0], d.tt[1], d.tt[2]});
   const double scale = std::hypot(smax - smin, tmax - tmin);
-  std::vector<double> v{s0, t0, clear(s0, t0)};
-  nlopt::opt o(nlopt::LD_SLSQP, 3);
-  o.set_lower_bounds(std::vector<double>{smin, tmin, 0.0});
-  o.set_upper_bounds(std::vector<double>{smax, tmax, scale});
-  o.set_max_objective(plane_objective, &d);
-  o.add_inequality_mconstraint(plane_constraints, &d,
-                               std::vector<double>(p.r.size() + 3, 1e-12 * scale));
-  o.set_xtol_rel(tol);
-  o.set_maxeval(500);
+  double v[3] = {s0, t0, clear(s0, t0)};
+  Nlopt o(NLOPT_LD_SLSQP, 3);
+  const double lb[3] = {smin, tmin, 0.0}, ub[3] = {smax, tmax, scale};
+  nlopt_set_lower_bounds(o.o, lb);
+  nlopt_set_upper_bounds(o.o, ub);
+  nlopt_set_max_objective(o.o, plane_objective, &d);
+  const unsigned m = static_cast<unsigned>(p.r.size() + 3);
+  thread_local std::vector<double> ctol;
+  ctol.assign(m, 1e-12 * scale);
+  nlopt_add_inequality_mconstraint(o.o, m, plane_constraints, &d, ctol.data());
+  nlopt_set_xtol_rel(o.o, tol);
+  nlopt_set_maxeval(o.o, 500);
   double f = 0;
   const double r0 = v[2];
-  try {
-    o.optimize(v, f);
-  } catch (const std::exception&) {
+  if (nlopt_optimize(o.o, v, &f) < 0)
     ++st.failures;
-  }
   st.evaluations += d.evals;
   st.max_constraints = std::max<long>(st.max_constraints, static_cast<long>(p.r.size()));
   st.max_evaluations = std::max(st.max_evaluations, d.evals);

@@ -465,24 +465,30 @@ private:
   long step(bool primary) {
     std::priority_queue<Item> q;
     const int nt = static_cast<int>(d_.size());
-    // the first keys in parallel (read-only), queued in domain order
-    std::vector<std::vector<Item>> first(nt);
-#pragma omp parallel for num_threads(nth_) schedule(dynamic, 1024)
-    for (int a = 0; a < nt; ++a) {
-      if (!d_[a].alive)
-        continue;
-      for (int b : d_[a].nbrs) {
-        if (b <= a)
+    // the first keys in parallel (read-only); the static schedule gives thread i the i-th
+    // block of domains, so the concatenation is in domain order
+    std::vector<std::vector<Item>> first(nth_);
+#pragma omp parallel num_threads(nth_)
+    {
+      std::vector<Item>& mine = first[omp_get_thread_num()];
+#pragma omp for schedule(static)
+      for (int a = 0; a < nt; ++a) {
+        if (!d_[a].alive)
           continue;
-        const double k = evaluate(a, b, primary);
-        if (k >= 0)
-          first[a].push_back(Item{k, a, b, d_[a].ver, d_[b].ver});
+        for (int b : d_[a].nbrs) {
+          if (b <= a)
+            continue;
+          const double k = evaluate(a, b, primary);
+          if (k >= 0)
+            mine.push_back(Item{k, a, b, d_[a].ver, d_[b].ver});
+        }
       }
     }
-    for (auto& v : first)
-      for (const Item& it : v)
-        q.push(it);
+    std::vector<Item> all;
+    for (const auto& v : first)
+      all.insert(all.end(), v.begin(), v.end());
     first = {};
+    q = std::priority_queue<Item>(std::less<Item>(), std::move(all));
     long merges = 0;
     while (!q.empty()) {
       const Item it = q.top();
@@ -505,6 +511,11 @@ private:
   BallProblem problem(const Dom& d) const {
     BallProblem p;
     walls_into(p, opt_);
+    const std::size_t m = d.verts.size() + d.extra.size();
+    p.x.reserve(m);
+    p.y.reserve(m);
+    p.z.reserve(m);
+    p.r.reserve(m);
     p.lo = p.hi = pos_[d.verts[0]];
     for (int v : d.verts) {
       p.add(pos_[v], rad_[v]);
