@@ -8,17 +8,18 @@
 #
 # Usage: run_bench.sh BUILD_DIR   (`make bench` passes build)
 # Env:
-#   BENCH_SCENES   scenes, "fc<F>-<dense|loose>-<N>[k]" each (default "fc0.3-dense-10k
-#                  fc0.2-dense-10k"). dense: compact --phi 0, loose: --phi 35; N: the
-#                  generate --total budget; Gr = 3 and seed 1. The full set of issue 12:
-#                  BENCH_SCENES="$(pipeline/bench/run_bench.sh --all-scenes)".
+#   BENCH_SCENES   scenes, "fc<F>-<dense|loose>-<N>[k]" each (default: fc 0.3 and 0.2, dense
+#                  and loose, 10k). dense: compact --phi 0, loose: --phi 35; N: the
+#                  generate --total budget; Gr = 3 and seed 1. The full set of issue 12
+#                  (10k, 50k, 200k): BENCH_SCENES="$(pipeline/bench/run_bench.sh --all-scenes)".
 #   BENCH_STEPS (400), BENCH_WARMUP (200), BENCH_REPEATS (5): per timed repeat, medians.
 #   BENCH_PEERS    "lammps yade" (default): the peers to run; "" for erodem alone.
 #   BENCH_COMPACT_THREADS (2): compact's threads when a scene is made.
 # Scenes are made once and cached in BUILD_DIR/bench/scenes/<scene>/state.h5 (a compaction
 # interrupted is resumed from its checkpoint on the next run: --checkpoint-every 20000
-# --resume). Making one on this 2-core machine: 10k dense ~15 min on 1 core, 50k several
-# hours, 200k a day or more (README "Performance"). Results: BUILD_DIR/bench/results.md.
+# --resume). Making the default four on this 2-core machine takes ~40 min (10k dense 14-18
+# min each, loose 4 min); 50k and 200k take hours (README "Performance").
+# Results: BUILD_DIR/bench/results.md.
 set -euo pipefail
 all_scenes="fc0.3-dense-10k fc0.2-dense-10k fc0.3-loose-10k fc0.2-loose-10k
 fc0.3-dense-50k fc0.2-dense-50k fc0.3-loose-50k fc0.2-loose-50k
@@ -29,7 +30,7 @@ if [ "${1:-}" = "--all-scenes" ]; then
 fi
 build=${1:-build}
 here=$(cd "$(dirname "$0")" && pwd)
-scenes=${BENCH_SCENES:-"fc0.3-dense-10k fc0.2-dense-10k"}
+scenes=${BENCH_SCENES:-"fc0.3-dense-10k fc0.2-dense-10k fc0.3-loose-10k fc0.2-loose-10k"}
 steps=${BENCH_STEPS:-400}
 warmup=${BENCH_WARMUP:-200}
 repeats=${BENCH_REPEATS:-5}
