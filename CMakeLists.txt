@@ -9,7 +9,9 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 # Portable, reproducible floating point: no -ffast-math, no FMA contraction differences across builds.
-add_compile_options(-Wall -Wextra -ffp-contract=off)
+# -fno-math-errno: sqrt is inlined without its errno fallback call (values unchanged; nothing
+# reads errno after a math function)
+add_compile_options(-Wall -Wextra -ffp-contract=off -fno-math-errno)
 # make sanitize: AddressSanitizer (leaks included) + UndefinedBehaviorSanitizer, every finding fatal
 option(ERODEM_SANITIZE "build with -fsanitize=address,undefined" OFF)
 # make fuzz (clang): the library instrumented for libFuzzer, ASan and UBSan; target fuzz_readers

@@ -334,17 +334,18 @@ template <bool Friction, bool Static> void Simulation::force_pass() {
         t_[i].setZero();
       }
       for (std::int64_t i = i0; i < i1; ++i) {
+        // f_[i], t_[i] hold the local pairs with a smaller index so far; a's own pairs add
+        // in place (its data stay in L1: reloading them is cheaper than spilling registers)
         const PairSide a{x_[i], v_[i], w_[i], r_[i], kn_[i], kt_[i]};
-        Vec3 fa = f_[i], ta = t_[i]; // the local pairs with a smaller index, so far
         PairForce pf;
         for (std::int32_t c = own_start_[i]; c < own_split_[i]; ++c) {
           const std::int32_t b = pb_[c];
           if (!eval_pair<Friction, Static>(a, b, c, dt, tp, pf, worst))
             continue;
-          fa += pf.force;
+          f_[i] += pf.force;
           f_[b] -= pf.force;
           if constexpr (Friction) {
-            ta += pf.la * pf.n_cross_ft;
+            t_[i] += pf.la * pf.n_cross_ft;
             t_[b] += pf.lb * pf.n_cross_ft;
           }
         }
@@ -358,10 +359,10 @@ template <bool Friction, bool Static> void Simulation::force_pass() {
             }
             continue;
           }
-          fa += pf.force;
+          f_[i] += pf.force;
           xf_[slot] = pf.force;
           if constexpr (Friction) {
-            ta += pf.la * pf.n_cross_ft;
+            t_[i] += pf.la * pf.n_cross_ft;
             xt_[slot] = pf.lb * pf.n_cross_ft;
           }
         }
@@ -370,12 +371,10 @@ template <bool Friction, bool Static> void Simulation::force_pass() {
           const double delta = wall_overlap(x_[i], r_[i], box_, w);
           const double fn = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0; // frictionless
           wfn_[e] = fn;
-          fa[w / 2] += (w % 2 == 0) ? fn : -fn;
+          f_[i][w / 2] += (w % 2 == 0) ? fn : -fn;
           if constexpr (!Static)
             worst = std::max(worst, delta / r_[i]);
         }
-        f_[i] = fa;
-        t_[i] = ta;
       }
     }
     // the cross pairs' share of b, in the order of a
@@ -825,6 +824,17 @@ std::size_t Simulation::contact_count() const {
 std::size_t Simulation::wall_contact_count() const {
   return static_cast<std::size_t>(
       std::count_if(wfn_.begin(), wfn_.end(), [](double f) { return f > 0.0; }));
+}
+
+std::size_t Simulation::memory_bytes() const {
+  std::size_t b = 0;
+  auto add = [&](const auto& v) { b += v.capacity() * sizeof(v[0]); };
+  add(id_), add(fraction_), add(r_), add(m_), add(inv_m_), add(inv_i_), add(kn_), add(kt_);
+  add(x_), add(v_), add(w_), add(f_), add(t_);
+  add(pa_), add(pb_), add(ft_), add(nprev_), add(pfn_), add(own_start_), add(in_start_);
+  add(in_list_), add(own_split_), add(xslot_), add(xin_start_), add(xin_list_), add(xf_);
+  add(xt_), add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
+  return b;
 }
 
 State Simulation::state() const {

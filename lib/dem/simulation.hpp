@@ -168,6 +168,9 @@ public:
   double mean_diameter() const { return d_mean_; }      ///< over particles (m)
   std::size_t contact_count() const;                    ///< touching particle-particle contacts
   std::size_t pair_count() const { return pa_.size(); } ///< Verlet pairs (touching or not)
+  /// bytes held by the simulation's arrays (capacities), between steps; a Verlet rebuild
+  /// briefly holds the old and the new pair arrays together
+  std::size_t memory_bytes() const;
   std::size_t cross_pair_count() const { return xf_.size(); } ///< pairs across force chunks
   std::size_t wall_contact_count() const;                     ///< touching particle-wall contacts
   /// Drop particles (indices into the current arrays) and their contacts (erosion).
@@ -179,7 +182,7 @@ private:
   template <bool Friction, bool Damping> void run(std::int64_t n);
   template <bool Friction, bool Static> void force_pass();
   struct PairSide { // particle a of the pairs being evaluated, held while its pairs run
-    Vec3 x, v, w;
+    const Vec3 &x, &v, &w;
     double r, kn, kt;
   };
   template <bool Friction, bool Static>

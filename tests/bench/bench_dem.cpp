@@ -18,6 +18,7 @@
 #include <fstream>
 #include <numeric>
 #include <random>
+#include <sys/resource.h>
 
 using namespace erodem;
 
@@ -77,6 +78,48 @@ State make_packing(std::int64_t n_total, std::uint64_t seed, bool random_order) 
                int(r.converged), now() - t0);
   return sim.state();
 }
+/// K^3 mirror images of a state (tile i along an axis: mirrored when i is odd), with the
+/// velocities, spins and contact forces of the images (a reflection of axis a flips the a
+/// component of a polar vector and the other two of the spin); wall contacts are dropped and
+/// pairs across a mirror plane start without history
+State mirror_tiles(const State& s, int k) {
+  State o;
+  o.material = s.material;
+  o.box = s.box;
+  const Vec3 lo = s.box.lo, len = s.box.size();
+  o.box.hi = lo + double(k) * len;
+  o.box.reference_size = o.box.size();
+  const std::int64_t n = std::int64_t(s.size());
+  for (int ix = 0; ix < k; ++ix)
+    for (int iy = 0; iy < k; ++iy)
+      for (int iz = 0; iz < k; ++iz) {
+        const int t[3] = {ix, iy, iz};
+        Vec3 flip, spin; // the sign of a polar vector's and of the spin's components
+        for (int a = 0; a < 3; ++a)
+          flip[a] = t[a] % 2 ? -1.0 : 1.0;
+        for (int a = 0; a < 3; ++a)
+          spin[a] = flip[(a + 1) % 3] * flip[(a + 2) % 3];
+        const std::int64_t off = std::int64_t(o.id.size());
+        for (std::int64_t i = 0; i < n; ++i) {
+          Vec3 x;
+          for (int a = 0; a < 3; ++a) {
+            const double u = s.pos[i][a] - lo[a];
+            x[a] = lo[a] + t[a] * len[a] + (t[a] % 2 ? len[a] - u : u);
+          }
+          o.id.push_back(off + i);
+          o.pos.push_back(x);
+          o.radius.push_back(s.radius[i]);
+          o.vel.push_back(s.vel[i].cwiseProduct(flip));
+          o.angvel.push_back(s.angvel[i].cwiseProduct(spin));
+          o.fraction.push_back(s.fraction[i]);
+        }
+        for (const Contact& c : s.contacts)
+          if (c.b >= 0)
+            o.contacts.push_back(Contact{c.a + off, c.b + off, c.fn, c.ft.cwiseProduct(flip)});
+      }
+  return o;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -102,6 +145,12 @@ int main(int argc, char** argv) {
                  "time this state (a compacted file of the pipeline: generate + compact) "
                  "instead of the built-in packing")
       ->check(CLI::ExistingFile);
+  int tile = 1;
+  app.add_option("--tile", tile,
+                 "replicate the scene K x K x K by mirror images (large real packings from a "
+                 "compacted one: contacts across a mirror plane are those with the wall)")
+      ->check(CLI::Range(1, 20))
+      ->capture_default_str();
   bool random_order = false;
   app.add_flag("--random-order", random_order,
                "shuffle the particles' storage order (generate writes them in Morton order)");
@@ -122,6 +171,8 @@ int main(int argc, char** argv) {
     f.provenance.tool = "bench_dem";
     io::write_state_file(cache, f);
   }
+  if (tile > 1)
+    s = mirror_tiles(s, tile);
   // the shear-stage scene
   s.material.friction_deg = 35.0;
   s.material.damping = 0.3;
@@ -137,7 +188,7 @@ int main(int argc, char** argv) {
   const std::size_t n = s.size();
   {
     // what the scene is: a compacted sample has several contacts per coarse grain
-    const measure::Coordination co = measure::coordination(s);
+    const measure::Coordination co = measure::coordination(dem::Simulation(s).state());
     std::printf("scene: %zu particles (%lld coarse), %.3f contacts per particle, Z_mech %.3f, "
                 "rattlers %.1f %%, friction 35 deg, damping 0.3, fixed dt %.6g s\n",
                 n, (long long)co.N_C, double(co.n_CC + co.n_CF + co.n_FF) / double(n), co.Z_mech,
@@ -193,6 +244,12 @@ int main(int argc, char** argv) {
                 t, medians.back(), repeats, (long long)steps, us.front(), us.back(), cpus.back(),
                 (long long)(sim.rebuilds() - rb0), sim.contact_count(), sim.pair_count(),
                 sim.cross_pair_count());
+    struct rusage ru {};
+    getrusage(RUSAGE_SELF, &ru);
+    std::printf("erodem threads %d memory: the simulation's arrays %.0f bytes per particle "
+                "(%.1f MB), process peak %.1f MB\n",
+                t, double(sim.memory_bytes()) / double(n), double(sim.memory_bytes()) / 1e6,
+                double(ru.ru_maxrss) / 1024.0);
   }
   for (std::size_t k = 1; k < medians.size(); ++k)
     std::printf("erodem speed-up %d -> %d threads (wall): %.3fx\n", threads[0], threads[k],
