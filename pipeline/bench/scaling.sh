@@ -2,8 +2,11 @@
 # DEM scaling (issue 12 item 4, README "Performance"): cost per particle-step and memory of the
 # shear-stage step loop on 1 and 2 threads against the number of particles. The scenes are
 # compacted states of the pipeline (generate + compact, dense, fc 0.3, Gr 3); the largest are
-# mirror tilings of the 10k one (bench_dem --tile K: K^3 copies, 81k at K 2 ... 1.27M at K 5),
-# whose contacts across the mirror planes start without history.
+# mirror tilings of the 10k one (bench_dem --tile K: K^3 copies, 81k at K 2 ... 1.27M at K 5).
+# A tiling is not in equilibrium: a particle that touched a wall (force k_n delta / 2) now
+# touches its image with twice the overlap in series stiffness k_n / 2, twice the force; the
+# unbalanced ratio starts at 0.4 (0.0004 untiled) and fines near the planes lose contacts, so
+# compare costs at the contacts per particle printed after the timing.
 #   pipeline/bench/scaling.sh BUILD_DIR STATE_2K STATE_10K [STATE_70K]
 # prints one line per scene and thread count; short runs (200 steps after a 100-step warm-up)
 set -eu

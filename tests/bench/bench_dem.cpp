@@ -188,7 +188,10 @@ int main(int argc, char** argv) {
   const std::size_t n = s.size();
   {
     // what the scene is: a compacted sample has several contacts per coarse grain
-    const measure::Coordination co = measure::coordination(dem::Simulation(s).state());
+    const dem::Simulation probe(s);
+    const measure::Coordination co = measure::coordination(probe.state());
+    std::printf("scene: unbalanced force ratio %.3g at the start\n",
+                probe.unbalanced_force_ratio());
     std::printf("scene: %zu particles (%lld coarse), %.3f contacts per particle, Z_mech %.3f, "
                 "rattlers %.1f %%, friction 35 deg, damping 0.3, fixed dt %.6g s\n",
                 n, (long long)co.N_C, double(co.n_CC + co.n_CF + co.n_FF) / double(n), co.Z_mech,
@@ -250,6 +253,11 @@ int main(int argc, char** argv) {
                 "(%.1f MB), process peak %.1f MB\n",
                 t, double(sim.memory_bytes()) / double(n), double(sim.memory_bytes()) / 1e6,
                 double(ru.ru_maxrss) / 1024.0);
+    const Vec3 sw = sim.wall_stress();
+    std::printf("erodem threads %d after timing: wall stresses %.1f %.1f %.1f kPa, unbalanced "
+                "%.3g, box %.5f %.5f %.5f m\n",
+                t, sw[0] / 1e3, sw[1] / 1e3, sw[2] / 1e3, sim.unbalanced_force_ratio(),
+                sim.box().size()[0], sim.box().size()[1], sim.box().size()[2]);
   }
   for (std::size_t k = 1; k < medians.size(); ++k)
     std::printf("erodem speed-up %d -> %d threads (wall): %.3fx\n", threads[0], threads[k],
