@@ -124,7 +124,7 @@ for name in $scenes; do
   l0=$(load)
   echo "== $name (load average $l0)"
   "$bench" "${args[@]}" | tee "$dir/erodem.log"
-  scene_line=$(grep '^scene:' "$dir/erodem.log" || true)
+  scene_line=$(grep -E '^scene: [0-9]+ particles' "$dir/erodem.log" | head -1 || true)
   np=$(echo "$scene_line" | awk '{print $2}')
   cpp=$(echo "$scene_line" | sed -n 's/.*, \([0-9.]*\) contacts per particle.*/\1/p')
   zm=$(echo "$scene_line" | sed -n 's/.*Z_mech \([0-9.]*\).*/\1/p')
