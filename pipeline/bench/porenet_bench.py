@@ -65,8 +65,8 @@ def run(a, st, threads):
     with h5py.File(net, "r") as f:
         t = {k: float(v) for k, v in f["timings"].attrs.items()}
         s = f["summary"].attrs
-        t["pores"], t["constr"] = int(s["n_pores"]), int(s["n_constrictions"])
-        t["tets"] = int(s["n_tets"])
+        t["n_pores"], t["n_constr"] = int(s["n_pores"]), int(s["n_constrictions"])
+        t["n_tets"] = int(s["n_tets"])
         t["wall"] = float(f["provenance"].attrs["wall_time_s"])
     return t
 
@@ -93,7 +93,8 @@ def main(argv):
             med = {k: statistics.median(x[k] for x in r) for k in steps}
             if th == a.threads[0]:
                 merge1[n] = med["merging"]
-            print("| %d | %d | %d | %d | %d | " % (n, r[0]["tets"], r[0]["pores"], r[0]["constr"],
+            print("| %d | %d | %d | %d | %d | " % (n, r[0]["n_tets"], r[0]["n_pores"],
+                                                   r[0]["n_constr"],
                                                    th) +
                   " | ".join("%.2f" % med[k] for k in steps) + " |", flush=True)
     print("load average after: %.2f %.2f %.2f" % os.getloadavg())
