@@ -218,9 +218,9 @@ TEST_CASE("a small gap-graded sample (Gr = 3, 15 coarse) compacts at phi_c = 35 
     CHECK(f.summary.get(k) == Approx(100e3).epsilon(0.01));
   CHECK(f.summary.get("unbalanced") < 0.01);
   // the cap lowers the largest transient overlap: without it (--servo-inertia 0) the same
-  // run peaks well above the capped one. The peak is one extreme of a chaotic transient, so
-  // it moves with round-off: 0.32 against 0.20 with the pair-gather kernel, 0.24 against
-  // 0.096 with the scatter kernel (issue 12), whose sums run in another order
+  // run peaks well above the capped one (0.32 against 0.20). The peak is one extreme of a
+  // chaotic transient, so it moves with round-off: a scatter kernel that summed the same
+  // forces in another order (issue 12, not kept) gave 0.24 against 0.096
   const double capped = f.summary.get("max_overlap_peak");
   CHECK(capped < 0.25);
   CHECK(f.summary.get("max_overlap") <= capped);

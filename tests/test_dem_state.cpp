@@ -1,5 +1,6 @@
 // DEM state round trip, determinism across thread counts, checkpoint/resume,
 // friction change, particle removal.
+#include "dem/contact_law.hpp"
 #include "dem/simulation.hpp"
 #include "dem/stage.hpp"
 #include "test_dem_util.hpp"
@@ -56,7 +57,6 @@ TEST_CASE("same scene on 1 and 2 threads gives bit-identical results", "[dem]") 
   o1.threads = 1;
   o2.threads = 2;
   o1.serial_below = o2.serial_below = 0; // really run the small scene on 2 threads
-  o1.force_chunk = o2.force_chunk = 16;  // 8 chunks of the 125 particles: cross pairs too
   dem::Simulation a(s, o1), b(s, o2);
   a.step(3000);
   b.step(3000);
@@ -66,7 +66,7 @@ TEST_CASE("same scene on 1 and 2 threads gives bit-identical results", "[dem]") 
 
 namespace {
 /// Resultant forces and torques from a state's contact list, pair by pair with the contact
-/// law's static form (an independent gather: no chunks, no scatter).
+/// law's static form (independent of the kernel's gather).
 void reference_resultants(const State& s, std::vector<Vec3>& f, std::vector<Vec3>& t) {
   f.assign(s.size(), Vec3::Zero());
   t.assign(s.size(), Vec3::Zero());
@@ -90,14 +90,13 @@ void reference_resultants(const State& s, std::vector<Vec3>& f, std::vector<Vec3
 }
 } // namespace
 
-TEST_CASE("the scattered forces equal a pair-by-pair gather to 1e-12", "[dem]") {
-  // a dense frictional packing under shear; chunks of 16 and 1024 (one chunk) and 2 threads
+TEST_CASE("the resultant forces equal a pair-by-pair sum of the contacts to 1e-12", "[dem]") {
+  // a dense frictional packing under shear, on 1 and 2 threads
   State s = sheared_scene();
-  for (int chunk : {16, 1024}) {
+  for (int threads : {1, 2}) {
     dem::Options o;
-    o.threads = 2;
+    o.threads = threads;
     o.serial_below = 0;
-    o.force_chunk = chunk;
     dem::Simulation sim(s, o);
     sim.step(700);
     const State st = sim.state();
@@ -114,8 +113,8 @@ TEST_CASE("the scattered forces equal a pair-by-pair gather to 1e-12", "[dem]") 
       ef = std::max(ef, (sim.forces()[i] - f[i]).norm() / fmean);
       et = std::max(et, (sim.torques()[i] - t[i]).norm() / (fmean * rmean));
     }
-    INFO("chunk " << chunk << ": largest force error " << ef << ", torque error " << et
-                  << " (of the mean contact force, times the mean radius)");
+    INFO(threads << " threads: largest force error " << ef << ", torque error " << et
+                 << " (of the mean contact force, times the mean radius)");
     CHECK(ef < 1e-12);
     CHECK(et < 1e-12);
     // the torques are not all zero (friction is on): the check is not vacuous

@@ -167,10 +167,11 @@ void Simulation::rebuild() {
   skin_ = opt_.skin * r_min_;
   PairList pl = find_pairs(x_, r_, skin_, nt_);
   const std::size_t np = pl.a.size();
-  // carry the history of pairs present in both lists (both sorted by (a, b)); a carried
-  // fn > 0 marks a pair that was touching
-  std::vector<Vec3> ft(np, Vec3::Zero()), nprev(np, Vec3::Zero());
-  std::vector<double> pfn(np, 0.0);
+  // carry the history and the last force of pairs present in both lists (both sorted
+  // by (a, b)); a carried fn > 0 marks a pair that was touching
+  std::vector<Vec3> ft(np, Vec3::Zero()), nprev(np, Vec3::Zero()), pf(np, Vec3::Zero()),
+      pnxt(np, Vec3::Zero());
+  std::vector<double> pfn(np, 0.0), pla(np, 0.0), plb(np, 0.0);
   std::size_t o = 0;
   for (std::size_t k = 0; k < np && o < pa_.size(); ++k) {
     const std::int64_t key = (std::int64_t(pl.a[k]) << 32) | pl.b[k];
@@ -179,14 +180,22 @@ void Simulation::rebuild() {
     if (o < pa_.size() && pa_[o] == pl.a[k] && pb_[o] == pl.b[k]) {
       ft[k] = ft_[o];
       nprev[k] = nprev_[o];
+      pf[k] = pf_[o];
+      pnxt[k] = pnxt_[o];
       pfn[k] = pfn_[o];
+      pla[k] = pla_[o];
+      plb[k] = plb_[o];
     }
   }
   pa_ = std::move(pl.a);
   pb_ = std::move(pl.b);
   ft_ = std::move(ft);
   nprev_ = std::move(nprev);
+  pf_ = std::move(pf);
+  pnxt_ = std::move(pnxt);
   pfn_ = std::move(pfn);
+  pla_ = std::move(pla);
+  plb_ = std::move(plb);
   own_start_.assign(n + 1, 0);
   in_start_.assign(n + 1, 0);
   for (std::size_t k = 0; k < np; ++k) {
@@ -202,36 +211,6 @@ void Simulation::rebuild() {
     std::vector<std::int32_t> fill(in_start_.begin(), in_start_.end() - 1);
     for (std::size_t k = 0; k < np; ++k)
       in_list_[fill[pb_[k]]++] = static_cast<std::int32_t>(k);
-  }
-  // the scatter's chunks (force_pass): a's pairs with b in a's chunk come first (sorted by
-  // b), then the cross pairs, whose slots are numbered in pair order
-  {
-    const std::int64_t chunk = std::max(1, opt_.force_chunk);
-    own_split_.resize(n);
-    xslot_.resize(n);
-    xin_start_.assign(n + 1, 0);
-    std::int32_t nx = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::int64_t end = (std::int64_t(i) / chunk + 1) * chunk; // first index past i's chunk
-      std::int32_t c = own_start_[i];
-      while (c < own_start_[i + 1] && pb_[c] < end)
-        ++c;
-      own_split_[i] = c;
-      xslot_[i] = nx;
-      for (; c < own_start_[i + 1]; ++c) {
-        ++xin_start_[pb_[c] + 1];
-        ++nx;
-      }
-    }
-    for (std::size_t i = 1; i <= n; ++i)
-      xin_start_[i] += xin_start_[i - 1];
-    xin_list_.resize(nx);
-    std::vector<std::int32_t> fill(xin_start_.begin(), xin_start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::int32_t c = own_split_[i], q = xslot_[i]; c < own_start_[i + 1]; ++c, ++q)
-        xin_list_[fill[pb_[c]]++] = q;
-    xf_.assign(nx, Vec3::Zero());
-    xt_.assign(nx, Vec3::Zero());
   }
   // wall candidates
   wp_.clear();
@@ -277,121 +256,84 @@ void Simulation::maybe_rebuild(double dmax2) {
 
 // ---------------------------------------------------------------------------
 // forces
-//
-// One pass over the pairs computes each pair's force once and scatters it (issue 12: the
-// former pair pass + per-particle gather stored 15 doubles per pair and read them back).
-// Particles are cut into fixed chunks of Options::force_chunk consecutive indices (Morton
-// order makes them compact blobs). A chunk's particles are visited in index order; a pair
-// (a, b), a < b, adds its force to a at once and to b directly when b is in the same chunk
-// ("local"), else into the pair's cross slot, which b collects after the pass. Every
-// particle's sum runs in one fixed order: local pairs with a < i (in a order), own pairs
-// (in b order), walls, cross pairs (in a order). The order depends on the chunk size only,
-// so results are bit-identical for any thread count and schedule.
-template <bool Friction, bool Static>
-[[gnu::always_inline]] inline bool Simulation::eval_pair(const PairSide& a, std::int32_t b,
-                                                         std::int32_t c, double dt, double tp,
-                                                         PairForce& out, double& worst) {
-  if constexpr (Static) {
-    out = contact_force_static(a.x, x_[b], a.r, r_[b], a.kn, kn_[b], ft_[c]);
-    pfn_[c] = out.fn;
-    if (out.fn == 0.0) {
-      ft_[c].setZero();
-      return false;
-    }
-  } else {
-    // most Verlet pairs are not touching: leave them untouched unless they just separated
-    const double rs = a.r + r_[b];
-    if ((x_[b] - a.x).squaredNorm() >= rs * rs) {
-      if (pfn_[c] != 0.0) {
-        pfn_[c] = 0.0;
-        if constexpr (Friction)
-          ft_[c].setZero(); // history lost on separation (METHODS 2.1)
-        out.fn = -1.0;      // tells a cross pair to clear its slot
-      }
-      return false;
-    }
-    out = contact_law<Friction>(a.x, x_[b], a.v, v_[b], a.w, w_[b], a.r, r_[b], a.kn, kn_[b], a.kt,
-                                kt_[b], dt, tp, ft_[c], nprev_[c]);
-    pfn_[c] = out.fn;
-  }
-  worst = std::max(worst, out.delta / std::min(a.r, r_[b]));
-  return true;
-}
-
-template <bool Friction, bool Static> void Simulation::force_pass() {
-  const std::int64_t n = static_cast<std::int64_t>(r_.size());
-  const std::int64_t chunk = std::max(1, opt_.force_chunk);
-  const std::int64_t nchunks = (n + chunk - 1) / chunk;
+template <bool Friction> void Simulation::compute_forces() {
+  const std::int64_t np = static_cast<std::int64_t>(pa_.size());
   const double dt = dt_, tp = tan_phi_;
   double worst = 0.0; // largest relative overlap of this step
-#pragma omp parallel num_threads(nt_) reduction(max : worst)
+#pragma omp parallel num_threads(nt_)
   {
-#pragma omp for schedule(dynamic, 1)
-    for (std::int64_t k = 0; k < nchunks; ++k) {
-      const std::int64_t i0 = k * chunk, i1 = std::min(n, i0 + chunk);
-      for (std::int64_t i = i0; i < i1; ++i) {
-        f_[i].setZero();
-        t_[i].setZero();
-      }
-      for (std::int64_t i = i0; i < i1; ++i) {
-        // f_[i], t_[i] hold the local pairs with a smaller index so far; a's own pairs add
-        // in place (its data stay in L1: reloading them is cheaper than spilling registers)
-        const PairSide a{x_[i], v_[i], w_[i], r_[i], kn_[i], kt_[i]};
-        PairForce pf;
-        for (std::int32_t c = own_start_[i]; c < own_split_[i]; ++c) {
-          const std::int32_t b = pb_[c];
-          if (!eval_pair<Friction, Static>(a, b, c, dt, tp, pf, worst))
-            continue;
-          f_[i] += pf.force;
-          f_[b] -= pf.force;
+#pragma omp for schedule(static) reduction(max : worst)
+    for (std::int64_t c = 0; c < np; ++c) {
+      const std::int32_t a = pa_[c], b = pb_[c];
+      // most Verlet pairs are not touching: leave them untouched unless they just separated
+      const double rs = r_[a] + r_[b];
+      if ((x_[b] - x_[a]).squaredNorm() >= rs * rs) {
+        if (pfn_[c] != 0.0) {
+          pfn_[c] = 0.0;
+          pf_[c].setZero();
           if constexpr (Friction) {
-            t_[i] += pf.la * pf.n_cross_ft;
-            t_[b] += pf.lb * pf.n_cross_ft;
+            pnxt_[c].setZero();
+            pla_[c] = plb_[c] = 0.0;
+            ft_[c].setZero(); // history lost on separation (METHODS 2.1)
           }
         }
-        std::int32_t slot = xslot_[i];
-        for (std::int32_t c = own_split_[i]; c < own_start_[i + 1]; ++c, ++slot) {
-          pf.fn = 0.0;
-          if (!eval_pair<Friction, Static>(a, pb_[c], c, dt, tp, pf, worst)) {
-            if (Static || pf.fn != 0.0) {
-              xf_[slot].setZero();
-              xt_[slot].setZero();
-            }
-            continue;
-          }
-          f_[i] += pf.force;
-          xf_[slot] = pf.force;
-          if constexpr (Friction) {
-            t_[i] += pf.la * pf.n_cross_ft;
-            xt_[slot] = pf.lb * pf.n_cross_ft;
-          }
-        }
-        for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
-          const int w = ww_[e];
-          const double delta = wall_overlap(x_[i], r_[i], box_, w);
-          const double fn = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0; // frictionless
-          wfn_[e] = fn;
-          f_[i][w / 2] += (w % 2 == 0) ? fn : -fn;
-          if constexpr (!Static)
-            worst = std::max(worst, delta / r_[i]);
-        }
-      }
-    }
-    // the cross pairs' share of b, in the order of a
-#pragma omp for schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) {
-      if (xin_start_[i] == xin_start_[i + 1])
         continue;
-      Vec3 fb = f_[i], tb = t_[i];
-      for (std::int32_t q = xin_start_[i]; q < xin_start_[i + 1]; ++q) {
-        fb -= xf_[xin_list_[q]];
-        if constexpr (Friction)
-          tb += xt_[xin_list_[q]];
       }
-      f_[i] = fb;
-      t_[i] = tb;
+      const PairForce pf =
+          contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
+                                kn_[b], kt_[a], kt_[b], dt, tp, ft_[c], nprev_[c]);
+      pfn_[c] = pf.fn;
+      pf_[c] = pf.force;
+      if constexpr (Friction) {
+        pnxt_[c] = pf.n_cross_ft;
+        pla_[c] = pf.la;
+        plb_[c] = pf.lb;
+      }
+      worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
+    }
+    const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
+#pragma omp for schedule(static) reduction(max : worst)
+    for (std::int64_t e = 0; e < nw; ++e) {
+      const std::int32_t i = wp_[e];
+      const double delta = wall_overlap(x_[i], r_[i], box_, ww_[e]);
+      wfn_[e] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0; // frictionless
+      worst = std::max(worst, delta / r_[i]);
     }
   }
+  gather(Friction);
+  peak_overlap_ = std::max(peak_overlap_, worst);
+  if (opt_.health_checks && worst > opt_.max_overlap)
+    check_health_forces();
+}
+
+void Simulation::compute_forces_static() {
+  const std::int64_t np = static_cast<std::int64_t>(pa_.size());
+#pragma omp parallel for schedule(static) num_threads(nt_)
+  for (std::int64_t c = 0; c < np; ++c) {
+    const std::int32_t a = pa_[c], b = pb_[c];
+    const PairForce pf = contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], ft_[c]);
+    pfn_[c] = pf.fn;
+    pf_[c] = pf.force;
+    pnxt_[c] = pf.n_cross_ft;
+    pla_[c] = pf.la;
+    plb_[c] = pf.lb;
+    if (pf.fn == 0.0)
+      ft_[c].setZero();
+  }
+  const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
+  for (std::int64_t e = 0; e < nw; ++e) {
+    const std::int32_t i = wp_[e];
+    const double delta = wall_overlap(x_[i], r_[i], box_, ww_[e]);
+    wfn_[e] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0;
+  }
+  gather(tan_phi_ > 0.0);
+}
+
+void Simulation::gather(bool friction) {
+  if (friction)
+    gather_particles<true>();
+  else
+    gather_particles<false>();
   wall_force_.fill(0.0);
   wall_stiff_.fill(0.0);
   for (std::size_t e = 0; e < wp_.size(); ++e) {
@@ -400,20 +342,31 @@ template <bool Friction, bool Static> void Simulation::force_pass() {
       wall_stiff_[ww_[e]] += wall_stiffness(kn_[wp_[e]]);
     }
   }
-  if constexpr (!Static) {
-    peak_overlap_ = std::max(peak_overlap_, worst);
-    if (opt_.health_checks && worst > opt_.max_overlap)
-      check_health_forces();
-  }
 }
 
-void Simulation::compute_forces_static() {
-  // the forces of the stored history at the current positions, without advancing it
-  // (after loading a state: the forces of the step that wrote it)
-  if (tan_phi_ > 0.0)
-    force_pass<true, true>();
-  else
-    force_pass<false, true>();
+template <bool Friction> void Simulation::gather_particles() {
+  const std::int64_t n = static_cast<std::int64_t>(r_.size());
+#pragma omp parallel for schedule(static) num_threads(nt_)
+  for (std::int64_t i = 0; i < n; ++i) {
+    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c) {
+      f += pf_[c];
+      if constexpr (Friction)
+        t += pla_[c] * pnxt_[c];
+    }
+    for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q) {
+      const std::int32_t c = in_list_[q];
+      f -= pf_[c];
+      if constexpr (Friction)
+        t += plb_[c] * pnxt_[c];
+    }
+    for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
+      const int w = ww_[e];
+      f[w / 2] += (w % 2 == 0) ? wfn_[e] : -wfn_[e];
+    }
+    f_[i] = f;
+    t_[i] = t;
+  }
 }
 
 // ---------------------------------------------------------------------------
@@ -545,7 +498,7 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
     time_ += dt;
     ++step_;
     maybe_rebuild(dmax2);
-    force_pass<Friction, false>();
+    compute_forces<Friction>();
   }
 }
 
@@ -559,13 +512,6 @@ void Simulation::step(std::int64_t n) {
     run<false, true>(n);
   else
     run<false, false>(n);
-}
-
-double Simulation::lever_arm(std::int32_t c, bool of_b) const {
-  // contact_law's arm: centre to contact point, r - delta/2, at the current positions
-  const std::int32_t a = pa_[c], b = pb_[c];
-  const double delta = r_[a] + r_[b] - std::sqrt((x_[b] - x_[a]).squaredNorm());
-  return (of_b ? r_[b] : r_[a]) - 0.5 * delta;
 }
 
 double Simulation::critical_dt() const {
@@ -592,9 +538,9 @@ double Simulation::critical_dt() const {
       }
     };
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      add_pair(c, lever_arm(c, false));
+      add_pair(c, pla_[c]);
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
-      add_pair(in_list_[q], lever_arm(in_list_[q], true));
+      add_pair(in_list_[q], plb_[in_list_[q]]);
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
       if (wfn_[e] > 0.0) {
         any = true;
@@ -745,11 +691,9 @@ double Simulation::unbalanced_ratio(int min_contacts) const {
   std::vector<std::int32_t> nc(f_.size(), 0);
   double sum_c = 0.0, sum_res = 0.0;
   std::size_t n_c = 0, n_p = 0;
-  for (std::size_t c = 0; c < pfn_.size(); ++c)
+  for (std::size_t c = 0; c < pf_.size(); ++c)
     if (pfn_[c] > 0.0) {
-      // the pair's force ft - fn n (contact_law), from its history at these positions
-      const Vec3 d = x_[pb_[c]] - x_[pa_[c]];
-      sum_c += (ft_[c] - pfn_[c] * (d / std::sqrt(d.squaredNorm()))).norm();
+      sum_c += pf_[c].norm();
       ++n_c;
       ++nc[pa_[c]];
       ++nc[pb_[c]];
@@ -831,9 +775,9 @@ std::size_t Simulation::memory_bytes() const {
   auto add = [&](const auto& v) { b += v.capacity() * sizeof(v[0]); };
   add(id_), add(fraction_), add(r_), add(m_), add(inv_m_), add(inv_i_), add(kn_), add(kt_);
   add(x_), add(v_), add(w_), add(f_), add(t_);
-  add(pa_), add(pb_), add(ft_), add(nprev_), add(pfn_), add(own_start_), add(in_start_);
-  add(in_list_), add(own_split_), add(xslot_), add(xin_start_), add(xin_list_), add(xf_);
-  add(xt_), add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
+  add(pa_), add(pb_), add(ft_), add(nprev_), add(pf_), add(pnxt_), add(pfn_), add(pla_);
+  add(plb_), add(own_start_), add(in_start_), add(in_list_);
+  add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
   return b;
 }
 
@@ -906,12 +850,17 @@ void Simulation::remove_particles(std::vector<std::size_t> idx) {
     pb_[k] = map[pb_[c]];
     ft_[k] = ft_[c];
     nprev_[k] = nprev_[c];
+    pf_[k] = pf_[c];
+    pnxt_[k] = pnxt_[c];
     pfn_[k] = pfn_[c];
+    pla_[k] = pla_[c];
+    plb_[k] = plb_[c];
     ++k;
   }
-  ft_.resize(k);
-  nprev_.resize(k);
-  pfn_.resize(k);
+  for (auto* v : {&ft_, &nprev_, &pf_, &pnxt_})
+    v->resize(k);
+  for (auto* v : {&pfn_, &pla_, &plb_})
+    v->resize(k);
   pa_.resize(k);
   pb_.resize(k);
   update_particle_properties(false);

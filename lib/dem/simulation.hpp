@@ -27,7 +27,6 @@
 // step(n) the kernel is chosen once from the scene: friction > 0 or not (tangential
 // history and rotations), damping > 0 or not. No feature branch in the inner loops.
 #include "core/state.hpp"
-#include "dem/contact_law.hpp"
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -71,11 +70,6 @@ struct Options {
   /// are those of the scaled system; the inertia number (METHODS 2.4) uses the true
   /// masses, the servo cap the scaled ones. r_s is kept when particles are removed.
   double density_scaling = 1.0;
-  /// particles per chunk of the force scatter (force_pass): sets the order in which each
-  /// particle's contact forces are summed, so a result changes in the last bits with it,
-  /// never with the thread count. Smaller: more pairs cross chunks (a second pass); larger:
-  /// fewer chunks to share among threads.
-  int force_chunk = 1024;
 };
 
 /// How the time step was chosen (written to files).
@@ -171,8 +165,7 @@ public:
   /// bytes held by the simulation's arrays (capacities), between steps; a Verlet rebuild
   /// briefly holds the old and the new pair arrays together
   std::size_t memory_bytes() const;
-  std::size_t cross_pair_count() const { return xf_.size(); } ///< pairs across force chunks
-  std::size_t wall_contact_count() const;                     ///< touching particle-wall contacts
+  std::size_t wall_contact_count() const; ///< touching particle-wall contacts
   /// Drop particles (indices into the current arrays) and their contacts (erosion).
   void remove_particles(std::vector<std::size_t> indices);
   /// Set every radius (m); mass, inertia and stiffness follow (radius expansion).
@@ -180,20 +173,14 @@ public:
 
 private:
   template <bool Friction, bool Damping> void run(std::int64_t n);
-  template <bool Friction, bool Static> void force_pass();
-  struct PairSide { // particle a of the pairs being evaluated, held while its pairs run
-    const Vec3 &x, &v, &w;
-    double r, kn, kt;
-  };
-  template <bool Friction, bool Static>
-  bool eval_pair(const PairSide& a, std::int32_t b, std::int32_t c, double dt, double tp,
-                 PairForce& out, double& worst);
+  template <bool Friction> void compute_forces();
   void compute_forces_static();
-  double lever_arm(std::int32_t c, bool of_b) const; ///< pair c's arm of a (or b), m
+  void gather(bool friction);
   void update_walls();
   double unbalanced_ratio(int min_contacts) const; ///< METHODS 2.4 over >= min_contacts
   void maybe_rebuild(double dmax2);
   double max_displacement2() const;
+  template <bool Friction> void gather_particles();
   void rebuild();
   void update_particle_properties(bool rescale_radius = true);
   void update_dt();
@@ -214,17 +201,12 @@ private:
   std::vector<std::uint8_t> fraction_;
   std::vector<double> r_, m_, inv_m_, inv_i_, kn_, kt_;
   std::vector<Vec3> x_, v_, w_, f_, t_;
-  // Verlet pairs (sorted by a then b), their history and their last normal force
+  // Verlet pairs (sorted by a then b), their history and their last force
   std::vector<std::int32_t> pa_, pb_;
-  std::vector<Vec3> ft_, nprev_;
-  std::vector<double> pfn_;
+  std::vector<Vec3> ft_, nprev_, pf_, pnxt_;
+  std::vector<double> pfn_, pla_, plb_;
   std::vector<std::int32_t> own_start_;          // CSR: pairs with a == i
-  std::vector<std::int32_t> in_start_, in_list_; // CSR: pairs with b == i (critical_dt)
-  // force_pass's chunks: i's pairs [own_start_, own_split_) have b in i's chunk, the rest
-  // are cross pairs with slots xslot_[i]...; xf_/xt_: a cross pair's force and torque on b;
-  // xin: CSR of the cross slots of b, in pair order
-  std::vector<std::int32_t> own_split_, xslot_, xin_start_, xin_list_;
-  std::vector<Vec3> xf_, xt_;
+  std::vector<std::int32_t> in_start_, in_list_; // CSR: pairs with b == i
   // wall candidates (sorted by particle then wall)
   std::vector<std::int32_t> wp_;
   std::vector<std::int8_t> ww_;

@@ -243,10 +243,9 @@ int main(int argc, char** argv) {
     cpus.push_back(cpu[cpu.size() / 2]);
     std::printf("erodem threads %d: %.4f us per particle-step wall (median of %d x %lld steps; min "
                 "%.4f max %.4f); process CPU %.4f us; %lld Verlet rebuilds; %zu contacts, %zu "
-                "Verlet pairs (%zu across chunks)\n",
+                "Verlet pairs\n",
                 t, medians.back(), repeats, (long long)steps, us.front(), us.back(), cpus.back(),
-                (long long)(sim.rebuilds() - rb0), sim.contact_count(), sim.pair_count(),
-                sim.cross_pair_count());
+                (long long)(sim.rebuilds() - rb0), sim.contact_count(), sim.pair_count());
     struct rusage ru {};
     getrusage(RUSAGE_SELF, &ru);
     std::printf("erodem threads %d memory: the simulation's arrays %.0f bytes per particle "
