@@ -22,6 +22,9 @@ import time
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tiling import mirror_tiles  # noqa: E402
+
 
 def sh(*cmd):
     r = subprocess.run([str(c) for c in cmd], check=True, capture_output=True, text=True)
@@ -40,20 +43,7 @@ def main(argv):
     ap.add_argument("--reuse", action="store_true", help="keep DIR/net.h5 if it is there")
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
-    with h5py.File(a.state, "r") as f:
-        pos, rad = f["particles/all/position"][()], f["particles/all/radius"][()]
-        lo, hi = f["walls/lo"][()], f["walls/hi"][()]
-    fine_mm = 1e3 * 0.5 * (rad.min() + rad.max())  # the gap of a gap-graded sample
-    P, R = pos.copy(), rad.copy()
-    axis = 0
-    while len(R) < a.target:  # mirror across the upper wall of x, then y, then z, ...
-        h = hi[axis]
-        Q = P.copy()
-        Q[:, axis] = 2 * h - Q[:, axis]
-        P, R = np.vstack([P, Q]), np.concatenate([R, R])
-        hi = hi.copy()
-        hi[axis] = 2 * h - lo[axis]
-        axis = (axis + 1) % 3
+    P, R, _, _, fine_mm = mirror_tiles(a.state, a.target)
     order = np.argsort(P[:, 1], kind="stable")[: a.target]  # crop along y
     P, R = P[order], R[order]
     b = a.bin

@@ -22,6 +22,9 @@ import sys
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tiling import mirror_tiles  # noqa: E402
+
 
 def sh(*cmd):
     r = subprocess.run([str(c) for c in cmd], check=True, capture_output=True, text=True)
@@ -29,20 +32,7 @@ def sh(*cmd):
 
 
 def make_states(a):
-    with h5py.File(a.state, "r") as f:
-        pos, rad = f["particles/all/position"][()], f["particles/all/radius"][()]
-        lo, hi = f["walls/lo"][()], f["walls/hi"][()]
-    fine_mm = 1e3 * 0.5 * (rad.min() + rad.max())  # the gap of a gap-graded sample
-    P, R = pos.copy(), rad.copy()
-    axis = 0
-    while len(R) < max(a.sizes):  # mirror across the upper wall of x, then y, then z, ...
-        h = hi[axis]
-        Q = P.copy()
-        Q[:, axis] = 2 * h - Q[:, axis]
-        P, R = np.vstack([P, Q]), np.concatenate([R, R])
-        hi = hi.copy()
-        hi[axis] = 2 * h - lo[axis]
-        axis = (axis + 1) % 3
+    P, R, lo, hi, fine_mm = mirror_tiles(a.state, max(a.sizes))
     # crop to a box of the tiled box's shape around its centre (the faces are cut)
     c, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     order = np.argsort(np.max(np.abs(P - c) / half, axis=1), kind="stable")
