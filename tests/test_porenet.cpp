@@ -303,7 +303,8 @@ TEST_CASE("flat wall layer: no pore spreads along the wall", "[porenet]") {
     double widest = 0;
     for (std::size_t q = 0; q < nn.pores.size(); ++q)
       widest = std::max({widest, hi[q].x() - lo[q].x(), hi[q].y() - lo[q].y()});
-    widths += " " + std::to_string(widest);
+    widths += ' '; // not " " + std::string: GCC 12 warns -Wrestrict (a false positive)
+    widths += std::to_string(widest);
     sum += widest;
   }
   INFO("widest pore along the wall, seeds 1-4 (m):" << widths);
