@@ -217,14 +217,12 @@ TEST_CASE("a small gap-graded sample (Gr = 3, 15 coarse) compacts at phi_c = 35 
   for (const char* k : {"sigma_1", "sigma_2", "sigma_3"})
     CHECK(f.summary.get(k) == Approx(100e3).epsilon(0.01));
   CHECK(f.summary.get("unbalanced") < 0.01);
-  // the cap lowers the largest transient overlap: without it (--servo-inertia 0) the same
-  // run peaks well above the capped one (0.32 against 0.20). The peak is one extreme of a
-  // chaotic transient, so it moves with round-off: a scatter kernel that summed the same
-  // forces in another order (issue 12, not kept) gave 0.24 against 0.096
+  // the cap is what keeps the largest transient overlap under the old 25 % limit:
+  // without it (--servo-inertia 0) the same run peaks above it (measured 0.32 vs 0.20)
   const double capped = f.summary.get("max_overlap_peak");
   CHECK(capped < 0.25);
   CHECK(f.summary.get("max_overlap") <= capped);
   const std::string raw = d / "raw.h5";
   REQUIRE(run(g + " -o " + raw + " --phi 35 --servo-inertia 0") == 0);
-  CHECK(io::read_state_file(raw, ro).summary.get("max_overlap_peak") > 1.25 * capped);
+  CHECK(io::read_state_file(raw, ro).summary.get("max_overlap_peak") > 0.25);
 }

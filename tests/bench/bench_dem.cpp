@@ -147,8 +147,8 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   int tile = 1;
   app.add_option("--tile", tile,
-                 "replicate the scene K x K x K by mirror images (large real packings from a "
-                 "compacted one: contacts across a mirror plane are those with the wall)")
+                 "replicate the scene K x K x K by mirror images (large packings from a compacted "
+                 "one; not in equilibrium: a wall contact becomes a pair with twice its force)")
       ->check(CLI::Range(1, 20))
       ->capture_default_str();
   bool random_order = false;
@@ -180,15 +180,13 @@ int main(int argc, char** argv) {
   s.box.strain_rate = Vec3(0.01, 0, 0);
   s.box.stress_target = Vec3(0, 100e3, 100e3);
   s.box.reference_size = s.box.size();
+  const std::size_t n = s.size();
   double dt = 0.0;
   {
-    dem::Simulation probe(s);
-    dt = probe.dt();
-  }
-  const std::size_t n = s.size();
-  {
-    // what the scene is: a compacted sample has several contacts per coarse grain
+    // one probe: the time step, and what the scene is (a compacted sample has several
+    // contacts per coarse grain)
     const dem::Simulation probe(s);
+    dt = probe.dt();
     const measure::Coordination co = measure::coordination(probe.state());
     std::printf("scene: unbalanced force ratio %.3g at the start\n",
                 probe.unbalanced_force_ratio());
