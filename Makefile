@@ -1,7 +1,7 @@
 # erodem top-level commands. `make demo` and `make test` do all the set-up themselves.
 JOBS ?= 2
 BUILD ?= build
-.PHONY: all bootstrap build build-tools test demo bench bench-flow accuracy equilibrium peer-check rate stability sanitize fuzz format clean
+.PHONY: all bootstrap build build-tools test demo bench bench-flow accuracy equilibrium peer-check rate rev stability sanitize fuzz format clean
 all: build
 bootstrap:
 	@scripts/bootstrap.sh
@@ -30,6 +30,9 @@ peer-check: build-tools
 	pipeline/peer/peer_check.sh $(BUILD)
 rate: build-tools
 	pipeline/rate/rate.sh $(BUILD) $(JOBS)
+# the size study (README "Sample size (REV)"): replicates at several L/D_max, resumable, hours
+rev: build-tools
+	$(MAKE) -f pipeline/rev/rev.mk BIN=$(CURDIR)/$(BUILD)/bin -j $(JOBS) $(REV_OPTS)
 stability: build
 	/usr/bin/python3 pipeline/stability/stability.py --bin $(BUILD)/bin --bench $(BUILD)/bench/bench_dem --out runs/stability $(STABILITY_OPTS)
 # the whole suite under AddressSanitizer (leaks included) and UBSan, in its own build folder

@@ -293,6 +293,61 @@ TEST_CASE("rev-stats: C_v across replicate sets, study relation, refit", "[rev-s
   }
 }
 
+TEST_CASE("rev-stats --shear-set: porosity of the compacted samples and (q/p)_max of their shears",
+          "[rev-stats]") {
+  const auto d = test::temp_dir("rev2");
+  // two replicates: compacted states (their analysis: porosity, N_C^CC) and the shear files
+  // made from them (their summary: (q/p)_max); the compacted files' own qp_max is a decoy
+  const std::vector<double> gap = {0.00, 0.02}, qp = {0.70, 0.74};
+  std::string set = " --set", shears = " --shear-set";
+  for (int k = 0; k < 2; ++k) {
+    State s = lattice(0.004, Vec3(3, 2, 2), {13});
+    s.box.hi *= 1.0 + gap[k];
+    const std::string c = d + "/c" + std::to_string(k) + ".h5",
+                      a = d + "/a" + std::to_string(k) + ".h5",
+                      sh = d + "/sh" + std::to_string(k) + ".h5";
+    write(c, "compacted", s, {}, 9.0);
+    REQUIRE(run_tool("analyze-micro", c + " -o " + a) == 0);
+    io::StateFile sf;
+    sf.kind = "sheared";
+    sf.state = s;
+    sf.summary.set("qp_max", qp[k]);
+    sf.provenance.tool = "test";
+    sf.provenance.inputs = {io::input_ref(c)};
+    io::write_state_file(sh, sf);
+    set += " " + a;
+    shears += " " + sh;
+  }
+  REQUIRE(run_tool("rev-stats", set + shears + " -o " + d + "/rev.csv", d + "/log") == 0);
+  std::istringstream in(test::slurp(d + "/rev.csv"));
+  std::string header, row, cell;
+  std::getline(in, header);
+  std::getline(in, row);
+  std::istringstream ls(row);
+  std::vector<double> col;
+  while (std::getline(ls, cell, ','))
+    col.push_back(std::stod(cell));
+  REQUIRE(col.size() > 11);
+  CHECK_THAT(col[10], WithinRel(0.72, 1e-12)); // mean (q/p)_max of the shears, not 9
+  CHECK_THAT(col[11], WithinRel(100 * 0.04 / std::sqrt(2.0) / 0.72, 1e-5));
+  CHECK(col[6] < 1.0); // porosity of the compacted states
+
+  SECTION("a shear not made from the analysed state, or sets that do not pair") {
+    // sh1 was sheared from c1, not from c0
+    CHECK(run_tool("rev-stats",
+                   "--set " + d + "/a0.h5 " + d + "/a1.h5 --shear-set " + d + "/sh1.h5 " + d +
+                       "/sh0.h5",
+                   d + "/log2") == 3);
+    CHECK(test::slurp(d + "/log2").find("was not sheared from the state") != std::string::npos);
+    CHECK(run_tool("rev-stats",
+                   "--set " + d + "/a0.h5 " + d + "/a1.h5 --shear-set " + d + "/sh0.h5") == 2);
+    CHECK(run_tool("rev-stats", set + shears + " --shear-set " + shears.substr(12)) == 2);
+    // a compacted file where a shear is expected
+    CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/a1.h5 --shear-set " + d +
+                                    "/c0.h5 " + d + "/c1.h5") == 3);
+  }
+}
+
 TEST_CASE("analyze-micro of a real shear file (compacted by lib/dem, sheared by the shear tool)",
           "[analyze-micro][shear]") {
   const auto d = test::temp_dir("am4");

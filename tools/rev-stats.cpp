@@ -34,8 +34,13 @@ int main(int argc, char** argv) {
         "different seeds). Prints per set the means and C_v = std/mean (%) of porosity,\n"
         "N_C^CC and (q/p)_max, the study's relations C_v = -2.0 L/D - 0.196 fc + 21.8 (Gr = 3)\n"
         "and C_v = -2.11 L/D - 0.15 fc + 1.41 Gr + 17.96, the minimum L/D_max (and particles)\n"
-        "for --cv-admissible, and refits the relation on the sets (GSL linear least squares).");
+        "for --cv-admissible, and refits the relation on the sets (GSL linear least squares).\n"
+        "With --shear-set (one per --set, the same files in the same order), porosity and\n"
+        "N_C^CC come from the analysis files (of the compacted samples) and (q/p)_max from the\n"
+        "summaries of their shears; each shear must have been sheared from the state its\n"
+        "analysis file analysed (SHA-256 in the provenance).");
     auto sets = std::make_shared<std::vector<std::vector<std::string>>>();
+    auto shear_sets = std::make_shared<std::vector<std::vector<std::string>>>();
     auto label = std::make_shared<std::string>("final");
     auto qp_key = std::make_shared<std::string>("qp_max");
     auto quantity = std::make_shared<std::string>("max");
@@ -45,6 +50,10 @@ int main(int argc, char** argv) {
                    "analysis files of one replicate set (repeat --set for each set; >= 2 files)")
         ->expected(1, -1)
         ->required();
+    app.add_option("--shear-set", *shear_sets,
+                   "the shear files of the replicates of the matching --set, in its order "
+                   "((q/p)_max from their summaries)")
+        ->expected(1, -1);
     app.add_option("--label", *label, "which analysis of each file (label under /analyses)")
         ->capture_default_str();
     app.add_option("--qp-key", *qp_key,
@@ -66,9 +75,23 @@ int main(int argc, char** argv) {
         if (s.size() < 2)
           throw UsageError("--set needs at least 2 replicate files");
       std::vector<PathArg> inputs;
+      if (!shear_sets->empty()) {
+        if (shear_sets->size() != sets->size())
+          throw UsageError("--shear-set must be given once per --set (" +
+                           std::to_string(shear_sets->size()) + " against " +
+                           std::to_string(sets->size()) + ")");
+        for (std::size_t i = 0; i < sets->size(); ++i)
+          if ((*shear_sets)[i].size() != (*sets)[i].size())
+            throw UsageError("--shear-set " + std::to_string(i + 1) + " has " +
+                             std::to_string((*shear_sets)[i].size()) + " files, its --set " +
+                             std::to_string((*sets)[i].size()));
+      }
       for (const auto& s : *sets)
         for (const auto& f : s)
           inputs.push_back({"--set", f});
+      for (const auto& s : *shear_sets)
+        for (const auto& f : s)
+          inputs.push_back({"--shear-set", f});
       check_distinct_files(inputs, {{"--output", *out}});
       if (!out->empty())
         h5::check_writable(*out, "--output");
@@ -78,10 +101,13 @@ int main(int argc, char** argv) {
                                     : *quantity == "qp_max" ? measure::CvQuantity::qp_max
                                                             : measure::CvQuantity::max;
       std::vector<measure::RevRow> rows;
-      for (const auto& files : *sets) {
+      for (std::size_t i = 0; i < sets->size(); ++i) {
+        const auto& files = (*sets)[i];
         std::vector<measure::Replicate> reps;
-        for (const std::string& path : files)
-          reps.push_back(io::read_replicate(path, *label, *qp_key));
+        for (std::size_t j = 0; j < files.size(); ++j)
+          reps.push_back(
+              io::read_replicate(files[j], *label, *qp_key,
+                                 shear_sets->empty() ? std::string() : (*shear_sets)[i][j]));
         rows.push_back(measure::rev_row(measure::replicate_set_stats(reps), q, *cv_adm));
       }
 

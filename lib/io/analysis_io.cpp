@@ -2,6 +2,7 @@
 #include "core/version.hpp"
 #include "io/h5.hpp"
 #include "io/json.hpp"
+#include "io/state_io.hpp"
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -319,7 +320,7 @@ AnalysisScalars read_analysis_scalars(const std::string& path) {
 }
 
 measure::Replicate read_replicate(const std::string& path, const std::string& label,
-                                  const std::string& qp_key) {
+                                  const std::string& qp_key, const std::string& shear_path) {
   const AnalysisScalars a = read_analysis_scalars(path);
   auto it = a.values.find(label);
   if (it == a.values.end())
@@ -333,6 +334,19 @@ measure::Replicate read_replicate(const std::string& path, const std::string& la
   r.porosity = get(v, "porosity");
   r.N_C_CC = get(v, "N_C_CC");
   r.qp_max = get(a.source_summary, qp_key);
+  if (!shear_path.empty()) {
+    const std::vector<InputRef> analysed = read_provenance(h5::File::open_read(path)).inputs;
+    ReadOptions opt;
+    opt.snapshots = false;
+    opt.accept_kinds = {"sheared"};
+    const StateFile sh = read_state_file(shear_path, opt);
+    if (analysed.empty() || sh.provenance.inputs.empty() ||
+        sh.provenance.inputs.front().sha256 != analysed.front().sha256)
+      throw InputError(shear_path + ": was not sheared from the state that " + path +
+                       " analysed (their input SHA-256 differ)");
+    r.qp_max = sh.summary.has(qp_key) ? sh.summary.values.at(qp_key)
+                                      : std::numeric_limits<double>::quiet_NaN();
+  }
   r.L_over_D = get(v, "L_over_D_max");
   r.fc_percent = 100.0 * get(v, "fc");
   r.Gr = get(v, "Gr");

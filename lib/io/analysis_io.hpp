@@ -61,7 +61,10 @@ AnalysisScalars read_analysis_scalars(const std::string& path);
 
 /// The REV values of one replicate: analysis `label` of the file, (q/p)_max from
 /// its /source_summary value `qp_key` (NaN when absent). InputError without `label`.
+/// With `shear_path`, (q/p)_max is the /summary value `qp_key` of that shear file instead,
+/// which must have been sheared from the state the analysis file analysed (same SHA-256):
+/// porosity and N_C^CC of the compacted sample, (q/p)_max of its shear (METHODS 4).
 measure::Replicate read_replicate(const std::string& path, const std::string& label,
-                                  const std::string& qp_key);
+                                  const std::string& qp_key, const std::string& shear_path = {});
 
 } // namespace erodem::io

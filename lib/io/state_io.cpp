@@ -211,6 +211,8 @@ State read_state_group(const h5::File& f, const std::string& root) {
   return s;
 }
 
+} // namespace
+
 Provenance read_provenance(const h5::File& f) {
   Provenance pv;
   const std::string g = "/provenance";
@@ -230,8 +232,6 @@ Provenance read_provenance(const h5::File& f) {
     pv.inputs.push_back({paths[i], hashes[i]});
   return pv;
 }
-
-} // namespace
 
 void write_provenance(h5::File& f, const Provenance& pv) {
   if (!pv.parameters_json.empty() &&

@@ -79,6 +79,9 @@ void validate_state(const State& s, const std::string& where);
 /// Writes /provenance (the layout every erodem file kind shares, data-schema/README.md).
 void write_provenance(h5::File& f, const Provenance& pv);
 
+/// Reads /provenance (any erodem file kind).
+Provenance read_provenance(const h5::File& f);
+
 /// Provenance helpers for tools.
 std::string now_iso8601();
 std::string join_argv(int argc, char** argv);

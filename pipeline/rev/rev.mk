@@ -1,0 +1,66 @@
+# make rev (README "Sample size (REV)"): replicate samples (seeds) of dense gap-graded
+# mixtures at several sizes L/D_max, each generated, compacted (phi_c = 0), analysed and
+# sheared; rev-stats gives per size the means and C_v of porosity, N_C^CC and (q/p)_max,
+# fits C_v against L/D_max and prints the smallest L/D_max with C_v below REV_CV %.
+# Resumable: every stage is a file (rerun only what is missing or stale), compactions and
+# shears checkpoint; run it in pieces (REV_LDS="2.5 3.5" first) and it continues.
+#
+#   make -f pipeline/rev/rev.mk BIN=build/bin [-j N] [REV_LDS=...] [REV_FCS=...] [REV_SEEDS=...]
+#   make -f pipeline/rev/rev.mk BIN=build/bin table    # the table of what is finished
+#
+# Layout: $(REV_OUT)/fc<fc>/ld<L>/s<seed>/{sample,dense,dense.analysis,dense.shear}.h5, each
+# with its .log; $(REV_OUT)/rev.csv (rev-stats) and $(REV_OUT)/rev.md (pipeline/rev/rev_table.py).
+BIN ?= build/bin
+REV_OUT ?= runs/rev
+REV_FCS ?= 0.2 0.3
+REV_LDS ?= 2.5 3.5 5 7
+REV_SEEDS ?= 1 2 3 4 5
+REV_CV ?= 2
+REV_GENERATE_OPTS ?=
+REV_COMPACT_OPTS ?= --phi 0 --checkpoint-every 50000 --resume
+# 0.5 /s: within 2 % of the slowest rate at the study's size (README "Strain rate at study
+# size"); a dense sample peaks near 2 % axial strain, so 5 % holds the peak
+REV_SHEAR_OPTS ?= --strain-rate 0.5 --final-strain 0.05 --record-every 1e-3 --checkpoint-every 50000 --resume
+LAUNCH ?=
+THREADS ?= 1
+PY ?= /usr/bin/python3 -B
+
+.SECONDARY:
+.SUFFIXES:
+MAKEFLAGS += -r
+.PHONY: all table
+
+# one stamp for the options of every stage: a changed option reruns the study
+STAMP := $(REV_OUT)/.params
+PARAMS := generate: $(REV_GENERATE_OPTS) | compact: $(REV_COMPACT_OPTS) | shear: $(REV_SHEAR_OPTS)
+$(shell mkdir -p $(REV_OUT))
+neq = $(or $(subst x$(strip $(1)),,x$(strip $(2))),$(subst x$(strip $(2)),,x$(strip $(1))))
+$(if $(call neq,$(file <$(STAMP)),$(PARAMS)),$(file >$(STAMP),$(strip $(PARAMS))))
+
+DIRS := $(foreach f,$(REV_FCS),$(foreach l,$(REV_LDS),$(foreach s,$(REV_SEEDS),$(REV_OUT)/fc$(f)/ld$(l)/s$(s))))
+SHEARS := $(addsuffix /dense.shear.h5,$(DIRS))
+ANALYSES := $(addsuffix /dense.analysis.h5,$(DIRS))
+
+all: $(SHEARS) $(ANALYSES)
+	$(MAKE) -f pipeline/rev/rev.mk table
+
+# the directory names carry fc, L/D_max and the seed
+fc_of = $(patsubst fc%,%,$(word 1,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
+ld_of = $(patsubst ld%,%,$(word 2,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
+seed_of = $(patsubst s%,%,$(word 3,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
+
+%/sample.h5: $(STAMP)
+	@mkdir -p $(@D)
+	$(LAUNCH) $(BIN)/generate -o $@ --fc $(call fc_of,$*) --l-over-dmax $(call ld_of,$*) \
+	  --seed $(call seed_of,$*) $(REV_GENERATE_OPTS) > $@.log 2>&1
+%/dense.h5: %/sample.h5
+	$(LAUNCH) $(BIN)/compact $< -o $@ --threads $(THREADS) $(REV_COMPACT_OPTS) > $@.log 2>&1
+%/dense.analysis.h5: %/dense.h5
+	$(LAUNCH) $(BIN)/analyze-micro $< -o $@ --no-particles > $@.log 2>&1
+%/dense.shear.h5: %/dense.h5
+	$(LAUNCH) $(BIN)/shear -i $< -o $@ --threads $(THREADS) $(REV_SHEAR_OPTS) > $@.log 2>&1
+
+# the table of the sets whose replicates are all finished (at least 2 of them)
+table:
+	$(PY) pipeline/rev/rev_table.py --bin $(BIN) --out $(REV_OUT) --cv $(REV_CV) \
+	  --fcs $(REV_FCS) --lds $(REV_LDS) --seeds $(REV_SEEDS)

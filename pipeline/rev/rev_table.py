@@ -1,0 +1,91 @@
+#!/usr/bin/env python3
+"""The REV table of `make rev` (pipeline/rev/rev.mk): per fine content and size L/D_max, the
+replicates that are finished, their mean and C_v of e, N_C^CC and (q/p)_max (rev-stats, from
+the analysis of each compacted sample and the summary of its shear), the cost (steps and wall
+time of compact and shear), then rev-stats' fit of C_v against L/D_max and fc and its smallest
+L/D_max for C_v below --cv. Writes OUT/rev.csv (rev-stats) and OUT/rev.md; prints the latter."""
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+
+import h5py
+
+
+def summary(path):
+    with h5py.File(path, "r") as f:
+        s = {k: f["summary"].attrs[k] for k in f["summary"].attrs}
+        s["wall_time_s"] = float(f["provenance"].attrs["wall_time_s"])
+        s["N"] = int(f["particles/radius"].shape[0])
+    return s
+
+
+def cv(xs):
+    if len(xs) < 2:
+        return float("nan")
+    return 100.0 * statistics.stdev(xs) / abs(statistics.mean(xs))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--bin", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--cv", type=float, default=2.0)
+    ap.add_argument("--fcs", nargs="+", required=True)
+    ap.add_argument("--lds", nargs="+", required=True)
+    ap.add_argument("--seeds", nargs="+", required=True)
+    a = ap.parse_args()
+
+    sets = []  # (fc, ld, [dirs])
+    for fc in a.fcs:
+        for ld in a.lds:
+            done = [d for d in (os.path.join(a.out, f"fc{fc}", f"ld{ld}", f"s{s}") for s in a.seeds)
+                    if os.path.exists(os.path.join(d, "dense.shear.h5"))
+                    and os.path.exists(os.path.join(d, "dense.analysis.h5"))]
+            if len(done) >= 2:
+                sets.append((fc, ld, done))
+    if not sets:
+        print("rev_table: no set with 2 finished replicates yet under " + a.out)
+        return 0
+
+    cmd = [os.path.join(a.bin, "rev-stats"), "--cv-admissible", str(a.cv), "-o",
+           os.path.join(a.out, "rev.csv")]
+    for _, _, dirs in sets:
+        cmd += ["--set"] + [os.path.join(d, "dense.analysis.h5") for d in dirs]
+    for _, _, dirs in sets:
+        cmd += ["--shear-set"] + [os.path.join(d, "dense.shear.h5") for d in dirs]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.stderr.write(r.stdout + r.stderr)
+        return r.returncode
+    rows = [line.split(",") for line in open(os.path.join(a.out, "rev.csv")).read().splitlines()]
+    head, rows = rows[0], rows[1:]
+    col = {k: i for i, k in enumerate(head)}
+
+    out = ["| fc | L/D_max | particles | replicates | e | C_v e % | C_v n % | N_C^CC | C_v % | "
+           "(q/p)_max | C_v % | eps_1 at peak | compact steps | shear steps | compact s | shear s |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for (fc, ld, dirs), row in zip(sets, rows):
+        c = [summary(os.path.join(d, "dense.h5")) for d in dirs]
+        s = [summary(os.path.join(d, "dense.shear.h5")) for d in dirs]
+        es = [x["e"] for x in c]
+        med = statistics.median
+        out.append("| {} | {:.2f} | {:.0f} | {} | {:.4f} | {:.2f} | {:.2f} | {:.3f} | {:.2f} | {:.4f} | {:.2f} | "
+                   "{:.3f} | {:.0f} | {:.0f} | {:.0f} | {:.0f} |".format(
+                       fc, float(row[col["L_over_D_max"]]), float(row[col["particles"]]), len(dirs),
+                       statistics.mean(es), cv(es), float(row[col["cv_porosity"]]),
+                       float(row[col["N_C_CC"]]), float(row[col["cv_N_C_CC"]]),
+                       float(row[col["qp_max"]]), float(row[col["cv_qp_max"]]),
+                       med([x["eps_at_peak"] for x in s]), med([x["steps"] for x in c]),
+                       med([x["steps"] for x in s]), med([x["wall_time_s"] for x in c]),
+                       med([x["wall_time_s"] for x in s])))
+    text = "\n".join(out) + "\n\nrev-stats (" + " ".join(os.path.basename(x) if i == 0 else x
+                                                     for i, x in enumerate(cmd[:5])) + " ...):\n\n```\n" + r.stdout + "```\n"
+    open(os.path.join(a.out, "rev.md"), "w").write(text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
