@@ -19,23 +19,26 @@ REV_CV ?= 2
 REV_GENERATE_OPTS ?=
 REV_COMPACT_OPTS ?= --phi 0 --checkpoint-every 50000 --resume
 # 0.5 /s: within 2 % of the slowest rate at the study's size (README "Strain rate at study
-# size"); a dense sample peaks near 2 % axial strain, so 5 % holds the peak
-REV_SHEAR_OPTS ?= --strain-rate 0.5 --final-strain 0.05 --record-every 1e-3 --checkpoint-every 50000 --resume
+# size"); to 15 % (METHODS 3.3): the small samples are looser (wall effect) and peak late
+REV_SHEAR_OPTS ?= --strain-rate 0.5 --final-strain 0.15 --record-every 1e-3 --checkpoint-every 50000 --resume
 LAUNCH ?=
 THREADS ?= 1
 PY ?= /usr/bin/python3 -B
 
 .SECONDARY:
+.DELETE_ON_ERROR:
 .SUFFIXES:
 MAKEFLAGS += -r
 .PHONY: all table
 
-# one stamp for the options of every stage: a changed option reruns the study
-STAMP := $(REV_OUT)/.params
-PARAMS := generate: $(REV_GENERATE_OPTS) | compact: $(REV_COMPACT_OPTS) | shear: $(REV_SHEAR_OPTS)
-$(shell mkdir -p $(REV_OUT))
+# a stamp per stage holds its options: a changed option reruns that stage and what follows it
+STAMPS := $(REV_OUT)/.params
+$(shell mkdir -p $(STAMPS))
 neq = $(or $(subst x$(strip $(1)),,x$(strip $(2))),$(subst x$(strip $(2)),,x$(strip $(1))))
-$(if $(call neq,$(file <$(STAMP)),$(PARAMS)),$(file >$(STAMP),$(strip $(PARAMS))))
+stamp = $(if $(call neq,$(file <$(STAMPS)/$(1)),options: $(2)),$(file >$(STAMPS)/$(1),options: $(strip $(2))))
+$(call stamp,generate,$(REV_GENERATE_OPTS))
+$(call stamp,compact,$(REV_COMPACT_OPTS))
+$(call stamp,shear,$(REV_SHEAR_OPTS))
 
 DIRS := $(foreach f,$(REV_FCS),$(foreach l,$(REV_LDS),$(foreach s,$(REV_SEEDS),$(REV_OUT)/fc$(f)/ld$(l)/s$(s))))
 SHEARS := $(addsuffix /dense.shear.h5,$(DIRS))
@@ -49,15 +52,15 @@ fc_of = $(patsubst fc%,%,$(word 1,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
 ld_of = $(patsubst ld%,%,$(word 2,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
 seed_of = $(patsubst s%,%,$(word 3,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
 
-%/sample.h5: $(STAMP)
+%/sample.h5: $(STAMPS)/generate
 	@mkdir -p $(@D)
 	$(LAUNCH) $(BIN)/generate -o $@ --fc $(call fc_of,$*) --l-over-dmax $(call ld_of,$*) \
 	  --seed $(call seed_of,$*) $(REV_GENERATE_OPTS) > $@.log 2>&1
-%/dense.h5: %/sample.h5
+%/dense.h5: %/sample.h5 $(STAMPS)/compact
 	$(LAUNCH) $(BIN)/compact $< -o $@ --threads $(THREADS) $(REV_COMPACT_OPTS) > $@.log 2>&1
 %/dense.analysis.h5: %/dense.h5
 	$(LAUNCH) $(BIN)/analyze-micro $< -o $@ --no-particles > $@.log 2>&1
-%/dense.shear.h5: %/dense.h5
+%/dense.shear.h5: %/dense.h5 $(STAMPS)/shear
 	$(LAUNCH) $(BIN)/shear -i $< -o $@ --threads $(THREADS) $(REV_SHEAR_OPTS) > $@.log 2>&1
 
 # the table of the sets whose replicates are all finished (at least 2 of them)
