@@ -1,0 +1,327 @@
+// METHODS 6.3, criterion "new": rules 1-3 on sub-domains of tetrahedra, with the void
+// sphere of every merged sub-domain recomputed (the study's technique).
+#include "porenet/network_detail.hpp"
+#include <omp.h>
+#include <queue>
+
+namespace erodem::porenet::detail {
+
+namespace {
+
+struct Dom {
+  std::vector<int> tets, verts, nbrs;
+  std::vector<int> extra; // sorted: vertices of the adjacent tetrahedra that are not in verts
+  std::vector<int> cut;   // spheres the ball may cut (grid superset for rule 1)
+  Ball ball;
+  int ctet = -1;         // tetrahedron containing the ball centre (nearest hull one if outside)
+  bool c_inside = false; // the centre is inside the convex hull (in a tetrahedron)
+  int ver = 0;
+  bool alive = true;
+};
+
+class NewMerger {
+public:
+  NewMerger(Network& net, const std::vector<Vec3>& pos, const std::vector<double>& rad,
+            const Options& opt, const SphereGrid& grid)
+      : net_(net), tri_(net.tri), pos_(pos), rad_(rad), opt_(opt), grid_(grid) {
+    const int nt = static_cast<int>(tri_.n_tets());
+    nth_ = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+    d_.resize(nt);
+    dom_of_.resize(nt);
+#pragma omp parallel for num_threads(nth_) schedule(dynamic, 1024)
+    for (int t = 0; t < nt; ++t) {
+      Dom& d = d_[t];
+      d.tets = {t};
+      d.verts.assign(tri_.vert[t].begin(), tri_.vert[t].end());
+      sort_unique(d.verts);
+      for (int u : tri_.nbr[t])
+        if (u >= 0)
+          d.nbrs.push_back(u);
+      sort_unique(d.nbrs);
+      for (int u : d.nbrs)
+        for (int v : tri_.vert[u])
+          if (!std::binary_search(d.verts.begin(), d.verts.end(), v))
+            d.extra.push_back(v);
+      sort_unique(d.extra);
+      d.ball = net.tet_ball[t];
+      find_cutters(d);
+      d.ctet = tri_.locate(d.ball.c, t, &d.c_inside);
+      dom_of_[t] = t;
+    }
+  }
+
+  void run() {
+    long m3 = 0;
+    do {
+      net_.stats.merges_primary += step(true);
+      m3 = step(false);
+      net_.stats.merges_gamma += m3;
+      ++net_.stats.merge_rounds;
+    } while (m3 > 0 && net_.stats.merge_rounds < 100);
+    // pores
+    const int nt = static_cast<int>(tri_.n_tets());
+    std::vector<int> pore_id(nt, -1);
+    net_.tet_pore.assign(nt, -1);
+    for (int a = 0; a < nt; ++a) {
+      if (!d_[a].alive)
+        continue;
+      pore_id[a] = static_cast<int>(net_.pores.size());
+      Pore p;
+      p.centre = d_[a].ball.c;
+      p.radius = d_[a].ball.r;
+      p.host_tet = d_[a].ctet;
+      if (dom_of_[d_[a].ctet] != a)
+        ++net_.stats.centre_outside;
+      net_.pores.push_back(p);
+      for (int t : d_[a].tets)
+        net_.tet_pore[t] = pore_id[a];
+    }
+  }
+
+private:
+  struct Item {
+    double key;
+    int a, b, va, vb;
+    bool operator<(const Item& o) const {
+      return key < o.key || (key == o.key && (a > o.a || (a == o.a && b > o.b)));
+    }
+  };
+
+  // METHODS 6.3 rule 1: xi = delta / d of the void sphere of `a` against the solid
+  // spheres of `b` that are not its own; returns the largest (or -1 when none cut it)
+  double rule1_xi(const Dom& a, const Dom& b) const {
+    // only the spheres of a.cut can cut a's ball (a superset; the max does not depend on
+    // the order)
+    double best = -1;
+    const double tolr = opt_.tol * a.ball.r;
+    for (int p : a.cut) {
+      if (!std::binary_search(b.verts.begin(), b.verts.end(), p) ||
+          std::binary_search(a.verts.begin(), a.verts.end(), p))
+        continue;
+      const double delta = a.ball.r + rad_[p] - (a.ball.c - pos_[p]).norm();
+      if (delta > tolr)
+        best = std::max(best, delta / (2.0 * a.ball.r));
+    }
+    return best;
+  }
+
+  // the spheres that cut d's ball by more than half rule 1's tolerance (a superset of those
+  // rule 1 counts: the rounding of the two tests is far below the tolerance)
+  void find_cutters(Dom& d) const {
+    d.cut.clear();
+    grid_.cutting_into(d.ball, 0.5 * opt_.tol * d.ball.r, d.cut);
+  }
+
+  // violation key of the pair (a, b) for the primary (rules 1-2) or gamma (rule 3) step;
+  // negative: no violation
+  double evaluate(int a, int b, bool primary) const {
+    const Dom &A = d_[a], &B = d_[b];
+    if (primary) {
+      const double xi = std::max(rule1_xi(A, B), rule1_xi(B, A));
+      // rule 2: a centre in the void between the hull and a wall is in no sub-domain,
+      // so it asks no merge (data-schema/porenet.md "Boundary handling"); counting the
+      // hull tetrahedron nearest it chained wall pores into sheets along the walls
+      const bool centre =
+          (A.c_inside && dom_of_[A.ctet] == b) || (B.c_inside && dom_of_[B.ctet] == a);
+      if (xi > 0)
+        return xi;
+      return centre ? 0.0 : -1.0;
+    }
+    const double g = gamma_overlap(A.ball, B.ball); // rule 3
+    return g > opt_.gamma_th + opt_.tol ? g : -1.0;
+  }
+
+  long step(bool primary) {
+    std::priority_queue<Item> q;
+    const int nt = static_cast<int>(d_.size());
+    // the first keys in parallel (read-only); the static schedule gives thread i the i-th
+    // block of domains, so the concatenation is in domain order
+    std::vector<std::vector<Item>> first(nth_);
+#pragma omp parallel num_threads(nth_)
+    {
+      std::vector<Item>& mine = first[omp_get_thread_num()];
+#pragma omp for schedule(static)
+      for (int a = 0; a < nt; ++a) {
+        if (!d_[a].alive)
+          continue;
+        for (int b : d_[a].nbrs) {
+          if (b <= a)
+            continue;
+          const double k = evaluate(a, b, primary);
+          if (k >= 0)
+            mine.push_back(Item{k, a, b, d_[a].ver, d_[b].ver});
+        }
+      }
+    }
+    std::vector<Item> all;
+    for (const auto& v : first)
+      all.insert(all.end(), v.begin(), v.end());
+    first = {};
+    q = std::priority_queue<Item>(std::less<Item>(), std::move(all));
+    long merges = 0;
+    while (!q.empty()) {
+      const Item it = q.top();
+      q.pop();
+      if (!d_[it.a].alive || !d_[it.b].alive || d_[it.a].ver != it.va || d_[it.b].ver != it.vb)
+        continue;
+      const int s = merge(it.a, it.b);
+      ++merges;
+      for (int n : d_[s].nbrs) {
+        const double k = evaluate(s, n, primary);
+        if (k >= 0)
+          q.push(Item{k, std::min(s, n), std::max(s, n), d_[std::min(s, n)].ver,
+                      d_[std::max(s, n)].ver});
+      }
+    }
+    return merges;
+  }
+
+  // the sub-domain's spheres (first) and its neighbours' (METHODS 6.2)
+  BallProblem problem(const Dom& d) const {
+    BallProblem p;
+    walls_into(p, opt_);
+    const std::size_t m = d.verts.size() + d.extra.size();
+    p.x.reserve(m);
+    p.y.reserve(m);
+    p.z.reserve(m);
+    p.r.reserve(m);
+    p.lo = p.hi = pos_[d.verts[0]];
+    for (int v : d.verts) {
+      p.add(pos_[v], rad_[v]);
+      p.lo = p.lo.cwiseMin(pos_[v]);
+      p.hi = p.hi.cwiseMax(pos_[v]);
+    }
+    p.n_own = static_cast<int>(d.verts.size());
+    for (int v : d.extra)
+      p.add(pos_[v], rad_[v]);
+    return p;
+  }
+
+  static constexpr std::size_t kNearAbove = 48; ///< above: solve near the seeds (constraints)
+
+  // the constraints of p whose gap to a seed ball is below twice the larger seed radius
+  // (in p's order)
+  static BallProblem near_seeds(const BallProblem& p, const Ball (&seeds)[2]) {
+    BallProblem q;
+    q.lo = p.lo;
+    q.hi = p.hi;
+    q.walls = p.walls;
+    q.wall_lo = p.wall_lo;
+    q.wall_hi = p.wall_hi;
+    const double reach = 2.0 * std::max(seeds[0].r, seeds[1].r);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3 x(p.x[i], p.y[i], p.z[i]);
+      bool keep = false;
+      for (const Ball& s : seeds)
+        keep = keep || (x - s.c).norm() - p.r[i] - s.r < reach;
+      if (keep) {
+        q.add(x, p.r[i]);
+        if (static_cast<int>(i) < p.n_own)
+          ++q.n_own;
+      }
+    }
+    return q;
+  }
+
+  int merge(int a, int b) {
+    if (d_[a].tets.size() < d_[b].tets.size())
+      std::swap(a, b);
+    Dom &S = d_[a], &O = d_[b];
+    const Ball seeds[2] = {S.ball.r >= O.ball.r ? S.ball : O.ball,
+                           S.ball.r >= O.ball.r ? O.ball : S.ball};
+    const int hint = S.ball.r >= O.ball.r ? S.ctet : O.ctet;
+    for (int t : O.tets)
+      dom_of_[t] = a;
+    S.tets.insert(S.tets.end(), O.tets.begin(), O.tets.end());
+    std::vector<int> verts;
+    std::set_union(S.verts.begin(), S.verts.end(), O.verts.begin(), O.verts.end(),
+                   std::back_inserter(verts));
+    S.verts.swap(verts);
+    // the vertices of the tetrahedra adjacent to S u O, not its own: (extra(S) u extra(O))
+    // minus the merged vertices (the tetrahedra between S and O have only those)
+    std::vector<int> ex, ex2;
+    std::set_union(S.extra.begin(), S.extra.end(), O.extra.begin(), O.extra.end(),
+                   std::back_inserter(ex));
+    std::set_difference(ex.begin(), ex.end(), S.verts.begin(), S.verts.end(),
+                        std::back_inserter(ex2));
+    S.extra.swap(ex2);
+    std::vector<int> nb;
+    std::set_union(S.nbrs.begin(), S.nbrs.end(), O.nbrs.begin(), O.nbrs.end(),
+                   std::back_inserter(nb));
+    S.nbrs.swap(nb);
+    S.nbrs.erase(
+        std::remove_if(S.nbrs.begin(), S.nbrs.end(), [&](int x) { return x == a || x == b; }),
+        S.nbrs.end());
+    for (int n : O.nbrs) {
+      if (n == a)
+        continue;
+      auto& nn = d_[n].nbrs;
+      for (int& x : nn)
+        if (x == b)
+          x = a;
+      sort_unique(nn);
+    }
+    O.alive = false;
+    O.tets.clear();
+    O.tets.shrink_to_fit();
+    O.verts.clear();
+    O.verts.shrink_to_fit();
+    O.nbrs.clear();
+    O.extra = {};
+    O.cut = {};
+    ++S.ver;
+    // METHODS 6.2: recompute the merged sub-domain's inscribed sphere, seeded by the parts'
+    BallProblem p = problem(S);
+    Ball best;
+    bool done = false;
+    if (opt_.optimizer == Optimizer::constrained) {
+      for (const Ball& s : seeds) {
+        if (clearance(p, s) >= -opt_.tol * s.r && !grid_.cuts_any(s, opt_.tol * s.r) &&
+            locked(p, s, 10 * opt_.tol * s.r)) {
+          best = s;
+          done = true;
+          ++net_.stats.fast_path;
+          break;
+        }
+      }
+    }
+    if (!done) {
+      // a large sub-domain: the constrained solve starts from the spheres near the seeds
+      // only (the others cannot bind near them, and any the result cuts is added by
+      // feasible_max_ball from the grid), so its cost does not grow with the sub-domain
+      if (opt_.optimizer == Optimizer::constrained && p.size() > kNearAbove)
+        p = near_seeds(p, seeds);
+      best = feasible_max_ball(p, seeds[0], grid_, opt_, net_.stats.solver);
+      if (opt_.optimizer == Optimizer::constrained && seeds[1].r > 0 &&
+          (seeds[1].c - seeds[0].c).norm() > opt_.tol * seeds[0].r) {
+        const Ball b2 = feasible_max_ball(p, seeds[1], grid_, opt_, net_.stats.solver);
+        if (b2.r > best.r)
+          best = b2;
+      }
+    }
+    S.ball = best;
+    find_cutters(S);
+    S.ctet = tri_.locate(best.c, hint, &S.c_inside);
+    return a;
+  }
+
+  Network& net_;
+  const Triangulation& tri_;
+  const std::vector<Vec3>& pos_;
+  const std::vector<double>& rad_;
+  const Options& opt_;
+  const SphereGrid& grid_;
+  std::vector<Dom> d_;
+  std::vector<int> dom_of_;
+  int nth_ = 1;
+};
+
+} // namespace
+
+void merge_new(Network& net, const std::vector<Vec3>& pos, const std::vector<double>& radius,
+               const Options& opt, const SphereGrid& grid) {
+  NewMerger m(net, pos, radius, opt, grid);
+  m.run();
+}
+
+} // namespace erodem::porenet::detail
