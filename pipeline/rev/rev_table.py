@@ -17,7 +17,7 @@ def summary(path):
     with h5py.File(path, "r") as f:
         s = {k: f["summary"].attrs[k] for k in f["summary"].attrs}
         s["wall_time_s"] = float(f["provenance"].attrs["wall_time_s"])
-        s["N"] = int(f["particles/radius"].shape[0])
+        s["N"] = int(f["particles/all/radius"].shape[0])
     return s
 
 
@@ -38,11 +38,20 @@ def main():
     a = ap.parse_args()
 
     sets = []  # (fc, ld, [dirs])
+    failed = []  # (fc, ld, seed, stage, message): a stage that stopped with an error
     for fc in a.fcs:
         for ld in a.lds:
-            done = [d for d in (os.path.join(a.out, f"fc{fc}", f"ld{ld}", f"s{s}") for s in a.seeds)
-                    if os.path.exists(os.path.join(d, "dense.shear.h5"))
+            dirs = [(s, os.path.join(a.out, f"fc{fc}", f"ld{ld}", f"s{s}")) for s in a.seeds]
+            done = [d for _, d in dirs if os.path.exists(os.path.join(d, "dense.shear.h5"))
                     and os.path.exists(os.path.join(d, "dense.analysis.h5"))]
+            for seed, d in dirs:
+                for stage in ("dense.h5", "dense.shear.h5"):
+                    log = os.path.join(d, stage + ".log")
+                    if os.path.exists(os.path.join(d, stage)) or not os.path.exists(log):
+                        continue
+                    err = [x for x in open(log, errors="replace").read().splitlines() if "error:" in x]
+                    if err:
+                        failed.append((fc, ld, seed, stage, err[-1].strip()))
             if len(done) >= 2:
                 sets.append((fc, ld, done))
     if not sets:
@@ -80,6 +89,9 @@ def main():
                        med([x["eps_at_peak"] for x in s]), med([x["steps"] for x in c]),
                        med([x["steps"] for x in s]), med([x["wall_time_s"] for x in c]),
                        med([x["wall_time_s"] for x in s])))
+    if failed:
+        out += ["", "Replicates that stopped (not in the table above):", ""]
+        out += [f"- fc {fc}, L/D_max {ld}, seed {seed}, {stage}: `{msg}`" for fc, ld, seed, stage, msg in failed]
     text = "\n".join(out) + "\n\nrev-stats (" + " ".join(os.path.basename(x) if i == 0 else x
                                                      for i, x in enumerate(cmd[:5])) + " ...):\n\n```\n" + r.stdout + "```\n"
     open(os.path.join(a.out, "rev.md"), "w").write(text)

@@ -21,7 +21,7 @@ def read(path):
         pv = f["provenance"].attrs
         s["_version"] = pv["project_version"]
         s["_wall"] = float(pv["wall_time_s"])
-        s["_N"] = int(f["particles/radius"].shape[0])
+        s["_N"] = int(f["particles/all/radius"].shape[0])
         if "observables" in f and "eps_v" in f["observables"]:
             s["_eps_v_end"] = float(f["observables/eps_v/value"][-1])
             s["_eps_1_end"] = float(f["observables/eps_1/value"][-1])
