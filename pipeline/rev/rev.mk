@@ -41,10 +41,9 @@ $(call stamp,compact,$(REV_COMPACT_OPTS))
 $(call stamp,shear,$(REV_SHEAR_OPTS))
 
 DIRS := $(foreach f,$(REV_FCS),$(foreach l,$(REV_LDS),$(foreach s,$(REV_SEEDS),$(REV_OUT)/fc$(f)/ld$(l)/s$(s))))
-SHEARS := $(addsuffix /dense.shear.h5,$(DIRS))
-ANALYSES := $(addsuffix /dense.analysis.h5,$(DIRS))
 
-all: $(SHEARS) $(ANALYSES)
+# replicate by replicate (analysis, then shear), so that a run cut short leaves whole replicates
+all: $(foreach d,$(DIRS),$(d)/dense.analysis.h5 $(d)/dense.shear.h5)
 	$(MAKE) -f pipeline/rev/rev.mk table
 
 # the directory names carry fc, L/D_max and the seed
