@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -82,7 +83,92 @@ int validate(const std::string& file) {
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
+/// validate.py's exit code, its report in `report`
+int validate(const std::string& file, std::string& report) {
+  const std::string cmd = "/usr/bin/python3 " ERODEM_SOURCE_DIR "/data-schema/validate.py " + file +
+                          " > " + file + ".report 2>&1";
+  const int rc = std::system(cmd.c_str());
+  report = test::slurp(file + ".report");
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+/// A copy of `from` edited with the HDF5 C API, its erodem checksum cleared (the 512-byte
+/// user block zeroed: the file then reads as one from another program, so what the
+/// validator and the reader say is about the edit, not the checksum).
+void edited_copy(const std::string& from, const std::string& to,
+                 const std::function<void(hid_t)>& edit) {
+  fs::copy_file(from, to, fs::copy_options::overwrite_existing);
+  const hid_t f = H5Fopen(to.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  edit(f);
+  H5Fclose(f);
+  std::fstream b(to, std::ios::in | std::ios::out | std::ios::binary);
+  const std::string zeros(512, '\0');
+  b.write(zeros.data(), 512);
+}
+
+/// the H5MD unit of every dataset of an analysis (with particles) that has one
+const std::vector<std::pair<std::string, std::string>> analysis_units = [] {
+  std::vector<std::pair<std::string, std::string>> u{{"wall_stress", "Pa"}};
+  for (const char* s :
+       {"total", "CC", "CF", "FF", "wall", "interior", "strong", "weak", "skeleton", "loose",
+        "fine_intrinsic", "coarse_intrinsic", "fine_partial", "coarse_partial"})
+    u.emplace_back(std::string("stress/") + s, "Pa");
+  for (const char* s : {"CC", "CF", "FF", "total"}) {
+    u.emplace_back(std::string("fabric/") + s + "/H", "m");
+    u.emplace_back(std::string("fabric/") + s + "/principal", "m");
+  }
+  u.emplace_back("particles/internal_moment", "N m");
+  u.emplace_back("particles/mean_internal_moment", "N m");
+  u.emplace_back("particles/particle_stress", "Pa");
+  return u;
+}();
+
 } // namespace
+
+TEST_CASE("analysis files carry H5MD units; the validator refuses a missing one; files without "
+          "units stay readable",
+          "[analyze-micro][units]") {
+  const auto d = test::temp_dir("am_units");
+  write(d + "/c.h5", "compacted", lattice(0.004, Vec3(6, 3, 2)));
+  REQUIRE(run_tool("analyze-micro", d + "/c.h5 -o " + d + "/a.h5", d + "/log") == 0);
+  const std::string g = "/analyses/final/";
+  {
+    h5::File f = h5::File::open_read(d + "/a.h5");
+    CHECK(f.attr_int("/", "units") == 1);
+    for (const auto& [path, unit] : analysis_units) {
+      INFO(path);
+      CHECK(f.attr_string(g + path, "unit") == unit);
+    }
+    // dimensionless datasets and counts carry none (as in state files)
+    for (const char* path : {"force_pdf/edges", "force_pdf/pdf", "particles/id",
+                             "particles/n_contacts", "particles/n_strong", "particles/class"}) {
+      INFO(path);
+      CHECK(!f.has_attr(g + path, "unit"));
+    }
+  }
+  std::string report;
+  CHECK(validate(d + "/a.h5", report) == 0);
+
+  edited_copy(d + "/a.h5", d + "/nounit.h5", [&](hid_t f) {
+    REQUIRE(H5Adelete_by_name(f, (g + "stress/CF").c_str(), "unit", H5P_DEFAULT) >= 0);
+  });
+  CHECK(validate(d + "/nounit.h5", report) == 1);
+  CHECK(report.find("/analyses/final/stress/CF: unit attribute 'Pa' missing") != std::string::npos);
+
+  // a file of before 2026-12-17: no units and no /@units, still valid and readable
+  edited_copy(d + "/a.h5", d + "/old.h5", [&](hid_t f) {
+    REQUIRE(H5Adelete_by_name(f, "/", "units", H5P_DEFAULT) >= 0);
+    for (const auto& pu : analysis_units)
+      REQUIRE(H5Adelete_by_name(f, (g + pu.first).c_str(), "unit", H5P_DEFAULT) >= 0);
+  });
+  CHECK(validate(d + "/old.h5", report) == 0);
+  const auto now = io::read_analysis_scalars(d + "/a.h5").values.at("final");
+  const auto old = io::read_analysis_scalars(d + "/old.h5").values.at("final");
+  CHECK(old.size() == now.size());
+  for (const char* k : {"p", "q", "e", "N", "n_CF", "alpha", "wall_s1"})
+    CHECK(old.at(k) == now.at(k));
+}
 
 TEST_CASE("analyze-micro of a state file: values, summary, schema", "[analyze-micro]") {
   const auto d = test::temp_dir("am1");

@@ -154,7 +154,9 @@ void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
   f.attr(g, "category_name", a.category.name);
   f.attr(g, "category_basis", a.category.basis);
 
+  // H5MD units (data-schema/analysis.md "Units"; dimensionless datasets carry none)
   f.write(g + "/wall_stress", vec(a.wall_stress));
+  f.attr(g + "/wall_stress", "unit", "Pa");
   const std::string st = g + "/stress";
   f.group(st);
   const auto& h = a.stress;
@@ -175,8 +177,10 @@ void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
       {"fine_partial", fr.partial_F},
       {"coarse_partial", fr.partial_C},
   };
-  for (const auto& [name, m] : parts)
+  for (const auto& [name, m] : parts) {
     f.write(st + "/" + name, mat(m), {3, 3});
+    f.attr(st + "/" + name, "unit", "Pa");
+  }
 
   const std::pair<const char*, const measure::FabricPart*> fab[] = {
       {"CC", &a.fabric.cc}, {"CF", &a.fabric.cf}, {"FF", &a.fabric.ff}, {"total", &a.fabric.total}};
@@ -185,6 +189,8 @@ void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
     f.group(fg);
     f.write(fg + "/H", mat(fp->H), {3, 3});
     f.write(fg + "/principal", vec(fp->principal));
+    f.attr(fg + "/H", "unit", "m");
+    f.attr(fg + "/principal", "unit", "m");
     f.attr(fg, "n_contacts", fp->n_contacts);
   }
 
@@ -218,6 +224,9 @@ void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
   f.write(pp + "/internal_moment", M, {n, 3, 3});
   f.write(pp + "/mean_internal_moment", a.moments.m);
   f.write(pp + "/particle_stress", sp, {n, 3, 3});
+  f.attr(pp + "/internal_moment", "unit", "N m");
+  f.attr(pp + "/mean_internal_moment", "unit", "N m");
+  f.attr(pp + "/particle_stress", "unit", "Pa");
 }
 
 /// a summary value: integral values (counts) as JSON integers, others as doubles that
@@ -268,6 +277,7 @@ void write_analysis_file(const std::string& path, const std::string& summary_jso
     f.attr("/", "schema_version", std::int64_t(analysis_schema_version));
     f.attr("/", "source_kind", af.source_kind);
     f.attr("/", "source_path", af.source_path);
+    f.attr("/", "units", std::int64_t(1)); // datasets carry H5MD `unit` attributes
     f.group("/source_summary");
     for (const auto& [k, v] : af.source_summary)
       f.attr("/source_summary", k, v);
