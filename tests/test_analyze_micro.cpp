@@ -127,7 +127,7 @@ const std::vector<std::pair<std::string, std::string>> analysis_units = [] {
 } // namespace
 
 TEST_CASE("analysis files carry H5MD units; the validator refuses a missing one; files without "
-          "units stay readable",
+          "units and with the old mismatch name stay readable",
           "[analyze-micro][units]") {
   const auto d = test::temp_dir("am_units");
   write(d + "/c.h5", "compacted", lattice(0.004, Vec3(6, 3, 2)));
@@ -146,6 +146,16 @@ TEST_CASE("analysis files carry H5MD units; the validator refuses a missing one;
       INFO(path);
       CHECK(!f.has_attr(g + path, "unit"));
     }
+    // the one definition of the mismatch (measure/stress.hpp) on the file's own tensors
+    Mat3 total;
+    const auto t = f.read_double(g + "stress/total", {3, 3});
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        total(i, j) = t[3 * i + j];
+    const auto w = f.read_double(g + "wall_stress", {3});
+    CHECK(f.attr_double(g, "homogenised_vs_wall_mismatch") ==
+          measure::homogenised_vs_wall_mismatch(total, Vec3(w[0], w[1], w[2])));
+    CHECK(!f.has_attr(g, "stress_mismatch"));
   }
   std::string report;
   CHECK(validate(d + "/a.h5", report) == 0);
@@ -156,16 +166,22 @@ TEST_CASE("analysis files carry H5MD units; the validator refuses a missing one;
   CHECK(validate(d + "/nounit.h5", report) == 1);
   CHECK(report.find("/analyses/final/stress/CF: unit attribute 'Pa' missing") != std::string::npos);
 
-  // a file of before 2026-12-17: no units and no /@units, still valid and readable
+  // a file of before 2026-12-17: no units, no /@units, the mismatch called stress_mismatch
+  const double mismatch =
+      io::read_analysis_scalars(d + "/a.h5").values.at("final").at("homogenised_vs_wall_mismatch");
   edited_copy(d + "/a.h5", d + "/old.h5", [&](hid_t f) {
     REQUIRE(H5Adelete_by_name(f, "/", "units", H5P_DEFAULT) >= 0);
     for (const auto& pu : analysis_units)
       REQUIRE(H5Adelete_by_name(f, (g + pu.first).c_str(), "unit", H5P_DEFAULT) >= 0);
+    REQUIRE(H5Arename_by_name(f, g.c_str(), "homogenised_vs_wall_mismatch", "stress_mismatch",
+                              H5P_DEFAULT) >= 0);
   });
   CHECK(validate(d + "/old.h5", report) == 0);
   const auto now = io::read_analysis_scalars(d + "/a.h5").values.at("final");
   const auto old = io::read_analysis_scalars(d + "/old.h5").values.at("final");
-  CHECK(old.size() == now.size());
+  CHECK(old.size() == now.size() + 1); // stress_mismatch, and the same under the new name
+  CHECK(old.at("stress_mismatch") == mismatch);
+  CHECK(old.at("homogenised_vs_wall_mismatch") == mismatch);
   for (const char* k : {"p", "q", "e", "N", "n_CF", "alpha", "wall_s1"})
     CHECK(old.at(k) == now.at(k));
 }
@@ -192,7 +208,7 @@ TEST_CASE("analyze-micro of a state file: values, summary, schema", "[analyze-mi
   CHECK(v.at("n_CF") == 6);
   CHECK(v.at("step") == 42);
   CHECK(v.at("time") == 1.5);
-  CHECK(v.at("stress_mismatch") < 1e-12);
+  CHECK(v.at("homogenised_vs_wall_mismatch") < 1e-12);
   CHECK(r.source_summary.at("qp_max") == 0.75);
   // the JSON summary: the same scalars, counts as integers, doubles to the last bit, NaN null
   const auto js = nlohmann::json::parse(test::slurp(d + "/a.summary.json"));

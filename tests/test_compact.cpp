@@ -2,6 +2,7 @@
 // sample compacts to equilibrium at 100 kPa; an interrupted run resumes exactly.
 #include "io/json.hpp"
 #include "io/state_io.hpp"
+#include "measure/stress.hpp"
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
@@ -125,7 +126,18 @@ TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 % and resu
   for (const char* k : {"sigma_1", "sigma_2", "sigma_3"})
     CHECK(fa.summary.get(k) == Approx(100e3).epsilon(0.01));
   CHECK(fa.summary.get("unbalanced") < 0.01);
-  CHECK(fa.summary.get("homogenised_vs_wall") < 0.01);
+  CHECK(fa.summary.get("homogenised_vs_wall_mismatch") < 0.01);
+  { // the one definition (measure::homogenised_vs_wall_mismatch) on the summary's stresses
+    Mat3 sh = Mat3::Zero();
+    Vec3 sw;
+    for (int k = 0; k < 3; ++k) {
+      sh(k, k) = fa.summary.get("sigma_h_" + std::to_string(k + 1));
+      sw[k] = fa.summary.get("sigma_" + std::to_string(k + 1));
+    }
+    CHECK(fa.summary.get("homogenised_vs_wall_mismatch") ==
+          measure::homogenised_vs_wall_mismatch(sh, sw));
+    CHECK(!fa.summary.has("homogenised_vs_wall")); // the old name is not written any more
+  }
   CHECK(fa.summary.get("phi_c") == 20.0);
   CHECK(fa.state.material.friction_deg == 35.0);
   const double e = fa.summary.get("e"), n = fa.summary.get("n");

@@ -7,6 +7,7 @@
 #include "measure/micro.hpp"
 #include "test_dem_util.hpp"
 #include <catch2/catch.hpp>
+#include <cmath>
 
 using namespace erodem;
 using Catch::Matchers::WithinAbs;
@@ -183,7 +184,7 @@ TEST_CASE("cubic lattice in equilibrium: homogenised = wall stress, analytic val
   }
   CHECK(maxabs(a.stress.total - a.stress.total.diagonal().asDiagonal().toDenseMatrix()) <=
         1e-12 * maxabs(a.stress.total));
-  CHECK(a.stress_mismatch < 1e-12);
+  CHECK(a.homogenised_vs_wall_mismatch < 1e-12);
   // interior: each axis has 9 rows x 2 contacts of branch 2R -> 36 f R / (216 R^3);
   // walls: 9 rows x 2 contacts of branch R -> 18 f R / (216 R^3)
   for (int i = 0; i < 3; ++i) {
@@ -233,7 +234,7 @@ TEST_CASE("DEM equilibrium: homogenised stress = wall stress within 1 %", "[meas
     CHECK_THAT(a.wall_stress[i], WithinRel(100e3, 0.01));
     CHECK_THAT(a.stress.total(i, i), WithinRel(a.wall_stress[i], 0.01));
   }
-  CHECK(a.stress_mismatch < 0.01);
+  CHECK(a.homogenised_vs_wall_mismatch < 0.01);
   // the measure wall stress is the DEM's (METHODS 2.3, the same definition)
   CHECK(maxabs(Mat3(a.wall_stress.asDiagonal()) - Mat3(sim.wall_stress().asDiagonal())) <=
         1e-9 * 100e3);
@@ -249,4 +250,21 @@ TEST_CASE("DEM equilibrium: homogenised stress = wall stress within 1 %", "[meas
   CHECK(a.fractions.alpha > 0.0);
   CHECK(a.fractions.alpha < 1.0);
   CHECK(a.coordination.Z_mech >= 2.0);
+}
+
+TEST_CASE("the homogenised vs wall stress mismatch: the one definition (METHODS 7)",
+          "[measure][stress]") {
+  // max_i |sigma_ii - s_i| / |p_wall|: the diagonal only, the worst axis, not the mean
+  Mat3 sigma = Mat3::Zero();
+  sigma.diagonal() << 110.0, 95.0, 100.0;
+  sigma(0, 1) = 50.0; // off-diagonal entries do not count
+  const Vec3 s(100.0, 100.0, 100.0);
+  CHECK(measure::homogenised_vs_wall_mismatch(sigma, s) == 0.1); // 10 / 100
+  // the p-based measure |p_h - p_wall| / p_wall would be 5/3/100: the per-axis one is larger
+  CHECK(measure::homogenised_vs_wall_mismatch(sigma, s) > std::abs(sigma.trace() / 3 - 100) / 100);
+  // tension: divided by |p_wall|
+  CHECK(measure::homogenised_vs_wall_mismatch(-sigma, -s) == 0.1);
+  CHECK(measure::homogenised_vs_wall_mismatch(sigma, Vec3(100.0, 125.0, 75.0)) == 0.3); // 30/100
+  CHECK(std::isnan(measure::homogenised_vs_wall_mismatch(sigma, Vec3(1.0, -1.0, 0.0))));
+  CHECK(measure::homogenised_vs_wall_mismatch(Mat3::Identity() * 7.0, Vec3::Constant(7.0)) == 0.0);
 }

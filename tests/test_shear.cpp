@@ -42,6 +42,7 @@ TEST_CASE("a short triaxial run holds the lateral stress and the strain rate", "
   auto f = io::read_state_file(d + "/sh.h5", {true, {"sheared"}});
   const auto &e1 = col(f, "eps_1"), &t = col(f, "time"), &s2 = col(f, "s2"), &s3 = col(f, "s3");
   const auto &qp = col(f, "q_over_p"), &ph = col(f, "p_homogenised"), &p = col(f, "p");
+  const auto& hw = col(f, "homogenised_vs_wall_mismatch");
   REQUIRE(e1.size() >= 15);
   CHECK(e1.back() >= 0.01);
   // strain rate: slope of eps_1(t), within 1 %
@@ -53,7 +54,13 @@ TEST_CASE("a short triaxial run holds the lateral stress and the strain rate", "
     CHECK(std::abs(s2[i] - 1e5) / 1e5 < 0.02); // lateral servo holds 100 kPa within 2 %
     CHECK(std::abs(s3[i] - 1e5) / 1e5 < 0.02);
     CHECK(std::abs(ph[i] - p[i]) / p[i] < 0.02); // homogenised vs wall stress within 2 %
+    // METHODS 7's indicator per row: the per-axis mismatch, never below the p-based one
+    CHECK(hw[i] < 0.02);
+    CHECK(hw[i] >= std::abs(ph[i] - p[i]) / p[i] * (1 - 1e-12));
   }
+  // the summary's indicator (the same name as compact's and analyze-micro's) is the max of the rows
+  CHECK(f.summary.get("homogenised_vs_wall_mismatch") == *std::max_element(hw.begin(), hw.end()));
+  CHECK(!f.summary.has("max_homogenised_mismatch"));
   // q/p rises under compression
   CHECK(*std::max_element(qp.begin(), qp.end()) > 0.1);
   CHECK(f.summary.get("qp_max") == Approx(*std::max_element(qp.begin(), qp.end())));

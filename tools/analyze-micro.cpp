@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
                     a.voids.e_c, p, measure::deviator_stress(a.stress.total) / p,
                     a.coordination.N_C_CC, a.fractions.alpha, a.networks.weak_percent,
                     a.skeleton_stats.skeleton_percent, a.category.category, a.category.name.c_str(),
-                    a.stress_mismatch, t.seconds());
+                    a.homogenised_vs_wall_mismatch, t.seconds());
         af.entries.push_back(std::move(e));
       }
       af.provenance.tool = "analyze-micro";

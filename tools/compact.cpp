@@ -532,10 +532,8 @@ int main(int argc, char** argv) {
       }
       S.set("p", sw.sum() / 3);
       S.set("q", sw[0] - 0.5 * (sw[1] + sw[2]));
-      double mism = 0.0;
-      for (int k = 0; k < 3; ++k)
-        mism = std::max(mism, std::abs(hs.total(k, k) - sw[k]) / (sw.sum() / 3));
-      S.set("homogenised_vs_wall", mism);
+      const double mism = measure::homogenised_vs_wall_mismatch(hs.total, sw);
+      S.set("homogenised_vs_wall_mismatch", mism);
       S.set("unbalanced", sim->unbalanced_force_ratio());
       S.set("unbalanced_all", sim->unbalanced_force_ratio_all());
       S.set("unbalanced_measure", unbalanced_measure_version);

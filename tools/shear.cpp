@@ -236,7 +236,7 @@ int main(int argc, char** argv) {
       sf.summary.set("qp_residual", r.qp_residual);
       sf.summary.set("max_dilatancy", r.max_dilatancy);
       sf.summary.set("max_lateral_stress_error", r.max_lateral_error);
-      sf.summary.set("max_homogenised_mismatch", r.max_hom_mismatch);
+      sf.summary.set("homogenised_vs_wall_mismatch", r.max_hom_mismatch);
       sf.summary.set("max_lateral_inertia_number", r.max_lateral_inertia);
       sf.summary.set("max_overlap", r.max_overlap);
       sf.summary.set("inertia_number", I);
@@ -260,7 +260,7 @@ int main(int argc, char** argv) {
       std::filesystem::remove(ckp);
       std::printf("(q/p)_max = %.4f at eps_1 = %.4f; residual %.4f; max dilatancy %.3f\n", r.qp_max,
                   r.eps_at_peak, r.qp_residual, r.max_dilatancy);
-      std::printf("indicators: lateral stress error max %.2g, homogenised vs wall p mismatch max "
+      std::printf("indicators: lateral stress error max %.2g, homogenised vs wall mismatch max "
                   "%.2g, I = %.2g, lateral walls' I max %.2g\n",
                   r.max_lateral_error, r.max_hom_mismatch, I, r.max_lateral_inertia);
       if (r.max_lateral_error > 0.02)

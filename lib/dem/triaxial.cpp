@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace erodem::dem {
 
@@ -16,8 +17,21 @@ double axial_stress_for_eta(double eta, double s_lat) {
   return s_lat * (3 + 2 * eta) / (3 - eta); // METHODS 2.3: q = s1 - s3, p = (s1 + 2 s3)/3
 }
 
+namespace {
+/// A series resumed from a checkpoint of before 2026-12-17 has no
+/// homogenised_vs_wall_mismatch column: it gets one, NaN in the rows it already has.
+void fill_mismatch_column(Series& s) {
+  if (s.rows() > 0 &&
+      std::find(s.names.begin(), s.names.end(), "homogenised_vs_wall_mismatch") == s.names.end()) {
+    const std::size_t rows = s.rows(), c = s.column("homogenised_vs_wall_mismatch");
+    s.columns[c].assign(rows, std::numeric_limits<double>::quiet_NaN());
+  }
+}
+} // namespace
+
 void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& eps0,
                 double strain_rate) {
+  fill_mismatch_column(s);
   const Vec3 eps = sim.strain() - eps0;
   const Vec3 sig = sim.wall_stress();
   const double p = measure::mean_stress(sig), q = measure::deviator_stress(sig);
@@ -47,6 +61,8 @@ void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& e
   s.push("q", q);
   s.push("q_over_p", p != 0 ? q / p : 0.0);
   s.push("p_homogenised", hom.trace() / 3);
+  // METHODS 7's indicator, the one definition (measure/stress.hpp)
+  s.push("homogenised_vs_wall_mismatch", measure::homogenised_vs_wall_mismatch(hom, sig));
   s.push("e", vr.e);
   s.push("e_c", vr.e_c);
   s.push("e_f", vr.e_f);
@@ -167,10 +183,11 @@ run_triaxial(Simulation& sim, const TriaxialParams& p,
     }
   }
   // indicators over the whole run (also the rows before a resume)
+  fill_mismatch_column(prog.series);
   const auto& s2c = col(prog.series, "s2");
   const auto& s3c = col(prog.series, "s3");
   const auto& pc = col(prog.series, "p");
-  const auto& phc = col(prog.series, "p_homogenised");
+  const auto& hwc = col(prog.series, "homogenised_vs_wall_mismatch");
   const auto& ovc = col(prog.series, "max_overlap");
   for (double v : col(prog.series, "inertia_number_lateral"))
     res.max_lateral_inertia = std::max(res.max_lateral_inertia, v);
@@ -180,7 +197,8 @@ run_triaxial(Simulation& sim, const TriaxialParams& p,
     res.max_lateral_error =
         std::max({res.max_lateral_error, std::abs(s2c[i] - lat_target) / lat_target,
                   std::abs(s3c[i] - lat_target) / lat_target});
-    res.max_hom_mismatch = std::max(res.max_hom_mismatch, std::abs(phc[i] - pc[i]) / pc[i]);
+    if (hwc[i] > res.max_hom_mismatch) // NaN rows (p_wall = 0, old checkpoint) are skipped
+      res.max_hom_mismatch = hwc[i];
   }
   res.series = prog.series;
   res.snapshots = prog.snapshots;

@@ -37,8 +37,10 @@ struct TriaxialResult {
   double qp_max = 0, eps_at_peak = 0, qp_residual = 0, max_dilatancy = 0;
   double max_lateral_error = 0;   ///< worst |s_lat - target|/target over the records
   double max_lateral_inertia = 0; ///< largest inertia number of the lateral walls (rows)
-  double max_hom_mismatch = 0;    ///< worst |p_hom - p_wall|/p_wall over the records
-  double max_overlap = 0;         ///< largest relative overlap over the records
+  /// worst homogenised vs wall stress mismatch over the records (METHODS 7;
+  /// measure::homogenised_vs_wall_mismatch, the series column of that name)
+  double max_hom_mismatch = 0;
+  double max_overlap = 0; ///< largest relative overlap over the records
   bool reached_eta = false;
   std::int64_t steps = 0;
 };

@@ -78,7 +78,8 @@ std::vector<Scalar> analysis_scalars(const measure::MicroAnalysis& a) {
       {"q_wall", deviator_stress(h.wall), "q of sigma^wall (Pa)"},
       {"p_interior", mean_stress(in), "p of sigma^CC + sigma^CF + sigma^FF (Pa)"},
       {"q_interior", deviator_stress(in), "q of sigma^CC + sigma^CF + sigma^FF (Pa)"},
-      {"stress_mismatch", a.stress_mismatch, "max_i |sigma_ii - wall_s_i| / wall_p (-)"},
+      {"homogenised_vs_wall_mismatch", a.homogenised_vs_wall_mismatch,
+       "max_i |sigma_ii - wall_s_i| / |wall_p| (-), METHODS 7"},
       {"phi_F", fr.phi_F, "fine solid volume fraction V_s^F/V (-)"},
       {"phi_C", fr.phi_C, "coarse solid volume fraction V_s^C/V (-)"},
       {"p_F_intrinsic", mean_stress(fr.intrinsic_F), "p of sigma^F (Pa)"},
@@ -324,6 +325,9 @@ AnalysisScalars read_analysis_scalars(const std::string& path) {
       if (k != "category_name" && k != "category_basis" && k != "step")
         m[k] = f.attr_double(g, k);
     m["step"] = double(f.attr_int(g, "step"));
+    // files of before 2026-12-17 name the same quantity stress_mismatch
+    if (m.count("homogenised_vs_wall_mismatch") == 0 && m.count("stress_mismatch") != 0)
+      m["homogenised_vs_wall_mismatch"] = m.at("stress_mismatch");
   }
   return r;
 }

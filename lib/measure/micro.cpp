@@ -39,11 +39,7 @@ MicroAnalysis analyze_micro(const State& s, const MicroOptions& opt) {
   a.fabric = fabric(g);
   a.wall_stress = wall_stress(s);
   a.stress = homogenised_stress(s, g);
-  const double pw = mean_stress(a.wall_stress);
-  double mis = 0.0;
-  for (int i = 0; i < 3; ++i)
-    mis = std::max(mis, std::abs(a.stress.total(i, i) - a.wall_stress[i]));
-  a.stress_mismatch = pw != 0.0 ? mis / std::abs(pw) : std::numeric_limits<double>::quiet_NaN();
+  a.homogenised_vs_wall_mismatch = homogenised_vs_wall_mismatch(a.stress.total, a.wall_stress);
   a.moments = internal_moments(s, g);
   a.particle_stress = measure::particle_stress(s, a.moments);
   a.fractions = fraction_stresses(s, a.moments);

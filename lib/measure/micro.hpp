@@ -35,9 +35,9 @@ struct MicroAnalysis {
   Fabric fabric;
   Vec3 wall_stress = Vec3::Zero(); ///< METHODS 2.3 (Pa)
   HomogenisedStress stress;
-  /// max_i |sigma_ii - wall_stress_i| / p_wall: the homogenised vs wall stress
-  /// mismatch (an error indicator, METHODS 7); NaN when p_wall = 0
-  double stress_mismatch = 0.0;
+  /// the homogenised vs wall stress mismatch (an error indicator, METHODS 7):
+  /// homogenised_vs_wall_mismatch(stress.total, wall_stress) (stress.hpp)
+  double homogenised_vs_wall_mismatch = 0.0;
   InternalMoments moments;
   std::vector<Mat3> particle_stress;
   FractionStress fractions;

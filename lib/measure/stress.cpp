@@ -1,5 +1,7 @@
 #include "measure/stress.hpp"
 #include "measure/void_ratio.hpp"
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace erodem::measure {
@@ -15,6 +17,16 @@ HomogenisedStress homogenised_stress(const State& s, const ContactGeometry& g) {
     *m /= V;
   h.total = h.cc + h.cf + h.ff + h.wall;
   return h;
+}
+
+double homogenised_vs_wall_mismatch(const Mat3& sigma, const Vec3& wall_stress) {
+  const double pw = mean_stress(wall_stress);
+  if (pw == 0.0)
+    return std::numeric_limits<double>::quiet_NaN();
+  double mis = 0.0;
+  for (int i = 0; i < 3; ++i)
+    mis = std::max(mis, std::abs(sigma(i, i) - wall_stress[i]));
+  return mis / std::abs(pw);
 }
 
 InternalMoments internal_moments(const State& s, const ContactGeometry& g) {

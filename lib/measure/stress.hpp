@@ -33,6 +33,12 @@ inline HomogenisedStress homogenised_stress(const State& s) {
   return homogenised_stress(s, contact_geometry(s));
 }
 
+/// The homogenised vs wall stress mismatch (METHODS 7's error indicator; METHODS 4: the two
+/// agree within ~1 % at equilibrium), the one definition of every tool's summary key
+/// `homogenised_vs_wall_mismatch`: max_i |sigma_ii - s_i| / |p_wall|, with s the wall stresses
+/// (METHODS 2.3) and p_wall = (s_1 + s_2 + s_3)/3 (-); NaN when p_wall = 0.
+double homogenised_vs_wall_mismatch(const Mat3& sigma, const Vec3& wall_stress);
+
 /// Per-particle internal moment tensors M^p (N m) and mean internal moments
 /// m^p = tr(M^p) (N m), indexed by particle index (METHODS 4).
 struct InternalMoments {

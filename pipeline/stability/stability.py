@@ -153,6 +153,13 @@ def f3(x, fmt="{:.3g}"):
     return "-" if x is None else fmt.format(x)
 
 
+def hom_vs_wall(summary):
+    """the shear's homogenised vs wall stress mismatch (max over the records); files of before
+    2026-12-17 have it as max_homogenised_mismatch (then |p_hom - p_wall|/p_wall)"""
+    v = summary.get("homogenised_vs_wall_mismatch")
+    return summary.get("max_homogenised_mismatch") if v is None else v
+
+
 def bench_row(a, seed):
     d = os.path.join(a.out, "bench")
     os.makedirs(d, exist_ok=True)
@@ -210,7 +217,7 @@ def main():
             f"{what} (`{name}`)", comp, f3(cs.get("e"), "{:.4f}"), f3(cs.get("max_overlap_peak")),
             f3(cs.get("steps"), "{:.0f}"), f3(r["c"]["s"] if "c" in r else None, "{:.1f}"),
             outcome(r.get("s")), f3(ss.get("qp_max"), "{:.3f}"), f3(ss.get("max_lateral_stress_error")),
-            f3(ss.get("max_homogenised_mismatch")), f3(r["s"]["s"] if "s" in r else None, "{:.1f}")]) + " |")
+            f3(hom_vs_wall(ss)), f3(r["s"]["s"] if "s" in r else None, "{:.1f}")]) + " |")
     if a.bench and a.bench_seeds > 0 and (want is None or "bench" in want):
         lines += ["", "## Bench preparation (`bench_dem --particles 2000 --seed S`)", "",
                   "| seed | outcome | s |", "|---|---|---|"]
