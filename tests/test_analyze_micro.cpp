@@ -126,7 +126,7 @@ const std::vector<std::pair<std::string, std::string>> analysis_units = [] {
 
 } // namespace
 
-TEST_CASE("analysis files carry H5MD units; the validator refuses a missing one; files without "
+TEST_CASE("analysis files carry H5MD units, the validator refuses a missing one, files without "
           "units and with the old mismatch name stay readable",
           "[analyze-micro][units]") {
   const auto d = test::temp_dir("am_units");
