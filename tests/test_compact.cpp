@@ -56,7 +56,7 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
     // a negative phi_c is named as such (it was taken for "no mode given")
     const std::string log = d / "phi.log";
     CHECK(run(s + " -o " + out + " --phi -1", log) == 2);
-    CHECK(slurp(log).find("--phi -1") != std::string::npos);
+    CHECK(slurp(log).find("compact: error: --phi: -1 is not in [0, 90)") != std::string::npos);
     std::filesystem::remove(log);
   }
   CHECK(run(s + " -o " + out + " --relative-density 0.5") == 2);  // needs the e files

@@ -58,15 +58,19 @@ int main(int argc, char** argv) {
     app.add_flag("--skeleton-ignores-walls", *no_walls,
                  "do not count particle-wall contacts for the skeleton (default: they count)");
     app.add_option("--pdf-bins", opt->pdf_bins, "bins of the f_n/<f_n> histogram")
+        ->check(interval(1, 1e6))
         ->capture_default_str();
     app.add_option("--pdf-xmax", opt->pdf_x_max, "upper end of the f_n/<f_n> histogram (-)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--floating-share", opt->category.fines_floating_share,
                    "category 1 (fines floating) when C-C dominates and the C-F + F-F share of "
                    "q is below this (-)")
+        ->check(interval(0, 1))
         ->capture_default_str();
     app.add_option("--isotropic-qp", opt->category.isotropic_q_over_p,
                    "below this |q/p| the categories use the shares of p, not q (-)")
+        ->check(at_least(0))
         ->capture_default_str();
     return [=, &app]() -> int {
       WallTimer timer;

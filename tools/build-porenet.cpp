@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
     app.add_option("--gamma-th", *gamma,
                    "overlap threshold gamma_th of rule 3 / Shire (-, relative overlap "
                    "delta/min(d1,d2); Shire 0.5 = Al-Raoush 2003, 0 = Sufian 2015)")
+        ->check(interval(-1, 1))
         ->capture_default_str();
     app.add_option("--optimizer", *optim,
                    "inscribed sphere of merged sub-domains: constrained (max R s.t. |x-x_i|-R_i "
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_option("--tol", *tol,
                    "relative tolerance (-): optimizer xtol_rel and geometric tests (x radius)")
+        ->check(interval(0, 0.1, true, true))
         ->capture_default_str();
     app.add_flag("--skeleton-only", *skel,
                  "triangulate the solid skeleton only (needs contacts in the state)");
@@ -65,6 +67,7 @@ int main(int argc, char** argv) {
     app.add_option("--threads", *threads,
                    "OpenMP threads (0: OMP_NUM_THREADS or all cores); the network is the same "
                    "for any count")
+        ->check(at_least(0))
         ->capture_default_str();
     return [=, &app]() -> int {
       WallTimer timer;

@@ -11,10 +11,13 @@
 #include "io/json.hpp"
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <limits>
+#include <sstream>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -40,6 +43,12 @@ inline int tool_main(const std::string& name, int argc, char** argv,
   } catch (const CLI::ParseError& e) { // every error says which tool: "<tool>: error: ..."
     std::cerr << name << ": error: " << e.what() << "\nRun with --help for more information.\n";
     return static_cast<int>(Exit::usage);
+  } catch (const Error& e) { // an option's own check (a callback) while parsing
+    std::cerr << name << ": error: " << e.what() << "\n";
+    return static_cast<int>(e.code());
+  } catch (const std::exception& e) { // a bug in the options (CLI::ConstructionError, ...)
+    std::cerr << name << ": internal error: " << e.what() << "\n";
+    return static_cast<int>(Exit::internal);
   }
   try {
     return work();
@@ -53,6 +62,38 @@ inline int tool_main(const std::string& name, int argc, char** argv,
     std::cerr << name << ": internal error: " << e.what() << "\n";
     return static_cast<int>(Exit::internal);
   }
+}
+
+/// A CLI11 check that a number lies in an interval: `--help` shows it after the type ("in
+/// [0, 90)", "> 0", ">= 1") and a value outside, NaN included, is a parse error (exit 2,
+/// "<tool>: error: --phi: 95 is not in [0, 90)"). lo_open / hi_open leave that end out; an
+/// infinite end is no bound. The tools keep their own checks (NaN, combinations of options).
+inline CLI::Validator interval(double lo, double hi, bool lo_open = false, bool hi_open = false) {
+  auto num = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  const std::string desc = std::isinf(hi) ? std::string(lo_open ? "> " : ">= ") + num(lo)
+                                          : std::string("in ") + (lo_open ? "(" : "[") + num(lo) +
+                                                ", " + num(hi) + (hi_open ? ")" : "]");
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(s, v) || !(lo_open ? v > lo : v >= lo) ||
+            !(hi_open ? v < hi : v <= hi))
+          return s + " is not " + desc;
+        return {};
+      },
+      desc);
+}
+/// x >= lo
+inline CLI::Validator at_least(double lo) {
+  return interval(lo, std::numeric_limits<double>::infinity());
+}
+/// x > lo
+inline CLI::Validator above(double lo) {
+  return interval(lo, std::numeric_limits<double>::infinity(), true);
 }
 
 /// The input file of a tool: `-i FILE`, `--input FILE` or the positional FILE, exactly one of
@@ -155,7 +196,7 @@ inline CLI::Option* add_density_scaling(CLI::App& app, double& f) {
                   "density scaling F >= 1 (1: off): particles smaller than F x the smallest "
                   "radius get the inertia of that radius's time step (dt grows up to F x); "
                   "statics unchanged, dynamics not (see `make accuracy`)")
-      ->check(CLI::Range(1.0, 999999.0))
+      ->check(interval(1, 1e6, false, true))
       ->capture_default_str();
 }
 
@@ -167,7 +208,7 @@ inline CLI::Option* add_servo_inertia(CLI::App& app, double& i) {
                   "quasi-static cap of the servo walls: their strain rate stays below the one "
                   "of this inertia number at the target stress, or twice the fastest imposed "
                   "strain rate (METHODS 2.4); 0: no cap (-)")
-      ->check(CLI::Range(0.0, 0.999999))
+      ->check(interval(0, 1, false, true))
       ->capture_default_str();
 }
 

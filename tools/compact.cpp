@@ -121,11 +121,14 @@ int main(int argc, char** argv) {
     auto c = std::make_shared<Config>();
     add_input(app, c->input, "input state file (kind sample or compacted)");
     app.add_option("-o,--output", c->output, "output state file (HDF5)")->required();
-    auto o_phi = app.add_option("--phi", c->phi, "compaction friction phi_c (deg), in [0, 90)");
+    auto o_phi = app.add_option("--phi", c->phi, "compaction friction phi_c (deg), in [0, 90)")
+                     ->check(interval(0, 90, false, true));
     auto o_dr = app.add_option("--relative-density", c->dr,
-                               "target relative density Dr = (e_max - e)/(e_max - e_min), [0, 1]");
+                               "target relative density Dr = (e_max - e)/(e_max - e_min), [0, 1]")
+                    ->check(interval(0, 1));
     auto o_ec = app.add_option("--target-ec", c->target_ec,
-                               "target intergranular void ratio e_c (-): search on phi_c");
+                               "target intergranular void ratio e_c (-): search on phi_c")
+                    ->check(above(0));
     auto o_emax = app.add_option(
         "--emax-file", c->emax_file,
         "loosest compacted state of the same input file and settings (summary e = e_max)");
@@ -133,9 +136,11 @@ int main(int argc, char** argv) {
         "--emin-file", c->emin_file,
         "densest compacted state of the same input file and settings (summary e = e_min)");
     app.add_option("--tol", c->tol, "search tolerance on e (or e_c), absolute (-)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--max-evaluations", c->max_evaluations,
                    "search: at most this many compactions (including the bracket ends)")
+        ->check(at_least(3))
         ->capture_default_str();
     // one name per quantity across the tools (generate and shear: --friction; shear:
     // --confining); the old name is a second name of the same option, so the value is
@@ -143,34 +148,43 @@ int main(int argc, char** argv) {
     app.add_option("--friction,--phi-shear", c->phi_shear,
                    "the material's friction angle after compaction, as shear's (deg; "
                    "--phi-shear: the old name)")
+        ->check(interval(0, 90, false, true))
         ->capture_default_str();
     app.add_option("--confining,--stress", c->stress,
                    "isotropic target stress, shear's confining stress (Pa; --stress: the old name)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--threads", c->threads, "OpenMP threads (0: OpenMP default)")
+        ->check(at_least(0))
         ->capture_default_str();
     app.add_option("--growth-steps", c->growth_steps,
                    "radius expansion duration (DEM steps); 0: from --growth-rate")
+        ->check(at_least(0))
         ->capture_default_str();
     app.add_option("--growth-rate", c->growth_rate,
                    "with --growth-steps 0: largest radius increase per step, as a fraction of "
                    "the smallest full radius (-)")
+        ->check(interval(0, 0.1, true, true))
         ->capture_default_str();
     app.add_option("--max-steps", c->max_steps,
                    "at most this many DEM steps per equilibrium phase (servo, re-stabilise)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--unbalanced-tol", c->unbalanced_tol,
                    "equilibrium: unbalanced force ratio below this (-): mean |resultant| over "
                    "the particles with two or more contacts / mean contact force (METHODS 2.4, "
                    "rattlers and floating fines left out)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--stress-tol", c->stress_tol,
                    "equilibrium: servo stresses within this relative error of the target (-)")
+        ->check(above(0))
         ->capture_default_str();
     add_servo_inertia(app, c->servo_inertia);
     add_density_scaling(app, c->density_scaling);
     app.add_option("--checkpoint-every", c->checkpoint_every,
                    "write <output>.checkpoint every this many DEM steps (0: never)")
+        ->check(at_least(0))
         ->capture_default_str();
     app.add_flag("--resume", c->resume,
                  "continue from <output>.checkpoint when present (same input and options)");

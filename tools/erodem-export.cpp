@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
     app.add_option("--snapshot", *snapshot,
                    "text, lammps: export this snapshot of the file instead of its final state");
     app.add_option("--axis", *axis, "openpnm: flow axis (1, 2 or 3), inlet at its lower wall")
-        ->check(CLI::Range(1, 3))
+        ->check(interval(1, 3))
         ->capture_default_str();
     return [=]() -> int {
       WallTimer timer;

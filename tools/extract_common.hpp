@@ -35,8 +35,10 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
     add_input(app, *in, "input state (kind compacted, sheared or eroded; equilibrated)");
     app.add_option("-o,--output", *out, "output state file (kind eroded)")->required();
     app.add_option("--mu-e", p->mu_target, "total removed mass / original solid mass (-)")
+        ->check(interval(0, 1, true, true))
         ->required();
     app.add_option("--delta-mu-e", p->dmu, "removal per step, fraction of the original mass (-)")
+        ->check(interval(0, 1, true))
         ->capture_default_str();
     app.add_option("--seed", p->seed, "RNG seed (random order; tie breaks)")->capture_default_str();
     if (choose)
@@ -45,19 +47,25 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
           ->check(CLI::IsMember({"forcechain", "moment"}));
     app.add_option("--unbalanced-tol", p->criteria.unbalanced_tol,
                    "equilibrium: unbalanced force ratio below this")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--stress-tol", p->criteria.stress_tol,
                    "equilibrium: servo stresses within this relative error")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--max-steps-per-step", p->max_steps_per_step,
                    "DEM steps allowed to re-stabilise after one removal")
+        ->check(at_least(1))
         ->capture_default_str();
     app.add_option("--hold-stress", *hold,
                    "stresses s1 s2 s3 held during erosion (Pa); default: the input's servo targets")
+        ->check(above(0))
         ->expected(3);
     app.add_flag("--allow-unequilibrated", p->allow_unequilibrated,
                  "accept an input that is not in equilibrium");
-    app.add_option("--threads", *threads, "OpenMP threads (0: default)")->capture_default_str();
+    app.add_option("--threads", *threads, "OpenMP threads (0: default)")
+        ->check(at_least(0))
+        ->capture_default_str();
     add_density_scaling(app, *dscale);
     auto servo_inertia = std::make_shared<double>(dem::Options{}.servo_max_inertia);
     add_servo_inertia(app, *servo_inertia);

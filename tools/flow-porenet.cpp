@@ -37,10 +37,10 @@ int main(int argc, char** argv) {
     add_input(app, *in, "input pore-network file (erodem.porenet)");
     app.add_option("-o,--output", *out, "output flow file (erodem.flow)")->required();
     app.add_option("--axis", *axes, "flow axes, 1 2 3 (x y z); several give k along each")
-        ->check(CLI::Range(1, 3))
+        ->check(interval(1, 3))
         ->capture_default_str();
     app.add_option("--viscosity", o->viscosity, "dynamic viscosity mu (Pa s; water at 20 C)")
-        ->check(CLI::PositiveNumber)
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--p-inlet", o->p_inlet, "pressure on the lower face of the axis (Pa)")
         ->capture_default_str();
@@ -58,15 +58,15 @@ int main(int argc, char** argv) {
     app.add_option("--band", *band,
                    "width of each end band (m); default: the largest particle diameter of the "
                    "network (2 /parameters@max_radius)")
-        ->check(CLI::PositiveNumber);
+        ->check(above(0));
     app.add_option("--tolerance", o->tolerance,
                    "relative residual of the conjugate-gradient solve (README \"Flow on the "
                    "pore network\": k's error and the time against it)")
-        ->check(CLI::Range(1e-15, 1e-3))
+        ->check(interval(1e-15, 1e-3))
         ->capture_default_str();
     app.add_option("--threads", o->threads,
                    "threads of the sparse solve (0: the OpenMP default; the result is the same)")
-        ->check(CLI::NonNegativeNumber)
+        ->check(at_least(0))
         ->capture_default_str();
     return [=, &app]() -> int {
       WallTimer timer;

@@ -30,12 +30,20 @@ int main(int argc, char** argv) {
     auto lod = std::make_shared<double>(0.0);
     app.add_option("-o,--output", *out, "output state file (HDF5)")->required();
     app.add_option("--fc", *fc, "fine content m_F/(m_F+m_C) in [0,1] (binary mixture)")
+        ->check(interval(0, 1))
         ->capture_default_str();
-    app.add_option("--gap-ratio", *gr, "gap ratio Gr = D_min/d_max (>= 1)")->capture_default_str();
+    app.add_option("--gap-ratio", *gr, "gap ratio Gr = D_min/d_max (>= 1)")
+        ->check(at_least(1))
+        ->capture_default_str();
     app.add_option("--fine-min-mm", *fmin, "smallest fine diameter d_min (mm)")
+        ->check(above(0))
         ->capture_default_str();
-    app.add_option("--fine-width", *fw, "fine width ratio d_max/d_min")->capture_default_str();
-    app.add_option("--coarse-width", *cw, "coarse width ratio D_max/D_min")->capture_default_str();
+    app.add_option("--fine-width", *fw, "fine width ratio d_max/d_min")
+        ->check(at_least(1))
+        ->capture_default_str();
+    app.add_option("--coarse-width", *cw, "coarse width ratio D_max/D_min")
+        ->check(at_least(1))
+        ->capture_default_str();
     auto opsd = app.add_option(
         "--psd", *psd_file,
         "PSD table file: lines 'diameter_mm percent_passing' (replaces the binary mixture)");
@@ -43,40 +51,53 @@ int main(int argc, char** argv) {
         "--from-text", *text_file,
         "import a packing: lines 'x y z r' in m (YADE export.text); box = bounding box");
     app.add_option("--fine-below-mm", *fine_below,
-                   "with --psd/--from-text: diameters below this are fines (mm); required there");
-    auto onc = app.add_option("--coarse", *nc, "size: number of coarse particles N_c");
-    auto ont = app.add_option("--total", *nt, "size: total particle budget");
+                   "with --psd/--from-text: diameters below this are fines (mm); required there")
+        ->check(above(0));
+    auto onc =
+        app.add_option("--coarse", *nc, "size: number of coarse particles N_c")->check(at_least(1));
+    auto ont = app.add_option("--total", *nt, "size: total particle budget")->check(at_least(1));
     auto olod = app.add_option("--l-over-dmax", *lod,
-                               "size: cube edge / largest diameter at the assumed --porosity");
+                               "size: cube edge / largest diameter at the assumed --porosity")
+                    ->check(above(0));
     app.add_option(
            "--porosity", o->sizing.porosity,
            "assumed porosity of the compacted sample (for --l-over-dmax and the expected L/D_max)")
+        ->check(interval(0, 1, true, true))
         ->capture_default_str();
     app.add_option("--initial-porosity", o->initial_porosity,
                    "porosity of the generated box were radii at full size")
+        ->check(interval(0, 1, true, true))
         ->capture_default_str();
     app.add_option("--radius-factor", o->radius_factor,
                    "generated radius / nominal radius (compact grows them back)")
+        ->check(interval(0, 1, true))
         ->capture_default_str();
     app.add_option("--seed", o->seed, "RNG seed (GSL mt19937)")->capture_default_str();
     app.add_option("--max-attempts", o->max_attempts, "random trials to place one particle")
+        ->check(at_least(1))
         ->capture_default_str();
     app.add_option("--density", o->material.density, "solid density rho (kg/m3)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--kn-over-d", o->material.kn_over_d,
                    "normal stiffness k_n/D (Pa); k_n = (k_n/D)*diameter")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--kt-over-kn", o->material.kt_over_kn, "tangential/normal stiffness ratio")
+        ->check(at_least(0))
         ->capture_default_str();
     app.add_option("--friction", o->material.friction_deg,
                    "inter-particle friction angle phi (deg)")
+        ->check(interval(0, 90, false, true))
         ->capture_default_str();
     app.add_option("--damping", o->material.damping, "Cundall local damping zeta")
+        ->check(interval(0, 1, false, true))
         ->capture_default_str();
     app.add_option("--dt-safety", o->material.dt_safety,
                    "time-step safety factor alpha (METHODS 2.2); 0.8 needs damping: an "
                    "undamped binary collision at 0.8 gains 5 % energy on average (up to 44 %), "
                    "keep alpha <= 0.2 for undamped collisions (README \"DEM decisions\")")
+        ->check(interval(0, 1, true))
         ->capture_default_str();
     opsd->excludes(otext);
     return [=, &app]() -> int {

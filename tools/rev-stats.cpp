@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"porosity", "N_C_CC", "qp_max", "max"}))
         ->capture_default_str();
     app.add_option("--cv-admissible", *cv_adm, "admissible coefficient of variation C_v (%)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("-o,--output", *out, "also write the per-set table as CSV to this file");
     return [=]() -> int {

@@ -32,20 +32,28 @@ int main(int argc, char** argv) {
     add_input(app, *in, "input state file (kind compacted or eroded)");
     app.add_option("-o,--output", *out, "output state file (kind sheared)")->required();
     app.add_option("--strain-rate", p->strain_rate, "axial strain rate eps_dot_1 (1/s)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--confining", p->confining, "lateral stress s2 = s3 held by the servo (Pa)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--final-strain", p->final_strain, "final axial strain (-)")
+        ->check(interval(0, 0.9, true, true))
         ->capture_default_str();
     app.add_option("--record-every", p->record_every, "axial strain between time-series rows (-)")
+        ->check(above(0))
         ->capture_default_str();
     app.add_option("--snapshot-at", p->snapshot_strains,
-                   "axial strains of full snapshots (-), e.g. 0.02 0.05");
+                   "axial strains of full snapshots (-), e.g. 0.02 0.05")
+        ->check(interval(0, 0.9));
     auto oeta = app.add_option("--target-eta", *eta,
-                               "stop when q/p reaches this value and hold it (servo on s1)");
+                               "stop when q/p reaches this value and hold it (servo on s1)")
+                    ->check(interval(0, 3, true, true));
     auto ofric = app.add_option("--friction", *friction,
-                                "inter-particle friction during shear (deg; default: the input's)");
+                                "inter-particle friction during shear (deg; default: the input's)")
+                     ->check(interval(0, 90, false, true));
     app.add_option("--threads", *threads, "OpenMP threads (0: OMP_NUM_THREADS or all cores)")
+        ->check(at_least(0))
         ->capture_default_str();
     add_density_scaling(app, *dscale);
     auto servo_inertia = std::make_shared<double>(dem::Options{}.servo_max_inertia);
@@ -54,6 +62,7 @@ int main(int argc, char** argv) {
     auto resume = std::make_shared<bool>(false);
     app.add_option("--checkpoint-every", *ckpt_every,
                    "write <output>.checkpoint every this many DEM steps (0: never)")
+        ->check(at_least(0))
         ->capture_default_str();
     app.add_flag("--resume", *resume,
                  "continue from <output>.checkpoint when present (same input and options); ends in "
@@ -61,6 +70,7 @@ int main(int argc, char** argv) {
     app.add_option("--max-lateral-error", p->max_lateral_error,
                    "stop (exit 5, nothing written) when a row's |s2,3 - confining|/confining "
                    "exceeds this: the run is not a drained test (0: never)")
+        ->check(at_least(0))
         ->capture_default_str();
     app.add_flag(
         "--force", *force,

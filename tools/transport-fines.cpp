@@ -54,8 +54,11 @@ int main(int argc, char** argv) {
                    "the skeleton network here)");
     app.add_option("--criterion", *crit, "without --network: merging criterion new|shire|l1")
         ->capture_default_str();
-    app.add_option("--gamma-th", *gamma, "without --network: gamma_th (-)")->capture_default_str();
+    app.add_option("--gamma-th", *gamma, "without --network: gamma_th (-)")
+        ->check(interval(-1, 1))
+        ->capture_default_str();
     app.add_option("--axis", *axis, "flow axis 1..3 (1 = x, the axial direction)")
+        ->check(interval(1, 3))
         ->capture_default_str();
     app.add_option("--direction", *dir,
                    "flow sense along the axis: -1 towards the lower wall (outlet = lower wall), "
@@ -82,14 +85,14 @@ int main(int argc, char** argv) {
         app.add_option("--band", *band,
                        "--weight flux: width of the flow's end bands (m); default: the largest "
                        "diameter of the skeleton's particles")
-            ->check(CLI::PositiveNumber);
+            ->check(above(0));
     app.add_flag("--clogging", *clog, "enable clogging (see below)");
     auto reflow = std::make_shared<long>(100);
     CLI::Option* reflow_opt =
         app.add_option("--reflow-every", *reflow,
                        "--weight flux with --clogging: solve the flow again (plugged constrictions "
                        "closed) after every N new plugs; 0: never")
-            ->check(CLI::NonNegativeNumber)
+            ->check(at_least(0))
             ->capture_default_str();
     app.add_option("--seed", *seed, "RNG seed (GSL mt19937)")->capture_default_str();
     return [=, &app]() -> int {

@@ -133,8 +133,8 @@ void commit_together(AtomicOutput& a, AtomicOutput& b);
 /// The same for any number of outputs (in the order given).
 void commit_together(const std::vector<AtomicOutput*>& outs);
 
-/// Fails early (UsageError naming the option) if `path` cannot be created:
-/// missing directory or no write permission. Call before any long work.
+/// Fails early (IoError naming the option: exit 4, README "Exit codes") if `path` cannot be
+/// created: missing directory, a directory, or no write permission. Call before any long work.
 void check_writable(const std::string& path, const std::string& option = "--output");
 
 /// Writes the content checksum into the (empty, 512-byte) user block of a closed HDF5 file
