@@ -242,8 +242,11 @@ TEST_CASE("numeric options are range-checked by CLI11: --help shows the range, a
        "in (0, 0.9)"},
       {"shear", "-i s.h5 -o x.h5 --strain-rate 0", "--strain-rate: 0 is not > 0", "> 0"},
       {"extract-random", "-i s.h5 -o x.h5 --mu-e 0", "--mu-e: 0 is not in (0, 1)", "in (0, 1)"},
-      {"extract-forcechain", "-i s.h5 -o x.h5 --mu-e 0.1 --hold-stress 1 2 -3",
-       "--hold-stress: -3 is not > 0", "> 0"},
+      {"extract-forcechain", "-i s.h5 -o x.h5 --mu-e 0.1 --stress-target 1 2 -3",
+       "--stress-target: -3 is not > 0", "> 0"},
+      // the old name is the same option
+      {"extract-random", "-i s.h5 -o x.h5 --mu-e 0.1 --hold-stress 1 -2 3",
+       "--stress-target: -2 is not > 0", "> 0"},
       {"analyze-micro", "s.h5 -o x.h5 --pdf-bins 0", "--pdf-bins: 0 is not in [1, 1e+06]",
        "in [1, 1e+06]"},
       {"build-porenet", "-i s.h5 -o x.h5 --tol 0.1", "--tol: 0.1 is not in (0, 0.1)",

@@ -57,8 +57,9 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
                    "DEM steps allowed to re-stabilise after one removal")
         ->check(at_least(1))
         ->capture_default_str();
-    app.add_option("--hold-stress", *hold,
-                   "stresses s1 s2 s3 held during erosion (Pa); default: the input's servo targets")
+    app.add_option("--stress-target,--hold-stress", *hold,
+                   "servo targets s1 s2 s3 held during erosion (Pa; the state's "
+                   "/walls/stress_target; --hold-stress: the old name); default: the input's")
         ->check(above(0))
         ->expected(3);
     app.add_flag("--allow-unequilibrated", p->allow_unequilibrated,
