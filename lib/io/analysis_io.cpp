@@ -79,7 +79,8 @@ std::vector<Scalar> analysis_scalars(const measure::MicroAnalysis& a) {
       {"q_wall", deviator_stress(h.wall), "q of sigma^wall (Pa)"},
       {"p_interior", mean_stress(in), "p of sigma^CC + sigma^CF + sigma^FF (Pa)"},
       {"q_interior", deviator_stress(in), "q of sigma^CC + sigma^CF + sigma^FF (Pa)"},
-      {"stress_mismatch", a.stress_mismatch, "max_i |sigma_ii - wall_s_i| / wall_p (-)"},
+      {"homogenised_vs_wall_mismatch", a.homogenised_vs_wall_mismatch,
+       "max_i |sigma_ii - wall_s_i| / |wall_p| (-), METHODS 7"},
       {"phi_F", fr.phi_F, "fine solid volume fraction V_s^F/V (-)"},
       {"phi_C", fr.phi_C, "coarse solid volume fraction V_s^C/V (-)"},
       {"p_F_intrinsic", mean_stress(fr.intrinsic_F), "p of sigma^F (Pa)"},
@@ -155,7 +156,9 @@ void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
   f.attr(g, "category_name", a.category.name);
   f.attr(g, "category_basis", a.category.basis);
 
+  // H5MD units (data-schema/analysis.md "Units"; dimensionless datasets carry none)
   f.write(g + "/wall_stress", vec(a.wall_stress));
+  f.attr(g + "/wall_stress", "unit", "Pa");
   const std::string st = g + "/stress";
   f.group(st);
   const auto& h = a.stress;
@@ -176,8 +179,10 @@ void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
       {"fine_partial", fr.partial_F},
       {"coarse_partial", fr.partial_C},
   };
-  for (const auto& [name, m] : parts)
+  for (const auto& [name, m] : parts) {
     f.write(st + "/" + name, mat(m), {3, 3});
+    f.attr(st + "/" + name, "unit", "Pa");
+  }
 
   const std::pair<const char*, const measure::FabricPart*> fab[] = {
       {"CC", &a.fabric.cc}, {"CF", &a.fabric.cf}, {"FF", &a.fabric.ff}, {"total", &a.fabric.total}};
@@ -186,6 +191,8 @@ void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
     f.group(fg);
     f.write(fg + "/H", mat(fp->H), {3, 3});
     f.write(fg + "/principal", vec(fp->principal));
+    f.attr(fg + "/H", "unit", "m");
+    f.attr(fg + "/principal", "unit", "m");
     f.attr(fg, "n_contacts", fp->n_contacts);
   }
 
@@ -219,6 +226,9 @@ void write_entry(h5::File& f, const AnalysisEntry& e, bool particles) {
   f.write(pp + "/internal_moment", M, {n, 3, 3});
   f.write(pp + "/mean_internal_moment", a.moments.m);
   f.write(pp + "/particle_stress", sp, {n, 3, 3});
+  f.attr(pp + "/internal_moment", "unit", "N m");
+  f.attr(pp + "/mean_internal_moment", "unit", "N m");
+  f.attr(pp + "/particle_stress", "unit", "Pa");
 }
 
 /// a summary value: integral values (counts) as JSON integers, others as doubles that
@@ -269,6 +279,7 @@ void write_analysis_file(const std::string& path, const std::string& summary_jso
     f.attr("/", "schema_version", std::int64_t(analysis_schema_version));
     f.attr("/", "source_kind", af.source_kind);
     f.attr("/", "source_path", af.source_path);
+    f.attr("/", "units", std::int64_t(1)); // datasets carry H5MD `unit` attributes
     f.group("/source_summary");
     for (const auto& [k, v] : af.source_summary)
       f.attr("/source_summary", k, v);
@@ -315,6 +326,9 @@ AnalysisScalars read_analysis_scalars(const std::string& path) {
       if (k != "category_name" && k != "category_basis" && k != "step")
         m[k] = f.attr_double(g, k);
     m["step"] = double(f.attr_int(g, "step"));
+    // files of before 2026-12-17 name the same quantity stress_mismatch
+    if (m.count("homogenised_vs_wall_mismatch") == 0 && m.count("stress_mismatch") != 0)
+      m["homogenised_vs_wall_mismatch"] = m.at("stress_mismatch");
   }
   return r;
 }
