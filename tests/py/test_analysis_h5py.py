@@ -11,7 +11,7 @@ import tempfile
 
 import h5py
 
-from checks import check, summary
+from checks import check, check_unit_checks, summary, unstamp
 
 here = os.path.dirname(os.path.abspath(__file__))
 validator = os.path.join(here, "..", "..", "data-schema", "validate.py")
@@ -23,12 +23,6 @@ def tool(*args):
     subprocess.run([os.path.join(bindir, args[0])] + list(args[1:]), check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
-
-def unstamp(path):
-    """clear erodem's content checksum (the 512-byte user block): the edited file then reads as
-    one from another program, so the schema checks are what rejects it"""
-    with open(path, "r+b") as b:
-        b.write(bytes(512))
 
 
 def validate(path):
@@ -56,24 +50,10 @@ with h5py.File(a, "r") as h:
     h.visititems(lambda n, o: n_units.append(n) if "unit" in o.attrs else None)
     check(len(n_units) == 26, f"26 datasets with a unit ({len(n_units)})")
 
-for name, edit, what in (
+check_unit_checks(validator, a, d, (
         ("nounit.h5", lambda h: h["analyses/final/stress/CC"].attrs.__delitem__("unit"),
          "validator rejects a dataset without its unit"),
         ("badunit.h5", lambda h: h["analyses/final/fabric/CF/H"].attrs.__setitem__("unit", "mm"),
-         "validator rejects a wrong unit")):
-    gu = os.path.join(d, name)
-    shutil.copy(a, gu)
-    with h5py.File(gu, "a") as h:
-        edit(h)
-    unstamp(gu)
-    r = validate(gu)
-    check(r.returncode == 1 and "unit" in r.stdout, f"{what}: {r.stdout.strip()[-160:]}")
-gold = os.path.join(d, "old.h5")  # a file from before units: none, and no /@units
-shutil.copy(a, gold)
-with h5py.File(gold, "a") as h:
-    del h.attrs["units"]
-    h.visititems(lambda n, o: o.attrs.__delitem__("unit") if "unit" in o.attrs else None)
-unstamp(gold)
-check(validate(gold).returncode == 0, "validator accepts an older analysis file without units")
+         "validator rejects a wrong unit")))
 shutil.rmtree(d)
 sys.exit(summary())

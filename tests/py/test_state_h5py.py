@@ -10,7 +10,7 @@ import tempfile
 import h5py
 import numpy as np
 
-from checks import check, summary
+from checks import check, check_unit_checks, summary, unstamp
 
 here = os.path.dirname(os.path.abspath(__file__))
 validator = os.path.join(here, "..", "..", "data-schema", "validate.py")
@@ -36,12 +36,6 @@ with h5py.File(f, "r") as h:
 check(subprocess.run([sys.executable, validator, f]).returncode == 0, "validator accepts the file")
 
 
-
-def unstamp(path):
-    """clear erodem's content checksum (the 512-byte user block): an edited file is then read
-    as one from another program, so the schema checks below are what rejects it"""
-    with open(path, "r+b") as b:
-        b.write(bytes(512))
 
 
 with open(f, "rb") as b:
@@ -75,25 +69,10 @@ with h5py.File(f, "r") as h:
           and h["contacts/normal_force"].attrs.get("unit") == "N"
           and h["walls/stress_target"].attrs.get("unit") == "Pa" and int(h.attrs["units"]) == 1,
           "datasets carry their H5MD unit (m, N, Pa) and the file says so")
-for name, edit, what in (
+check_unit_checks(validator, f, d, (
         ("nounit.h5", lambda h: h["particles/all/velocity"].attrs.__delitem__("unit"),
          "validator rejects a dataset without its unit"),
         ("badunit.h5", lambda h: h["particles/all/radius"].attrs.__setitem__("unit", "mm"),
-         "validator rejects a wrong unit")):
-    gu = os.path.join(d, name)
-    shutil.copy(f, gu)
-    with h5py.File(gu, "a") as h:
-        edit(h)
-    unstamp(gu)
-    r = subprocess.run([sys.executable, validator, gu], capture_output=True, text=True)
-    check(r.returncode == 1 and "unit" in r.stdout, what)
-gold = os.path.join(d, "old.h5")  # a file from before units: none, and no /@units
-shutil.copy(f, gold)
-with h5py.File(gold, "a") as h:
-    del h.attrs["units"]
-    h.visititems(lambda n, o: o.attrs.__delitem__("unit") if "unit" in o.attrs else None)
-unstamp(gold)
-check(subprocess.run([sys.executable, validator, gold], stdout=subprocess.DEVNULL).returncode == 0,
-      "validator accepts an older file without units")
+         "validator rejects a wrong unit")))
 shutil.rmtree(d)
 sys.exit(summary())
