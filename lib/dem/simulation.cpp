@@ -4,6 +4,7 @@
 #include "dem/contact_law.hpp"
 #include "dem/inertia.hpp"
 #include "dem/neighbour.hpp"
+#include "dem/time_step.hpp"
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -148,8 +149,8 @@ void Simulation::update_particle_properties(bool rescale_radius) {
     dsum += 2.0 * r;
     m_[i] = r < rs ? m * (rs / r) * (rs / r) : m; // simulated (scaled) mass
     inv_m_[i] = 1.0 / m_[i];
-    inv_i_[i] = 1.0 / (0.4 * m_[i] * r * r); // METHODS 2.2: I = (2/5) m R^2
-    kn_[i] = mat_.kn_over_d * 2.0 * r;       // METHODS 1.3: k_n = (k_n/D) D
+    inv_i_[i] = 1.0 / (0.4 * m_[i] * r * r);      // METHODS 2.2: I = (2/5) m R^2
+    kn_[i] = normal_stiffness(mat_.kn_over_d, r); // METHODS 1.3: k_n = (k_n/D) D
     kt_[i] = mat_.kt_over_kn * kn_[i];
   }
   m_mean_ = n > 0 ? msum / double(n) : 0.0; // true masses (inertia number)
@@ -548,7 +549,7 @@ double Simulation::critical_dt() const {
       }
     double d = std::numeric_limits<double>::infinity();
     if (!any) {
-      d = std::sqrt(m_[i] / kn_[i]); // P-wave estimate for a particle without contact
+      d = p_wave_time(m_[i], kn_[i]); // P-wave estimate for a particle without contact
     } else {
       for (int k = 0; k < 3; ++k) {
         if (ktr[k] > 0.0)
