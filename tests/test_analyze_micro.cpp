@@ -1,10 +1,10 @@
 // Tests of the analyze-micro tool: outputs of a state and of a shear file with
 // snapshots, the schema validator, and bad inputs (no contacts, missing snapshot,
 // wrong file kind, bad options) that must leave no output.
-#include "dem/stage.hpp"
 #include "io/analysis_io.hpp"
 #include "io/h5.hpp"
 #include "io/state_io.hpp"
+#include "stage/compaction.hpp"
 #include "test_dem_util.hpp"
 #include "tool_runner.hpp"
 #include <algorithm>

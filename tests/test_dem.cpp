@@ -2,11 +2,12 @@
 // with each check.
 #include "core/error.hpp"
 #include "dem/contact_law.hpp"
+#include "dem/inertia.hpp"
 #include "dem/neighbour.hpp"
 #include "dem/rigidity.hpp"
 #include "dem/simulation.hpp"
-#include "dem/stage.hpp"
 #include "measure/stress.hpp"
+#include "stage/compaction.hpp"
 #include "test_dem_util.hpp"
 #include <Eigen/Geometry>
 #include <catch2/catch.hpp>
@@ -320,9 +321,9 @@ TEST_CASE("simple cubic lattice follows its analytic isotropic stress-strain rel
     eps_target = eps;
     for (int k = 0; k < 3; ++k)
       sim.fix_axis(k);
-    dem::EquilibriumCriteria c;
+    stage::EquilibriumCriteria c;
     c.unbalanced_tol = 1e-4;
-    const auto rep = dem::run_until_equilibrium(sim, c, 200000);
+    const auto rep = stage::run_until_equilibrium(sim, c, 200000);
     REQUIRE(rep.converged);
     const Vec3 e = sim.strain(), sig = sim.wall_stress();
     for (int k = 0; k < 3; ++k) {
@@ -367,7 +368,7 @@ TEST_CASE("stiff case kappa = 1e6 stays stable and equilibrates", "[dem]") {
   dem::Simulation sim(s);
   for (int k = 0; k < 3; ++k)
     sim.set_stress_target(k, 100e3);
-  const auto rep = dem::run_until_equilibrium(sim, {}, 400000);
+  const auto rep = stage::run_until_equilibrium(sim, {}, 400000);
   CHECK(rep.converged);
   for (int k = 0; k < 3; ++k)
     CHECK(sim.wall_stress()[k] == Approx(100e3).epsilon(0.01));

@@ -1,8 +1,9 @@
 // DEM state round trip, determinism across thread counts, checkpoint/resume,
 // friction change, particle removal.
 #include "dem/contact_law.hpp"
+#include "dem/inertia.hpp"
 #include "dem/simulation.hpp"
-#include "dem/stage.hpp"
+#include "stage/compaction.hpp"
 #include "test_dem_util.hpp"
 #include <catch2/catch.hpp>
 #include <map>
@@ -25,7 +26,7 @@ State sheared_scene() {
     for (int k = 0; k < 3; ++k)
       sim.set_stress_target(k, 50e3);
     for (int i = 1; i <= 2000; ++i) {
-      sim.set_radii(dem::expansion_radii(s.radius, rt, i, 2000));
+      sim.set_radii(stage::expansion_radii(s.radius, rt, i, 2000));
       sim.step(1);
     }
     sim.step(3000);

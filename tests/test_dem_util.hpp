@@ -3,7 +3,7 @@
 #include "core/rng.hpp"
 #include "core/state.hpp"
 #include "dem/simulation.hpp"
-#include "dem/stage.hpp"
+#include "stage/compaction.hpp"
 #include <cmath>
 #include <utility>
 
@@ -58,16 +58,16 @@ inline State random_cloud(int n, double rmin, double rmax, double pitch, std::ui
 
 /// The small-cloud compaction shared by the DEM, measure and analyze-micro tests: radii
 /// grown by 1.2 with phi_c = 20 deg, then the default servo to 100 kPa and friction reset.
-inline dem::CompactionReport compact_small(dem::Simulation& sim) {
+inline stage::CompactionReport compact_small(dem::Simulation& sim) {
   std::vector<double> r0 = sim.radii(), rt = r0;
   for (double& r : rt)
     r *= 1.2;
-  dem::CompactionParams p;
+  stage::CompactionParams p;
   p.phi_c_deg = 20;
   p.growth_steps = 2000;
   p.max_steps = 200000;
-  dem::CompactionProgress prog;
-  return dem::compact_isotropic(sim, r0, rt, p, prog);
+  stage::CompactionProgress prog;
+  return stage::compact_isotropic(sim, r0, rt, p, prog);
 }
 
 /// A contact's identity across states (particle indices change on removal): the ids of

@@ -3,8 +3,8 @@
 // on a cubic lattice in equilibrium.
 #include "core/error.hpp"
 #include "core/rng.hpp"
-#include "dem/stage.hpp"
 #include "measure/micro.hpp"
+#include "stage/compaction.hpp"
 #include "test_dem_util.hpp"
 #include <catch2/catch.hpp>
 

@@ -1,39 +1,44 @@
 #pragma once
-// Checkpoints of the long tools (compact, shear; README "Checkpoints"): <output>.checkpoint,
-// a state file of kind "checkpoint" tagged with the parameters that must match to resume and
-// the SHA-256 of the input; a checkpoint with other tags is refused.
-#include "core/error.hpp"
-#include "io/json.hpp"
-#include "io/state_io.hpp"
+// --checkpoint-every and --resume of the long tools (compact, shear; README "Checkpoints"):
+// <output>.checkpoint in the one checkpoint format (stage/checkpoint.hpp, io/checkpoint.hpp).
+#include "io/checkpoint.hpp"
+#include "io/h5.hpp"
+#include "stage/checkpoint.hpp"
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
 #include <string>
 
 namespace erodem {
 
-inline std::string checkpoint_path(const std::string& output) {
-  return output + ".checkpoint";
-}
-
-/// Tags a checkpoint with what must match on --resume.
-inline void tag_checkpoint(io::StateFile& f, const std::string& params, const std::string& sha) {
-  f.kind = "checkpoint";
-  f.summary.set("checkpoint_params", params);
-  f.summary.set("checkpoint_input_sha256", sha);
-}
-
-/// Reads a checkpoint; UsageError when it was written for another input or other options.
-/// Parameters that are JSON (compact's) match when they hold the same values, however
-/// spelled (a checkpoint of the hand-written JSON of before resumes); others match as text.
-inline io::StateFile read_checkpoint(const std::string& path, const std::string& params,
-                                     const std::string& sha, bool snapshots) {
-  io::ReadOptions rc;
-  rc.snapshots = snapshots;
-  rc.accept_kinds = {"checkpoint"};
-  io::StateFile ck = io::read_state_file(path, rc);
-  const auto& t = ck.summary.text;
-  if (t.count("checkpoint_params") == 0 || !io::same_json(t.at("checkpoint_params"), params) ||
-      t.count("checkpoint_input_sha256") == 0 || t.at("checkpoint_input_sha256") != sha)
-    throw UsageError("--resume: " + path + " was written for another input or other options");
-  return ck;
+/// The checkpointing of a stage run by `tool` writing `output` from `input`: every `every`
+/// DEM steps (0: never) to <output>.checkpoint; with `resume`, from that file when present.
+/// `snapshots`: the stage keeps snapshots in its checkpoints (read them back).
+inline stage::Checkpointing checkpointing(const std::string& tool, const std::string& output,
+                                          const std::string& input, std::int64_t every, bool resume,
+                                          bool snapshots) {
+  stage::Checkpointing c;
+  const std::string path = io::checkpoint_path(output);
+  c.every = every;
+  if (every > 0)
+    c.write = [path, input](const stage::Checkpoint& ck) { io::write_checkpoint(path, ck, input); };
+  if (resume) {
+    c.resume = [=](const stage::Checkpoint& tags) -> std::optional<stage::Checkpoint> {
+      if (!std::filesystem::exists(path)) {
+        std::fprintf(stderr, "%s: no checkpoint %s, starting from the input\n", tool.c_str(),
+                     path.c_str());
+        return std::nullopt;
+      }
+      stage::Checkpoint ck = io::read_checkpoint(path, tags, snapshots);
+      std::fprintf(stderr, "%s: resuming from %s at step %lld\n", tool.c_str(), path.c_str(),
+                   (long long)ck.state.step);
+      return ck;
+    };
+  } else if (every > 0) {
+    h5::check_writable(path, "--checkpoint-every");
+  }
+  return c;
 }
 
 } // namespace erodem

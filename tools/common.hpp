@@ -17,6 +17,7 @@
 #include <iostream>
 #include <string>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 namespace erodem {
@@ -66,6 +67,26 @@ inline void add_input(CLI::App& app, std::string& in, const std::string& doc) {
     if (in.empty())
       throw CLI::RequiredError("-i,--input (or the positional file)");
   });
+}
+
+/// Which option sets each quantity the library names in its errors: a UsageError of the
+/// work whose message begins with a quantity ("strain rate must be > 0") is reported under
+/// the option ("--strain-rate must be > 0"). Longer quantities first where one begins another.
+using OptionNames = std::vector<std::pair<std::string, std::string>>;
+
+inline std::function<int()> naming_options(OptionNames names, std::function<int()> work) {
+  return [names = std::move(names), work = std::move(work)]() -> int {
+    try {
+      return work();
+    } catch (const UsageError& e) {
+      const std::string m = e.what();
+      for (const auto& [quantity, option] : names)
+        if (m.rfind(quantity, 0) == 0 &&
+            (m.size() == quantity.size() || m[quantity.size()] == ' ' || m[quantity.size()] == ':'))
+          throw UsageError(option + m.substr(quantity.size()));
+      throw;
+    }
+  };
 }
 
 /// A file named on the command line: the option that named it, and the name.

@@ -78,7 +78,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
       dopt.threads = *threads;
       dopt.density_scaling = *dscale;
       dopt.servo_max_inertia = *servo_inertia;
-      auto progress = [&](int k, double mu, const dem::EquilibriumReport& er) {
+      auto progress = [&](int k, double mu, const stage::EquilibriumReport& er) {
         std::fprintf(stderr,
                      "%s: step %d mu_e = %.4f, re-stabilised in %lld steps (unbalanced %.3g)%s\n",
                      app.get_name().c_str(), k, mu, (long long)er.steps, er.unbalanced,

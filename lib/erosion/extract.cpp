@@ -9,7 +9,7 @@ namespace erodem::erosion {
 namespace {
 void record(Series& s, const dem::Simulation& sim, const State& st, const Vec3& eps0, int step,
             double mu, std::size_t n_removed, double skel_mass_frac,
-            const dem::EquilibriumReport& er) {
+            const stage::EquilibriumReport& er) {
   const measure::VoidRatios vr = measure::void_ratios(st);
   const Vec3 eps = sim.strain() - eps0, sig = sim.wall_stress();
   s.push("step", double(sim.steps_done()));
@@ -38,7 +38,7 @@ void record(Series& s, const dem::Simulation& sim, const State& st, const Vec3& 
 
 ExtractResult
 run_extraction(const State& in, const ExtractParams& p, const dem::Options& dopt,
-               const std::function<void(int, double, const dem::EquilibriumReport&)>& progress) {
+               const std::function<void(int, double, const stage::EquilibriumReport&)>& progress) {
   if (!(p.mu_target > 0))
     throw UsageError("--mu-e must be > 0");
   if (!(p.dmu > 0 && p.dmu <= p.mu_target * (1 + 1e-12)))
@@ -65,7 +65,7 @@ run_extraction(const State& in, const ExtractParams& p, const dem::Options& dopt
     throw InputError("the state has no contacts: it is not an equilibrated sample");
 
   dem::Simulation sim(in, dopt);
-  dem::EquilibriumReport er0 = dem::equilibrium_state(sim, p.criteria);
+  stage::EquilibriumReport er0 = stage::equilibrium_state(sim, p.criteria);
   if (!p.allow_unequilibrated && er0.unbalanced > std::max(0.05, 5 * p.criteria.unbalanced_tol))
     throw InputError("the input is not in equilibrium (unbalanced force ratio " +
                      std::to_string(er0.unbalanced) +
@@ -103,7 +103,8 @@ run_extraction(const State& in, const ExtractParams& p, const dem::Options& dopt
     removed += sel.mass;
     res.mass_from_skeleton += sel.mass_from_skeleton;
     sim.remove_particles(sel.indices);
-    dem::EquilibriumReport er = dem::run_until_equilibrium(sim, p.criteria, p.max_steps_per_step);
+    stage::EquilibriumReport er =
+        stage::run_until_equilibrium(sim, p.criteria, p.max_steps_per_step);
     res.all_converged = res.all_converged && er.converged;
     st = sim.state();
     record(res.series, sim, st, eps0, k, removed / M0, sel.indices.size(),

@@ -3,8 +3,8 @@
 // ORIGINAL solid mass, re-stabilise at the held stress state, repeat until mu_e.
 #include "core/state.hpp"
 #include "dem/simulation.hpp"
-#include "dem/stage.hpp"
 #include "erosion/select.hpp"
+#include "stage/equilibrium.hpp"
 #include <functional>
 #include <optional>
 
@@ -15,7 +15,7 @@ struct ExtractParams {
   double mu_target = 0.05; ///< total removed mass / original solid mass
   double dmu = 0.01;       ///< removal per step (fraction of the original mass)
   std::uint64_t seed = 1;
-  dem::EquilibriumCriteria criteria;
+  stage::EquilibriumCriteria criteria;
   std::int64_t max_steps_per_step = 2000000;
   /// stress held by the servo on the three axes (Pa); default: each axis' servo target in
   /// the input, or its current wall stress where it is not servo-controlled (sheared hold)
@@ -37,6 +37,6 @@ struct ExtractResult {
 /// Checks (UsageError / InputError) then runs. progress(step, mu_e) after each step.
 ExtractResult run_extraction(
     const State& in, const ExtractParams& p, const dem::Options& dopt,
-    const std::function<void(int, double, const dem::EquilibriumReport&)>& progress = {});
+    const std::function<void(int, double, const stage::EquilibriumReport&)>& progress = {});
 
 } // namespace erodem::erosion

@@ -4,11 +4,11 @@
 // particle-step on 1 and 2 threads (median of repeats). Also writes the same packing
 // and scene for YADE (pipeline/bench/run_bench.sh runs it and prints the ratio).
 #include "dem/simulation.hpp"
-#include "dem/stage.hpp"
 #include "io/json.hpp"
 #include "io/state_io.hpp"
 #include "measure/coordination.hpp"
 #include "sample/generate.hpp"
+#include "stage/compaction.hpp"
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -59,16 +59,17 @@ State make_packing(std::int64_t n_total, std::uint64_t seed, bool random_order) 
   // walls closed the cloud at I ~ 1e-2 and pinched fines past the overlap limit (seed 1
   // at 2,000 particles stopped in the preparation; make stability lists seeds 1-20)
   dem::Simulation sim(s, dem::Options{});
-  dem::CompactionParams p;
+  stage::CompactionParams p;
   p.phi_c_deg = 0.0; // dense
   p.growth_steps = 5000;
   p.max_steps = 200000; // per phase; dense enough for timing, equilibrium not needed
   p.criteria.unbalanced_tol = 0.02;
   p.criteria.stress_tol = 0.02;
-  dem::CompactionProgress prog;
+  stage::CompactionProgress prog;
   const double t0 = now();
-  const auto r = dem::compact_isotropic(
-      sim, s.radius, rt, p, prog, [&](const dem::Simulation& q, const dem::CompactionProgress& pr) {
+  const auto r = stage::compact_isotropic(
+      sim, s.radius, rt, p, prog,
+      [&](const dem::Simulation& q, const stage::CompactionProgress& pr) {
         if (pr.total_steps % 5000 == 0)
           std::fprintf(stderr, "  step %lld phase %d p %.4g unbalanced %.3g\n",
                        (long long)pr.total_steps, pr.phase, q.wall_stress().sum() / 3,

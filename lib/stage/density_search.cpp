@@ -1,7 +1,7 @@
-#include "dem/density_search.hpp"
+#include "stage/density_search.hpp"
 #include <cmath>
 
-namespace erodem::dem {
+namespace erodem::stage {
 
 SearchStep search_next(const SearchSetup& s, const std::vector<SearchPoint>& pts) {
   SearchStep r;
@@ -56,4 +56,4 @@ SearchStep search_next(const SearchSetup& s, const std::vector<SearchPoint>& pts
   return r;
 }
 
-} // namespace erodem::dem
+} // namespace erodem::stage

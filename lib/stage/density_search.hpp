@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-namespace erodem::dem {
+namespace erodem::stage {
 
 struct SearchPoint {
   double phi = 0.0;   ///< phi_c (deg)
@@ -38,4 +38,4 @@ struct SearchStep {
 /// or evaluated), the next phi_c to evaluate, or the answer.
 SearchStep search_next(const SearchSetup& s, const std::vector<SearchPoint>& pts);
 
-} // namespace erodem::dem
+} // namespace erodem::stage

@@ -1,14 +1,16 @@
-#include "dem/triaxial.hpp"
+#include "stage/triaxial.hpp"
 #include "core/error.hpp"
+#include "dem/rigidity.hpp"
 #include "measure/contact_geometry.hpp"
 #include "measure/coordination.hpp"
 #include "measure/stress.hpp"
 #include "measure/void_ratio.hpp"
+#include "stage/inertia.hpp"
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-namespace erodem::dem {
+namespace erodem::stage {
 
 double axial_stress_for_eta(double eta, double s_lat) {
   if (!(eta < 3))
@@ -16,7 +18,7 @@ double axial_stress_for_eta(double eta, double s_lat) {
   return s_lat * (3 + 2 * eta) / (3 - eta); // METHODS 2.3: q = s1 - s3, p = (s1 + 2 s3)/3
 }
 
-void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& eps0,
+void record_row(Series& s, const dem::Simulation& sim, const State& st, const Vec3& eps0,
                 double strain_rate) {
   const Vec3 eps = sim.strain() - eps0;
   const Vec3 sig = sim.wall_stress();
@@ -77,17 +79,17 @@ const std::vector<double>& col(const Series& s, const char* n) {
 }
 } // namespace
 
-TriaxialResult
-run_triaxial(Simulation& sim, const TriaxialParams& p,
-             const std::function<void(const Simulation&, double)>& progress, TriaxialProgress& prog,
-             std::int64_t checkpoint_every,
-             const std::function<void(const Simulation&, const TriaxialProgress&)>& checkpoint) {
+TriaxialResult run_triaxial(
+    dem::Simulation& sim, const TriaxialParams& p,
+    const std::function<void(const dem::Simulation&, double)>& progress, TriaxialProgress& prog,
+    std::int64_t checkpoint_every,
+    const std::function<void(const dem::Simulation&, const TriaxialProgress&)>& checkpoint) {
   if (!(p.strain_rate > 0))
-    throw UsageError("--strain-rate must be > 0");
+    throw UsageError("strain rate must be > 0");
   if (!(p.final_strain > 0 && p.final_strain < 0.9))
-    throw UsageError("--final-strain must be in (0, 0.9)");
+    throw UsageError("final strain must be in (0, 0.9)");
   if (!(p.record_every > 0))
-    throw UsageError("--record-every must be > 0");
+    throw UsageError("record interval must be > 0");
   TriaxialResult res;
   sim.set_strain_rate(0, p.strain_rate);
   sim.set_stress_target(1, p.confining);
@@ -213,4 +215,160 @@ run_triaxial(Simulation& sim, const TriaxialParams& p,
   return res;
 }
 
-} // namespace erodem::dem
+} // namespace erodem::stage
+
+namespace erodem::stage {
+
+void check_shear_settings(const ShearSettings& s) {
+  const TriaxialParams& p = s.triaxial;
+  if (s.friction && !(*s.friction >= 0 && *s.friction < 90))
+    throw UsageError("friction " + std::to_string(*s.friction) + ": must be in [0, 90) deg");
+  for (double e : p.snapshot_strains)
+    if (!(e >= 0 && e <= p.final_strain))
+      throw UsageError("snapshot strain " + std::to_string(e) + ": must be in [0, final strain " +
+                       std::to_string(p.final_strain) + "]");
+  if (p.target_eta && !(*p.target_eta > 0 && *p.target_eta < 3))
+    throw UsageError("target eta must be in (0, 3)");
+  if (!(p.confining > 0))
+    throw UsageError("confining stress must be > 0");
+  if (!(p.max_lateral_error >= 0))
+    throw UsageError("max lateral error must be >= 0");
+}
+
+ParameterKey shear_parameter_key(const ShearSettings& s) {
+  const TriaxialParams& p = s.triaxial;
+  ParameterKey k = {{"strain_rate", p.strain_rate},
+                    {"confining", p.confining},
+                    {"final_strain", p.final_strain},
+                    {"record_every", p.record_every},
+                    {"target_eta", p.target_eta ? *p.target_eta : 0.0},
+                    {"friction", s.friction ? *s.friction : -1.0},
+                    {"density_scaling", s.density_scaling},
+                    {"servo_inertia", s.servo_inertia},
+                    {"max_lateral_error", p.max_lateral_error},
+                    {"force", s.force ? 1.0 : 0.0},
+                    {"snapshot_strains", double(p.snapshot_strains.size())}};
+  for (std::size_t i = 0; i < p.snapshot_strains.size(); ++i)
+    k.emplace_back("snapshot_strain_" + std::to_string(i), p.snapshot_strains[i]);
+  return k;
+}
+
+ShearResult run_shear(const ShearSettings& s, const State& input, const std::string& name,
+                      const std::string& input_sha256, const Checkpointing& ck, const Log& log,
+                      const std::function<void(const dem::Simulation&, double)>& progress) {
+  check_shear_settings(s);
+  if (input.contacts.empty())
+    throw InputError(name + ": the state has no contacts: compact it first");
+  TriaxialParams p = s.triaxial;
+  if (s.force)
+    p.max_lateral_error = 0;
+  dem::Options dopt;
+  dopt.threads = s.threads;
+  dopt.density_scaling = s.density_scaling;
+  dopt.servo_max_inertia = s.servo_inertia;
+  Checkpoint tags;
+  tags.stage = "shear";
+  tags.parameters = shear_parameter_key(s);
+  tags.input_sha256 = input_sha256;
+  TriaxialProgress prog;
+  State start = input;
+  double carried_peak = 0.0; // max_overlap_peak of the steps before a resume
+  if (ck.resume)
+    if (std::optional<Checkpoint> c = ck.resume(tags)) {
+      start = c->state;
+      carried_peak = c->get("max_overlap_peak");
+      prog.started = true;
+      prog.eps0 = Vec3(c->get("eps0_1"), c->get("eps0_2"), c->get("eps0_3"));
+      prog.step0 = std::int64_t(c->get("step0"));
+      prog.next_record = c->get("next_record");
+      prog.next_snap = std::size_t(c->get("next_snap"));
+      prog.best_qp = c->get("best_qp");
+      prog.series = c->series;
+      for (auto& sn : c->snapshots) {
+        if (sn.label == "checkpoint_best")
+          prog.best = sn.state;
+        else
+          prog.snapshots.push_back({sn.label, sn.state});
+      }
+    }
+  auto write_ckpt = [&](const dem::Simulation& sim, const TriaxialProgress& pr) {
+    Checkpoint c = tags;
+    c.state = sim.state();
+    c.series = pr.series;
+    c.snapshots = pr.snapshots;
+    c.snapshots.push_back({"checkpoint_best", pr.best});
+    for (int k = 0; k < 3; ++k)
+      c.progress["eps0_" + std::to_string(k + 1)] = pr.eps0[k];
+    c.progress["step0"] = double(pr.step0);
+    c.progress["next_record"] = pr.next_record;
+    c.progress["next_snap"] = double(pr.next_snap);
+    c.progress["best_qp"] = pr.best_qp;
+    c.progress["max_overlap_peak"] = sim.peak_relative_overlap();
+    ck.write(c);
+  };
+  dem::Simulation sim(start, dopt);
+  sim.carry_peak_relative_overlap(carried_peak);
+  if (s.friction)
+    sim.set_friction(*s.friction);
+  // METHODS 2.4: quasi-static when I < 1e-3; warn above, refuse above 1e-2 unless forced
+  const InertiaCheck in = check_inertia(sim, p.strain_rate, p.confining);
+  if (in.refuse && !s.force)
+    throw UsageError(in.message);
+  if (in.warn)
+    log.warning(in.message);
+  // METHODS 1.3 rigidity: refused at the axial stress of a dense peak, sigma_1 = 4 sigma_3
+  // at q/p = 1.5 (the study-size dense sample reached overlaps of 0.40 at q/p 1.65 where
+  // this estimates 0.46; a k_n/D = 5e7 loose sample, refused so, stopped at the overlap
+  // limit at q/p 0.35), warned as compact warns, at sigma_3
+  {
+    const auto [lo, hi] = std::minmax_element(start.radius.begin(), start.radius.end());
+    const double kd = start.material.kn_over_d, dmin = 2 * *lo, dmax = 2 * *hi;
+    const dem::RigidityCheck peak =
+        dem::check_rigidity(kd, dem::peak_axial_stress(p.confining), dmin, dmax, dopt.max_overlap);
+    const dem::RigidityCheck lat =
+        dem::check_rigidity(kd, p.confining, dmin, dmax, dopt.max_overlap);
+    if (peak.refuse && !s.force)
+      throw UsageError(name + ": at the axial stress of a dense peak, " + peak.message);
+    if (peak.refuse || !lat.message.empty())
+      log.warning((peak.refuse ? peak : lat).message);
+  }
+  TriaxialResult r = run_triaxial(sim, p, progress, prog, ck.write ? ck.every : 0, write_ckpt);
+  ShearResult out;
+  out.state = r.snapshots.back().state;
+  out.series = r.series;
+  out.snapshots = r.snapshots;
+  out.inertia_number = in.I;
+  Summary& S = out.summary;
+  S.set("qp_max", r.qp_max);
+  S.set("eps_at_peak", r.eps_at_peak);
+  S.set("qp_residual", r.qp_residual);
+  S.set("max_dilatancy", r.max_dilatancy);
+  S.set("max_lateral_stress_error", r.max_lateral_error);
+  S.set("max_homogenised_mismatch", r.max_hom_mismatch);
+  S.set("max_lateral_inertia_number", r.max_lateral_inertia);
+  S.set("max_overlap", r.max_overlap);
+  S.set("inertia_number", in.I);
+  S.set("inertia_number_simulated", in.I_sim);
+  S.set("max_overlap_peak", sim.peak_relative_overlap());
+  S.set("density_scaling", s.density_scaling);
+  S.set("servo_inertia", s.servo_inertia);
+  S.set("steps", double(r.steps));
+  S.set("dt", sim.dt());
+  S.set("dt_rule", std::string(dem::dt_rule_name(sim.dt_rule())));
+  S.set("strain_rate", p.strain_rate);
+  S.set("confining", p.confining);
+  if (p.target_eta)
+    S.set("reached_target_eta", r.reached_eta ? 1.0 : 0.0);
+  if (r.max_lateral_error > 0.02) {
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "the lateral stress strayed %.1f %% from the target (more than 2 %%): not a "
+                  "drained test at this strain rate",
+                  100 * r.max_lateral_error);
+    log.warning(b);
+  }
+  out.triaxial = std::move(r);
+  return out;
+}
+
+} // namespace erodem::stage

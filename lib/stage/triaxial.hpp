@@ -3,13 +3,15 @@
 // stresses held by the servo, up to a final strain or a target stress ratio eta = q/p.
 #include "core/state.hpp"
 #include "dem/simulation.hpp"
-#include "dem/stage.hpp"
+#include "stage/checkpoint.hpp"
+#include "stage/equilibrium.hpp"
+#include "stage/summary.hpp"
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
-namespace erodem::dem {
+namespace erodem::stage {
 
 struct TriaxialParams {
   double strain_rate = 0.01;  ///< axial eps_dot_1 (1/s, compression positive)
@@ -26,10 +28,7 @@ struct TriaxialParams {
   double max_lateral_error = 0.1;
 };
 
-struct TriaxialSnapshot {
-  std::string label;
-  State state;
-};
+using TriaxialSnapshot = LabelledState;
 
 struct TriaxialResult {
   Series series;                           ///< METHODS 3.3 columns, one row per record
@@ -61,23 +60,62 @@ struct TriaxialProgress {
 /// checkpoint (and `sim` built from the checkpoint's state) the run continues exactly;
 /// `checkpoint(sim, prog)` is called about every `checkpoint_every` DEM steps (0: never).
 TriaxialResult run_triaxial(
-    Simulation& sim, const TriaxialParams& p,
-    const std::function<void(const Simulation&, double)>& progress, TriaxialProgress& prog,
+    dem::Simulation& sim, const TriaxialParams& p,
+    const std::function<void(const dem::Simulation&, double)>& progress, TriaxialProgress& prog,
     std::int64_t checkpoint_every = 0,
-    const std::function<void(const Simulation&, const TriaxialProgress&)>& checkpoint = {});
+    const std::function<void(const dem::Simulation&, const TriaxialProgress&)>& checkpoint = {});
 inline TriaxialResult
-run_triaxial(Simulation& sim, const TriaxialParams& p,
-             const std::function<void(const Simulation&, double)>& progress = {}) {
+run_triaxial(dem::Simulation& sim, const TriaxialParams& p,
+             const std::function<void(const dem::Simulation&, double)>& progress = {}) {
   TriaxialProgress prog;
   return run_triaxial(sim, p, progress, prog);
 }
 
 /// One series row of METHODS 3.3 from a state (also used by erosion to log steps).
 /// eps0 = strains of the stage origin (subtracted), so eps are stage strains.
-void record_row(Series& s, const Simulation& sim, const State& st, const Vec3& eps0,
+void record_row(Series& s, const dem::Simulation& sim, const State& st, const Vec3& eps0,
                 double strain_rate);
 
 /// Axial stress s1 that gives q/p = eta with s2 = s3 = s_lat: s1 = s_lat (3 + 2 eta)/(3 - eta).
 double axial_stress_for_eta(double eta, double s_lat);
 
-} // namespace erodem::dem
+} // namespace erodem::stage
+
+namespace erodem::stage {
+
+// ---- the shear stage (METHODS 3.3): a drained triaxial test of a state -------------------
+struct ShearSettings {
+  TriaxialParams triaxial;
+  std::optional<double> friction; ///< inter-particle friction during shear (deg); else the input's
+  int threads = 0;
+  double density_scaling = 1.0;
+  double servo_inertia = dem::Options{}.servo_max_inertia;
+  /// run past the refusals: inertia number above 1e-2, contacts too soft for the axial
+  /// stress of a peak (METHODS 1.3), lateral stress error above max_lateral_error
+  bool force = false;
+};
+
+/// UsageError naming the quantity when a setting is out of range (before any work).
+void check_shear_settings(const ShearSettings& s);
+
+/// The parameter key of a shear's checkpoint (not the thread count: the DEM gives the same
+/// bytes on any number of threads).
+ParameterKey shear_parameter_key(const ShearSettings& s);
+
+struct ShearResult {
+  State state;                          ///< the end state
+  Series series;                        ///< METHODS 3.3 columns
+  std::vector<LabelledState> snapshots; ///< chosen strains, "peak", "end"
+  Summary summary;                      ///< data-schema/state.md, kind sheared
+  TriaxialResult triaxial;              ///< the indicators as numbers
+  double inertia_number = 0.0;
+};
+
+/// The whole shear of `input` (its name for messages, `input_sha256` for the checkpoints):
+/// the inertia-number and rigidity policies, the triaxial run (resumed from a checkpoint
+/// when `ck.resume` gives one), the summary.
+ShearResult run_shear(const ShearSettings& s, const State& input, const std::string& name,
+                      const std::string& input_sha256, const Checkpointing& ck, const Log& log,
+                      const std::function<void(const dem::Simulation&, double)>& progress = {});
+
+} // namespace erodem::stage

@@ -1,0 +1,251 @@
+// The stage module on its own (not through the tools): the phi_c search (Illinois regula
+// falsi) on analytic monotone functions, a tiny compaction through the stage API and its
+// resume from a checkpoint, the one checkpoint format's round trip, the inertia-number
+// policy, the settings' errors naming quantities.
+#include "dem/inertia.hpp"
+#include "io/checkpoint.hpp"
+#include "io/state_io.hpp"
+#include "stage/compaction.hpp"
+#include "stage/density_search.hpp"
+#include "stage/inertia.hpp"
+#include "stage/triaxial.hpp"
+#include "test_dem_util.hpp"
+#include "tool_runner.hpp"
+#include <catch2/catch.hpp>
+#include <cmath>
+
+using namespace erodem;
+using namespace erodem::stage;
+
+TEST_CASE("phi_c search converges on a monotone e(phi) and detects unreachable targets",
+          "[stage]") {
+  auto e_of = [](double phi) { return 0.5 + 0.2 * std::pow(phi / 35.0, 1.5); };
+  SearchSetup s;
+  s.target = 0.6;
+  s.tol = 1e-4;
+  std::vector<SearchPoint> pts;
+  SearchStep st;
+  for (int i = 0; i < 20; ++i) {
+    st = search_next(s, pts);
+    if (st.done)
+      break;
+    pts.push_back({st.next_phi, e_of(st.next_phi)});
+  }
+  REQUIRE(st.done);
+  CHECK(st.converged);
+  CHECK(std::abs(pts[st.best].value - 0.6) <= 1e-4);
+  CHECK(pts.size() <= 8u); // Illinois: superlinear
+  CHECK(pts[0].phi == 0.0);
+  CHECK(pts[1].phi == 35.0);
+  s.target = 0.8;
+  std::vector<SearchPoint> ends{{0.0, e_of(0.0)}, {35.0, e_of(35.0)}};
+  st = search_next(s, ends);
+  CHECK(st.done);
+  CHECK(st.unreachable);
+  CHECK(void_ratio_for_relative_density(0.25, 0.8, 0.6) == Approx(0.75));
+}
+
+namespace {
+
+/// a 64-particle cloud at 1/1.2 of its radii, as generate writes one (radius_factor)
+State tiny_cloud() {
+  State s = test::random_cloud(4, 0.8e-3, 1.0e-3, 2.6e-3, 11);
+  for (double& r : s.radius)
+    r /= 1.2;
+  s.material.friction_deg = 35.0;
+  s.material.damping = 0.2;
+  return s;
+}
+
+CompactInput input_of(const State& s) {
+  return {"tiny", &s, true, {{"radius_factor", 1 / 1.2}}, std::string(64, 'a')};
+}
+
+CompactSettings tiny_settings() {
+  CompactSettings c;
+  c.phi = 20.0;
+  c.growth_steps = 2000;
+  c.max_steps = 200000;
+  c.unbalanced_tol = 0.01;
+  return c;
+}
+
+} // namespace
+
+TEST_CASE("a tiny compaction through the stage API reaches its target stress", "[stage]") {
+  const State s = tiny_cloud();
+  const CompactSettings c = tiny_settings();
+  std::vector<Checkpoint> written;
+  Checkpointing ck;
+  ck.every = 1000;
+  ck.write = [&](const Checkpoint& k) { written.push_back(k); };
+  std::vector<std::string> notes;
+  CompactHooks hooks;
+  hooks.log.warn = [&](const std::string& m) { notes.push_back(m); };
+  const CompactResult r = run_compact(c, input_of(s), {}, ck, hooks);
+  for (const char* k : {"sigma_1", "sigma_2", "sigma_3"})
+    CHECK(r.summary.at(k) == Approx(100e3).epsilon(0.01));
+  CHECK(r.summary.at("p") == Approx(100e3).epsilon(0.01));
+  CHECK(r.summary.at("unbalanced") < 0.01);
+  CHECK(r.summary.at("phi_c") == 20.0);
+  CHECK(r.state.material.friction_deg == 35.0);
+  CHECK(r.state.original_solid_mass > 0);
+  CHECK(r.state.radius[0] == Approx(s.radius[0] * 1.2).epsilon(1e-12));
+  CHECK(r.series.rows() > 0);
+  REQUIRE(written.size() >= 2);
+  CHECK(written[0].stage == "compact");
+  CHECK(written[0].input_sha256 == std::string(64, 'a'));
+
+  SECTION("resumed from a checkpoint of the middle, it ends in the same state") {
+    const Checkpoint mid = written[written.size() / 2];
+    Checkpointing again;
+    again.resume = [&](const Checkpoint& tags) -> std::optional<Checkpoint> {
+      CHECK(key_difference(tags.parameters, mid.parameters).empty());
+      return mid;
+    };
+    const CompactResult b = run_compact(c, input_of(s), {}, again, hooks);
+    CHECK(b.state.pos == r.state.pos);
+    CHECK(b.state.vel == r.state.vel);
+    for (const auto& [k, v] : r.summary.values) {
+      INFO(k);
+      const double w = b.summary.values.at(k);
+      CHECK((w == v || (std::isnan(w) && std::isnan(v)))); // no fines: e_f, N_F_FF are NaN
+    }
+    CHECK(b.series.columns == r.series.columns);
+  }
+  SECTION("settings out of range are refused naming the quantity, not an option") {
+    CompactSettings bad = c;
+    bad.stress = -1;
+    try {
+      run_compact(bad, input_of(s), {}, {}, {});
+      FAIL("not refused");
+    } catch (const UsageError& e) {
+      CHECK(std::string(e.what()).rfind("confining stress must be > 0", 0) == 0);
+    }
+  }
+}
+
+TEST_CASE("the one checkpoint format: round trip, parameter key, refusals", "[stage][io]") {
+  const std::string d = test::temp_dir("stage_ckpt");
+  const std::string path = io::checkpoint_path(d + "/out.h5");
+  CHECK(path == d + "/out.h5.checkpoint");
+  Checkpoint ck;
+  ck.stage = "shear";
+  ShearSettings ss;
+  ss.triaxial.strain_rate = 0.3;
+  ss.triaxial.snapshot_strains = {0.01, 0.02};
+  ck.parameters = shear_parameter_key(ss);
+  ck.input_sha256 = std::string(64, 'b');
+  ck.state = test::random_cloud(2, 0.8e-3, 1.0e-3, 2.6e-3, 3);
+  ck.state.step = 1234;
+  ck.series.push("eps_1", 0.0);
+  ck.series.push("eps_1", 1e-3);
+  ck.snapshots.push_back({"checkpoint_best", ck.state});
+  ck.progress = {{"next_record", 0.1 + 0.2}, {"best_qp", -1e300}, {"step0", 7}};
+  io::write_checkpoint(path, ck, "in.h5");
+
+  const Checkpoint back = io::read_checkpoint(path, ck, true);
+  CHECK(back.stage == "shear");
+  CHECK(back.parameters == ck.parameters); // identical key: names, order and every bit
+  CHECK(back.input_sha256 == ck.input_sha256);
+  CHECK(back.progress == ck.progress);
+  CHECK(back.state.pos == ck.state.pos);
+  CHECK(back.state.step == 1234);
+  Series bs = back.series; // the file adds step and time columns
+  CHECK(bs.columns[bs.column("eps_1")] == ck.series.columns[0]);
+  REQUIRE(back.snapshots.size() == 1);
+  CHECK(back.snapshots[0].label == "checkpoint_best");
+
+  auto refused = [&](const Checkpoint& tags, const std::string& says) {
+    try {
+      io::read_checkpoint(path, tags, true);
+      return false;
+    } catch (const UsageError& e) {
+      const std::string m = e.what();
+      return m.find(path) != std::string::npos && m.find(says) != std::string::npos;
+    }
+  };
+  Checkpoint other = ck;
+  ShearSettings faster = ss;
+  faster.triaxial.strain_rate = std::nextafter(0.3, 1.0); // one bit: not the same run
+  other.parameters = shear_parameter_key(faster);
+  CHECK(key_difference(other.parameters, ck.parameters) == "strain_rate");
+  CHECK(refused(other, "strain_rate differs"));
+  other = ck;
+  other.input_sha256 = std::string(64, 'c');
+  CHECK(refused(other, "another input"));
+  other = ck;
+  other.stage = "compact";
+  CHECK(refused(other, "written by shear"));
+  other = ck;
+  other.parameters.pop_back(); // a key with a parameter less
+  CHECK(refused(other, "differs"));
+
+  // a checkpoint of before (compact's or shear's own tags, no format): refused, naming it
+  io::StateFile old;
+  old.kind = "checkpoint";
+  old.state = ck.state;
+  old.summary.set("checkpoint_params", std::string("--input=in.h5;strain_origin=input;"));
+  old.summary.set("checkpoint_input_sha256", ck.input_sha256);
+  io::write_state_file(path, old);
+  CHECK(refused(ck, "older checkpoint format"));
+}
+
+TEST_CASE("the inertia-number policy: quasi-static below 1e-3, refused above 1e-2", "[stage]") {
+  const State s = test::random_cloud(3, 0.8e-3, 1.0e-3, 2.6e-3, 5);
+  const dem::Simulation sim(s, dem::Options{});
+  const double p = 100e3, m = sim.mean_simulated_mass(), d = sim.mean_diameter();
+  CHECK(quasi_static_inertia == 1e-3);
+  CHECK(refused_inertia == 1e-2);
+  auto at = [&](double I) {
+    return check_inertia(sim, dem::strain_rate_for_inertia(I, m, d, p), p);
+  };
+  const InertiaCheck q = at(0.5e-3), w = at(2e-3), r = at(2e-2);
+  CHECK(q.I_sim == Approx(0.5e-3));
+  CHECK_FALSE(q.warn);
+  CHECK_FALSE(q.refuse);
+  CHECK(q.message.empty());
+  CHECK(w.warn);
+  CHECK_FALSE(w.refuse);
+  CHECK(w.message.find("1e-3") != std::string::npos);
+  CHECK(r.warn);
+  CHECK(r.refuse);
+  CHECK(r.message.rfind("strain rate", 0) == 0); // names the quantity
+  CHECK(r.message.find("--") == std::string::npos);
+  CHECK(q.I == Approx(inertia_number(sim, dem::strain_rate_for_inertia(0.5e-3, m, d, p), p)));
+  // under density scaling the heavier integrated system is the one judged
+  dem::Options o;
+  o.density_scaling = 4.0;
+  State mixed = test::random_cloud(3, 0.2e-3, 1.0e-3, 2.6e-3, 5);
+  const dem::Simulation scaled(mixed, o);
+  const InertiaCheck sc = check_inertia(scaled, 0.5, p);
+  CHECK(sc.I_sim > sc.I);
+}
+
+TEST_CASE("shear settings out of range are refused naming the quantity", "[stage]") {
+  auto message = [](const ShearSettings& s) {
+    try {
+      check_shear_settings(s);
+      return std::string();
+    } catch (const UsageError& e) {
+      return std::string(e.what());
+    }
+  };
+  ShearSettings s;
+  CHECK(message(s).empty());
+  s.triaxial.confining = 0;
+  CHECK(message(s).rfind("confining stress must be > 0", 0) == 0);
+  s = {};
+  s.friction = 95;
+  CHECK(message(s).rfind("friction", 0) == 0);
+  s = {};
+  s.triaxial.target_eta = 3.5;
+  CHECK(message(s).rfind("target eta", 0) == 0);
+  s = {};
+  s.triaxial.snapshot_strains = {0.5};
+  CHECK(message(s).rfind("snapshot strain", 0) == 0);
+  CHECK(shear_parameter_key(ShearSettings{}) == shear_parameter_key(ShearSettings{}));
+  ShearSettings t;
+  t.threads = 2; // the DEM gives the same bytes on any thread count: not in the key
+  CHECK(shear_parameter_key(t) == shear_parameter_key(ShearSettings{}));
+}
