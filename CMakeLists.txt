@@ -36,7 +36,8 @@ find_package(Catch2 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_path(CLI11_INCLUDE CLI/CLI.hpp REQUIRED)
 
-# ---- the library: every lib/<module>/*.cpp ------------------------------------
+# ---- the library: every lib/<module>/*.cpp, the modules core sample measure dem stage
+# erosion porenet io (what each may include: ARCHITECTURE.md, tests/py/test_architecture.py) ----
 file(GLOB_RECURSE ERODEM_LIB_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/lib/*.cpp)
 add_library(erodem STATIC ${ERODEM_LIB_SRC})
 target_include_directories(erodem PUBLIC ${CMAKE_SOURCE_DIR}/lib ${HDF5_INCLUDE_DIRS})
