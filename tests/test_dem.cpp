@@ -2,12 +2,13 @@
 // with each check.
 #include "core/error.hpp"
 #include "dem/contact_law.hpp"
+#include "dem/inertia.hpp"
 #include "dem/neighbour.hpp"
 #include "dem/rigidity.hpp"
 #include "dem/simulation.hpp"
-#include "dem/stage.hpp"
-#include "dem/triaxial.hpp"
 #include "measure/stress.hpp"
+#include "stage/compaction.hpp"
+#include "stage/triaxial.hpp"
 #include "test_dem_util.hpp"
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -322,9 +323,9 @@ TEST_CASE("simple cubic lattice follows its analytic isotropic stress-strain rel
     eps_target = eps;
     for (int k = 0; k < 3; ++k)
       sim.fix_axis(k);
-    dem::EquilibriumCriteria c;
+    stage::EquilibriumCriteria c;
     c.unbalanced_tol = 1e-4;
-    const auto rep = dem::run_until_equilibrium(sim, c, 200000);
+    const auto rep = stage::run_until_equilibrium(sim, c, 200000);
     REQUIRE(rep.converged);
     const Vec3 e = sim.strain(), sig = sim.wall_stress();
     for (int k = 0; k < 3; ++k) {
@@ -369,7 +370,7 @@ TEST_CASE("stiff case kappa = 1e6 stays stable and equilibrates", "[dem]") {
   dem::Simulation sim(s);
   for (int k = 0; k < 3; ++k)
     sim.set_stress_target(k, 100e3);
-  const auto rep = dem::run_until_equilibrium(sim, {}, 400000);
+  const auto rep = stage::run_until_equilibrium(sim, {}, 400000);
   CHECK(rep.converged);
   for (int k = 0; k < 3; ++k)
     CHECK(sim.wall_stress()[k] == Approx(100e3).epsilon(0.01));
@@ -604,7 +605,7 @@ TEST_CASE("triaxial rows carry the homogenised vs wall mismatch, NaN in the rows
                                                             sim.wall_stress());
   REQUIRE(std::isfinite(want));
   Series old;
-  dem::record_row(old, sim, st, Vec3::Zero(), 0.01);
+  stage::record_row(old, sim, st, Vec3::Zero(), 0.01);
   const auto at = [](const Series& x) {
     return static_cast<std::size_t>(
         std::find(x.names.begin(), x.names.end(), "homogenised_vs_wall_mismatch") -
@@ -615,7 +616,7 @@ TEST_CASE("triaxial rows carry the homogenised vs wall mismatch, NaN in the rows
   // a series of a checkpoint written before the column existed
   old.columns.erase(old.columns.begin() + static_cast<std::ptrdiff_t>(at(old)));
   old.names.erase(old.names.begin() + static_cast<std::ptrdiff_t>(at(old)));
-  dem::record_row(old, sim, st, Vec3::Zero(), 0.01);
+  stage::record_row(old, sim, st, Vec3::Zero(), 0.01);
   for (const auto& c : old.columns)
     CHECK(c.size() == 2); // every column has both rows
   REQUIRE(at(old) < old.names.size());
