@@ -110,6 +110,17 @@ struct Series {
   }
   std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
   void push(const std::string& name, double v) { columns[column(name)].push_back(v); }
+  /// the strain and wall-stress columns of the triaxial and extraction series (one layout):
+  /// eps_1 eps_2 eps_3 eps_v (compression positive), s1 s2 s3 (Pa)
+  void push_strain_stress(const Vec3& eps, const Vec3& sig) {
+    push("eps_1", eps[0]);
+    push("eps_2", eps[1]);
+    push("eps_3", eps[2]);
+    push("eps_v", eps.sum());
+    push("s1", sig[0]);
+    push("s2", sig[1]);
+    push("s3", sig[2]);
+  }
 };
 
 } // namespace erodem

@@ -22,13 +22,7 @@ void record(Series& s, const dem::Simulation& sim, const State& st, const Vec3& 
   s.push("e_c", vr.e_c);
   s.push("e_f", vr.e_f);
   s.push("fc", vr.fc);
-  s.push("eps_1", eps[0]);
-  s.push("eps_2", eps[1]);
-  s.push("eps_3", eps[2]);
-  s.push("eps_v", eps.sum());
-  s.push("s1", sig[0]);
-  s.push("s2", sig[1]);
-  s.push("s3", sig[2]);
+  s.push_strain_stress(eps, sig);
   s.push("restabilise_steps", double(er.steps));
   s.push("unbalanced", er.unbalanced);
   s.push("max_stress_error", er.max_stress_error);

@@ -52,13 +52,7 @@ void record_row(Series& s, const dem::Simulation& sim, const State& st, const Ve
   }
   s.push("step", double(sim.steps_done()));
   s.push("time", sim.time());
-  s.push("eps_1", eps[0]);
-  s.push("eps_2", eps[1]);
-  s.push("eps_3", eps[2]);
-  s.push("eps_v", eps.sum());
-  s.push("s1", sig[0]);
-  s.push("s2", sig[1]);
-  s.push("s3", sig[2]);
+  s.push_strain_stress(eps, sig);
   s.push("p", p);
   s.push("q", q);
   s.push("q_over_p", p != 0 ? q / p : 0.0);
