@@ -32,7 +32,8 @@ rate: build-tools
 	pipeline/rate/rate.sh $(BUILD) $(JOBS)
 # the size study (README "Sample size (REV)"): replicates at several L/D_max, resumable, hours
 rev: build-tools
-	$(MAKE) -f pipeline/rev/rev.mk BIN=$(CURDIR)/$(BUILD)/bin -j $(JOBS) $(REV_OPTS)
+	-$(MAKE) -k -f pipeline/rev/rev.mk BIN=$(CURDIR)/$(BUILD)/bin -j $(JOBS) $(REV_OPTS) stages
+	$(MAKE) -f pipeline/rev/rev.mk BIN=$(CURDIR)/$(BUILD)/bin $(REV_OPTS) table
 stability: build
 	/usr/bin/python3 pipeline/stability/stability.py --bin $(BUILD)/bin --bench $(BUILD)/bench/bench_dem --out runs/stability $(STABILITY_OPTS)
 # the whole suite under AddressSanitizer (leaks included) and UBSan, in its own build folder

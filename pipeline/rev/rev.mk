@@ -29,7 +29,7 @@ PY ?= /usr/bin/python3 -B
 .DELETE_ON_ERROR:
 .SUFFIXES:
 MAKEFLAGS += -r
-.PHONY: all table
+.PHONY: all stages table
 
 # a stamp per stage holds its options: a changed option reruns that stage and what follows it
 STAMPS := $(REV_OUT)/.params
@@ -42,9 +42,12 @@ $(call stamp,shear,$(REV_SHEAR_OPTS))
 
 DIRS := $(foreach f,$(REV_FCS),$(foreach l,$(REV_LDS),$(foreach s,$(REV_SEEDS),$(REV_OUT)/fc$(f)/ld$(l)/s$(s))))
 
-# replicate by replicate (analysis, then shear), so that a run cut short leaves whole replicates
-all: $(foreach d,$(DIRS),$(d)/dense.analysis.h5 $(d)/dense.shear.h5)
+# replicate by replicate (analysis, then shear), so that a run cut short leaves whole replicates;
+# `make rev` runs the stages with -k (a replicate that stops does not stop the others: the
+# table lists it) and then the table
+all: stages
 	$(MAKE) -f pipeline/rev/rev.mk table
+stages: $(foreach d,$(DIRS),$(d)/dense.analysis.h5 $(d)/dense.shear.h5)
 
 # the directory names carry fc, L/D_max and the seed
 fc_of = $(patsubst fc%,%,$(word 1,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
