@@ -593,9 +593,7 @@ TEST_CASE("rigidity check: kappa and the pinched-fine overlap of METHODS 1.3", "
   CHECK_FALSE(dem::check_rigidity(2.5e6, 1e5, 1e-3, 1e-3, 0.5).refuse); // estimate 0.08
 }
 
-TEST_CASE("triaxial rows carry the homogenised vs wall mismatch, NaN in the rows of a series "
-          "resumed without it",
-          "[dem][shear]") {
+TEST_CASE("triaxial rows carry the homogenised vs wall mismatch", "[dem][shear]") {
   State s = random_cloud(5, 0.8e-3, 1.2e-3, 3.0e-3, 11, 0.3, 0.4e-3);
   s.material.friction_deg = 20;
   dem::Simulation sim(s);
@@ -604,22 +602,13 @@ TEST_CASE("triaxial rows carry the homogenised vs wall mismatch, NaN in the rows
   const double want = measure::homogenised_vs_wall_mismatch(measure::homogenised_stress(st).total,
                                                             sim.wall_stress());
   REQUIRE(std::isfinite(want));
-  Series old;
-  stage::record_row(old, sim, st, Vec3::Zero(), 0.01);
+  Series rows;
+  stage::record_row(rows, sim, st, Vec3::Zero(), 0.01);
   const auto at = [](const Series& x) {
     return static_cast<std::size_t>(
         std::find(x.names.begin(), x.names.end(), "homogenised_vs_wall_mismatch") -
         x.names.begin());
   };
-  REQUIRE(at(old) < old.names.size());
-  CHECK(old.columns[at(old)] == std::vector<double>{want});
-  // a series of a checkpoint written before the column existed
-  old.columns.erase(old.columns.begin() + static_cast<std::ptrdiff_t>(at(old)));
-  old.names.erase(old.names.begin() + static_cast<std::ptrdiff_t>(at(old)));
-  stage::record_row(old, sim, st, Vec3::Zero(), 0.01);
-  for (const auto& c : old.columns)
-    CHECK(c.size() == 2); // every column has both rows
-  REQUIRE(at(old) < old.names.size());
-  CHECK(std::isnan(old.columns[at(old)][0]));
-  CHECK(old.columns[at(old)][1] == want);
+  REQUIRE(at(rows) < rows.names.size());
+  CHECK(rows.columns[at(rows)] == std::vector<double>{want});
 }

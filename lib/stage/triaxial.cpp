@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 
 namespace erodem::stage {
 
@@ -19,21 +18,8 @@ double axial_stress_for_eta(double eta, double s_lat) {
   return s_lat * (3 + 2 * eta) / (3 - eta); // METHODS 2.3: q = s1 - s3, p = (s1 + 2 s3)/3
 }
 
-namespace {
-/// A series resumed from a checkpoint of before 2026-12-17 has no
-/// homogenised_vs_wall_mismatch column: it gets one, NaN in the rows it already has.
-void fill_mismatch_column(Series& s) {
-  if (s.rows() > 0 &&
-      std::find(s.names.begin(), s.names.end(), "homogenised_vs_wall_mismatch") == s.names.end()) {
-    const std::size_t rows = s.rows(), c = s.column("homogenised_vs_wall_mismatch");
-    s.columns[c].assign(rows, std::numeric_limits<double>::quiet_NaN());
-  }
-}
-} // namespace
-
 void record_row(Series& s, const dem::Simulation& sim, const State& st, const Vec3& eps0,
                 double strain_rate) {
-  fill_mismatch_column(s);
   const Vec3 eps = sim.strain() - eps0;
   const Vec3 sig = sim.wall_stress();
   const double p = measure::mean_stress(sig), q = measure::deviator_stress(sig);
@@ -179,7 +165,6 @@ TriaxialResult run_triaxial(
     }
   }
   // indicators over the whole run (also the rows before a resume)
-  fill_mismatch_column(prog.series);
   const auto& s2c = col(prog.series, "s2");
   const auto& s3c = col(prog.series, "s3");
   const auto& pc = col(prog.series, "p");
