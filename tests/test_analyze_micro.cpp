@@ -364,6 +364,7 @@ TEST_CASE("rev-stats: C_v across replicate sets, study relation, refit", "[rev-s
   REQUIRE(run_tool("rev-stats", args + " -o " + d + "/rev.csv", d + "/log") == 0);
   const std::string log = test::slurp(d + "/log");
   CHECK(log.find("refit of C_v(max) on 3 sets") != std::string::npos);
+  CHECK(log.find("as many sets as coefficients") != std::string::npos); // 3 sets, 3 coefficients
   const std::string csv = test::slurp(d + "/rev.csv");
   // header + 3 rows; row 1: C_v of (q/p)_max {0.70, 0.74} = 100 (0.04/sqrt 2)/0.72
   std::istringstream in(csv);

@@ -149,6 +149,9 @@ int main(int argc, char** argv) {
           std::printf("refit of C_v(%s) on %d sets: C_v = %.4g (L/D_max) %+.4g fc %+.4g Gr %+.4g  "
                       "(residual sum of squares %.3g)\n",
                       quantity->c_str(), fit.n_points, c.c_LD, c.c_fc, c.c_Gr, c.c0, fit.chi2);
+          if (pts.size() == need)
+            std::printf("  (as many sets as coefficients: the refit passes through every set and "
+                        "its residual says nothing; add sizes or fine contents)\n");
           if (!(c.c_LD < 0))
             std::printf("  the refit C_v does not decrease with L/D_max: no minimum L/D_max\n");
           else
