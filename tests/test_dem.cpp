@@ -404,9 +404,24 @@ TEST_CASE("health checks name the particle and the step", "[dem]") {
   add_particle(u, Vec3(0.85e-3, 0, 0), 1e-3); // overlap 0.3 of the radius
   dem::Options o;
   o.fixed_dt = 1e-10;
-  dem::Simulation ok(u, o); // under the default limit (0.5)
+  dem::Simulation ok(u, o); // under the default limit (0.9)
   CHECK(ok.max_relative_overlap() == Approx(0.3).epsilon(1e-9));
   ok.step(1);
+  // a pinched fine at 0.6 of its radius (the old limit 0.5 stopped quasi-static shears) runs;
+  // 0.95, nearly the interpenetration the state reader refuses (1.0), stops
+  for (const auto& [gap, stops] : {std::pair{0.7e-3, false}, std::pair{0.525e-3, true}}) {
+    State v = empty_state(Vec3::Constant(-0.01), Vec3::Constant(0.01));
+    add_particle(v, Vec3(-gap, 0, 0), 1e-3);
+    add_particle(v, Vec3(gap, 0, 0), 1e-3);
+    dem::Simulation sv(v, o);
+    CHECK(sv.max_relative_overlap() == Approx(2.0 - 2.0 * gap / 1e-3).epsilon(1e-9));
+    if (stops)
+      CHECK_THROWS_AS(sv.step(1), NumericalError);
+    else
+      CHECK_NOTHROW(sv.step(1));
+  }
+  CHECK(dem::overlap_warning(0.5).empty());
+  CHECK(dem::overlap_warning(0.6).find("0.60 of the smaller radius") != std::string::npos);
   o.max_overlap = 0.2;
   dem::Simulation strict(u, o);
   try {
@@ -571,7 +586,7 @@ TEST_CASE("unbalanced force ratio: over particles with two or more contacts (rat
 
 TEST_CASE("rigidity check: kappa and the pinched-fine overlap of METHODS 1.3", "[dem]") {
   // the study's material: kappa = 2.5e8 / 1e5 = 2500, Gr 3 (d 1 mm, D 12 mm)
-  const dem::RigidityCheck c = dem::check_rigidity(2.5e8, 1e5, 1e-3, 12e-3, 0.5);
+  const dem::RigidityCheck c = dem::check_rigidity(2.5e8, 1e5, 1e-3, 12e-3);
   CHECK(c.kappa == Approx(2500).epsilon(1e-12));
   CHECK(c.fine_overlap == Approx(2.0 * 144 / 2500).epsilon(1e-12));
   CHECK_FALSE(c.refuse);
@@ -583,14 +598,14 @@ TEST_CASE("rigidity check: kappa and the pinched-fine overlap of METHODS 1.3", "
   const double K = dem::series_stiffness(kd * d, kd * D);
   const double exact = (p * D * D / K) / (0.5 * d);
   CHECK(exact == Approx(c.fine_overlap * (1 + d / D)).epsilon(1e-12));
-  // refused at twice the health limit, warned when soft or very stiff
-  CHECK(dem::check_rigidity(2.5e7, 1e5, 1e-3, 12e-3, 0.5).refuse);              // estimate 1.15
-  const dem::RigidityCheck w = dem::check_rigidity(5e7, 1e5, 1e-3, 12e-3, 0.5); // 0.58
+  // refused when the fine would overlap its radius, warned when soft or very stiff
+  CHECK(dem::check_rigidity(2.5e7, 1e5, 1e-3, 12e-3).refuse);              // estimate 1.15
+  const dem::RigidityCheck w = dem::check_rigidity(5e7, 1e5, 1e-3, 12e-3); // 0.58
   CHECK_FALSE(w.refuse);
   CHECK_FALSE(w.message.empty());
-  CHECK_FALSE(dem::check_rigidity(2.5e11, 1e5, 1e-3, 12e-3, 0.5).message.empty()); // 2.5e6
+  CHECK_FALSE(dem::check_rigidity(2.5e11, 1e5, 1e-3, 12e-3).message.empty()); // 2.5e6
   // a monodisperse soft material is refused only when even its own grains would fail
-  CHECK_FALSE(dem::check_rigidity(2.5e6, 1e5, 1e-3, 1e-3, 0.5).refuse); // estimate 0.08
+  CHECK_FALSE(dem::check_rigidity(2.5e6, 1e5, 1e-3, 1e-3).refuse); // estimate 0.08
 }
 
 TEST_CASE("triaxial rows carry the homogenised vs wall mismatch", "[dem][shear]") {

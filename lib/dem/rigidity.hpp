@@ -34,18 +34,25 @@ inline double peak_axial_stress(double sigma3) {
 struct RigidityCheck {
   double kappa = 0.0;
   double fine_overlap = 0.0; ///< fine_overlap_estimate
-  bool refuse = false;       ///< the stage would stop at the overlap limit: refuse it
+  bool refuse = false;       ///< a pinched fine would overlap its radius: refuse the stage
   std::string message;       ///< reason (refuse) or warning (empty when neither)
 };
 
+/// Largest overlap, fraction of the smaller radius, above which a finished stage warns that
+/// its result depends on the contact stiffness (a fine pinched so far carries a coarse chain
+/// through half its radius); the DEM stops only at interpenetration (Options::max_overlap).
+inline constexpr double kOverlapWarn = 0.5;
+
+/// Estimated pinched-fine overlap (fine_overlap_estimate) at which a stage is refused: under
+/// the mean chain force the fine would overlap its whole radius, which the linear contact
+/// model cannot represent (at Gr 3 and 100 kPa, k_n/D = 2.5e7, estimate 1.15, stopped at the
+/// overlap limit on 2 of 3 seeds; 5e7, 0.58, and more passed).
+inline constexpr double kRefuseFineOverlap = 1.0;
+
 /// METHODS 1.3: warn when kappa < 500 (too soft) or above 1e6 (the time step, ~1/sqrt(kappa),
 /// makes the stage slow), and when a pinched fine would overlap more than a quarter of its
-/// radius; refuse when it would reach twice the health limit `overlap_limit`
-/// (Options::max_overlap, a fraction of the smaller radius) under the mean chain force: at Gr 3 and
-/// 100 kPa, k_n/D = 2.5e7 (estimate 1.15) stopped there on 2 of 3 seeds, 5e7 (0.58) and more
-/// passed.
-inline RigidityCheck check_rigidity(double kn_over_d, double p, double d_min, double d_max,
-                                    double overlap_limit) {
+/// radius; refuse at kRefuseFineOverlap.
+inline RigidityCheck check_rigidity(double kn_over_d, double p, double d_min, double d_max) {
   RigidityCheck c;
   c.kappa = rigidity(kn_over_d, p);
   c.fine_overlap = fine_overlap_estimate(c.kappa, d_min, d_max);
@@ -59,16 +66,28 @@ inline RigidityCheck check_rigidity(double kn_over_d, double p, double d_min, do
                            ": the smallest fine (d = " + g(d_min * 1e3) +
                            " mm) in a chain of the largest grains (D = " + g(d_max * 1e3) +
                            " mm) would overlap about " + g(c.fine_overlap) + " of its radius";
-  if (c.fine_overlap >= 2.0 * overlap_limit) {
+  if (c.fine_overlap >= kRefuseFineOverlap) {
     c.refuse = true;
-    c.message = what + " (health limit " + g(overlap_limit) +
-                "): stiffen the material (generate --kn-over-d) or lower the stress";
+    c.message = what + ": stiffen the material (generate --kn-over-d) or lower the stress";
   } else if (c.kappa < 500.0 || c.fine_overlap > 0.25) {
     c.message = what + ": soft contacts, results depend on the stiffness (METHODS 1.3)";
   } else if (c.kappa > 1e6) {
     c.message = what + ": very stiff contacts, the time step is small and the stage slow";
   }
   return c;
+}
+
+/// The warning a finished stage gives for its largest overlap `peak` (fraction of the smaller
+/// radius, max_overlap_peak); empty at or below kOverlapWarn.
+inline std::string overlap_warning(double peak) {
+  if (!(peak > kOverlapWarn))
+    return {};
+  char b[240];
+  std::snprintf(b, sizeof b,
+                "the largest overlap reached %.2f of the smaller radius (a fine pinched in a "
+                "coarse chain): the result depends on the contact stiffness (METHODS 1.3)",
+                peak);
+  return b;
 }
 
 } // namespace erodem::dem

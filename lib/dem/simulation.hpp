@@ -55,13 +55,18 @@ struct Options {
   /// dynamically (overlaps > 25 %) and e depends on the servo speed (README "DEM decisions").
   double servo_max_inertia = 1e-3;
   bool health_checks = true; ///< NaN/Inf, blow-up, overlap checks (METHODS 2.2)
-  /// overlap limit, fraction of the smaller radius (the check is for blow-ups and
-  /// interpenetration). Not 5 %: with the study's stiffness (kappa = 2500) a fine pinched
-  /// between coarse grains carries coarse-scale forces, ~sigma D^2, and overlaps
-  /// ~2 (sigma/p) (D/d)^2/kappa of its radius, more in a force chain: 6 % measured at
-  /// Gr = 3 under 100 kPa, 25 % reached in shear (q/p 0.9) of a 20-coarse Gr = 3 sample.
-  /// The largest overlap is reported (max_relative_overlap) so that a user sees it.
-  double max_overlap = 0.5;
+  /// overlap limit, fraction of the smaller radius: interpenetration, not quality. A pair
+  /// overlapping by the smaller radius is not a packing (the state reader refuses it), so
+  /// the DEM stops before (0.9). Blow-ups are caught by max_step_move and the NaN checks.
+  /// Not lower: with the study's stiffness (kappa = 2500) a fine pinched between two coarse
+  /// grains of a strong chain carries their force, ~sigma D^2, and overlaps ~2 (sigma/p)
+  /// (D/d)^2/kappa of its radius and more (METHODS 1.3): 0.40 in the study-size dense shear,
+  /// and a fc 0.2 L/D_max 3.5 dense shear pinched one fine along the axis from 0.36 to
+  /// 0.50 over 0.6 % of strain at kinetic energy 1e-4 J (quasi-static: the old limit 0.5
+  /// stopped it at 5.7 %). How soft the contacts are for the gradation is the rigidity
+  /// check's question (dem/rigidity.hpp, before a stage) and the reported largest overlap's
+  /// (max_relative_overlap, max_overlap_peak; stages warn above kOverlapWarn).
+  double max_overlap = 0.9;
   double max_step_move = 0.1; ///< blow-up limit: displacement per step, fraction of radius
   /// density scaling F >= 1 (METHODS 2.2, a user switch; 1: off): particles of radius
   /// r < F r_min get their inertia scaled by (F r_min / r)^2, so that their critical time

@@ -296,7 +296,7 @@ void validate_state(const State& s, const std::string& where) {
   }
   // impossible overlaps: a pair overlapping by the smaller radius or more (two particles
   // at one centre, one inside the other). The DEM's health check stops far below this
-  // (dem::Options::max_overlap, half the smaller radius), so no erodem run writes one.
+  // (dem::Options::max_overlap, 0.9 of the smaller radius), so no erodem run writes one.
   {
     const dem::PairList pl = dem::find_pairs(s.pos, s.radius, 0.0, 0);
     for (std::size_t k = 0; k < pl.a.size(); ++k) {

@@ -212,12 +212,12 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
   if (!(dt_est >= 1e-12))
     throw InputError(in.name + ": radii and stiffness give a time step of " +
                      std::to_string(dt_est) + " s (< 1e-12 s)");
-  // METHODS 1.3 rigidity: refuse a scene whose pinched fines would reach the overlap limit
+  // METHODS 1.3 rigidity: refuse a scene whose pinched fines would overlap their radius
   double rmax = r_target[0];
   for (double r : r_target)
     rmax = std::max(rmax, r);
   const dem::RigidityCheck rig =
-      dem::check_rigidity(m.kn_over_d, cf.stress, 2 * rmin, 2 * rmax, dem::Options{}.max_overlap);
+      dem::check_rigidity(m.kn_over_d, cf.stress, 2 * rmin, 2 * rmax);
   if (rig.refuse)
     throw UsageError(in.name + " at the confining stress: " + rig.message);
   if (!rig.message.empty())
@@ -458,6 +458,8 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
   S.set("unbalanced_measure", unbalanced_measure_version);
   S.set("max_overlap", sim->max_relative_overlap());
   S.set("max_overlap_peak", sim->peak_relative_overlap());
+  if (const std::string w = dem::overlap_warning(sim->peak_relative_overlap()); !w.empty())
+    log.warning(w);
   S.set("kappa", rig.kappa);
   S.set("fine_overlap_estimate", rig.fine_overlap);
   S.set("stress_error", std::max(rep.restabilise.max_stress_error, 0.0));

@@ -321,9 +321,9 @@ ShearResult run_shear(const ShearSettings& s, const State& input, const std::str
     const auto [lo, hi] = std::minmax_element(start.radius.begin(), start.radius.end());
     const double kd = start.material.kn_over_d, dmin = 2 * *lo, dmax = 2 * *hi;
     const dem::RigidityCheck peak =
-        dem::check_rigidity(kd, dem::peak_axial_stress(p.confining), dmin, dmax, dopt.max_overlap);
+        dem::check_rigidity(kd, dem::peak_axial_stress(p.confining), dmin, dmax);
     const dem::RigidityCheck lat =
-        dem::check_rigidity(kd, p.confining, dmin, dmax, dopt.max_overlap);
+        dem::check_rigidity(kd, p.confining, dmin, dmax);
     if (peak.refuse && !s.force)
       throw UsageError(name + ": at the axial stress of a dense peak, " + peak.message);
     if (peak.refuse || !lat.message.empty())
@@ -364,6 +364,8 @@ ShearResult run_shear(const ShearSettings& s, const State& input, const std::str
                   100 * r.max_lateral_error);
     log.warning(b);
   }
+  if (const std::string w = dem::overlap_warning(sim.peak_relative_overlap()); !w.empty())
+    log.warning(w);
   out.triaxial = std::move(r);
   return out;
 }
