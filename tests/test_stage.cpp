@@ -1,12 +1,13 @@
 // The stage module on its own (not through the tools): the phi_c search (Illinois regula
 // falsi) on analytic monotone functions, a tiny compaction through the stage API and its
 // resume from a checkpoint, the one checkpoint format's round trip, the inertia-number
-// policy, the settings' errors naming quantities.
+// policy, a tiny extraction, the settings' errors naming quantities.
 #include "dem/inertia.hpp"
 #include "io/checkpoint.hpp"
 #include "io/state_io.hpp"
 #include "stage/compaction.hpp"
 #include "stage/density_search.hpp"
+#include "stage/extraction.hpp"
 #include "stage/inertia.hpp"
 #include "stage/triaxial.hpp"
 #include "test_dem_util.hpp"
@@ -248,4 +249,59 @@ TEST_CASE("shear settings out of range are refused naming the quantity", "[stage
   ShearSettings t;
   t.threads = 2; // the DEM gives the same bytes on any thread count: not in the key
   CHECK(shear_parameter_key(t) == shear_parameter_key(ShearSettings{}));
+}
+
+TEST_CASE("the extraction stage removes fines to mu_e and re-stabilises at the held stress",
+          "[stage][extract]") {
+  State cloud = test::random_cloud(4, 0.8e-3, 1.0e-3, 2.6e-3, 7, 0.4, 0.3e-3);
+  cloud.material.friction_deg = 35.0;
+  cloud.material.damping = 0.2;
+  dem::Simulation sim(cloud);
+  REQUIRE(test::compact_small(sim).converged);
+  const State in = sim.state();
+  ExtractionSettings s;
+  s.mu_target = 0.006;
+  s.dmu = 0.003;
+  s.seed = 4;
+  s.criteria.unbalanced_tol = 0.01;
+  s.max_steps_per_step = 200000;
+  std::vector<int> steps;
+  const ExtractionResult r =
+      run_extraction(s, in, [&](int k, double, const EquilibriumReport&) { steps.push_back(k); });
+  CHECK(steps == std::vector<int>{1, 2});
+  CHECK(r.all_converged);
+  CHECK(r.series.rows() == 3); // the input, then one row per step
+  CHECK(r.mu_e >= 0.006 * (1 - 1e-12));
+  CHECK(r.state.size() + r.removed_id.size() == in.size());
+  CHECK(r.state.original_solid_mass > 0);
+  for (std::int64_t id : r.removed_id)
+    for (std::size_t i = 0; i < in.size(); ++i)
+      if (in.id[i] == id)
+        CHECK(in.fraction[i] == fine);
+  CHECK(r.summary.at("mu_e") == r.mu_e);
+  CHECK(r.summary.text.at("criterion") == "random");
+  CHECK(r.summary.at("n_removed") == double(r.removed_id.size()));
+  for (int k = 0; k < 3; ++k)
+    CHECK(r.hold[k] == in.box.stress_target[k]);
+  CHECK(run_extraction(s, in).removed_id == r.removed_id); // the seed gives the same ids
+
+  SECTION("settings out of range are refused naming the quantity, not an option") {
+    auto message = [&](const ExtractionSettings& b) {
+      try {
+        run_extraction(b, in);
+        return std::string();
+      } catch (const UsageError& e) {
+        return std::string(e.what());
+      }
+    };
+    ExtractionSettings b = s;
+    b.mu_target = 0;
+    CHECK(message(b).rfind("mu_e must be > 0", 0) == 0);
+    b = s;
+    b.dmu = 2 * s.mu_target;
+    CHECK(message(b).rfind("delta mu_e must be in", 0) == 0);
+    b = s;
+    b.mu_target = b.dmu = 0.9;
+    CHECK(message(b).rfind("mu_e 0.9", 0) == 0); // more than the fines hold
+  }
 }

@@ -1,9 +1,10 @@
 #pragma once
-// The body shared by extract-random and extract-forcechain (METHODS 5).
+// The main shared by extract-random and extract-forcechain (METHODS 5): options, the
+// extraction stage (stage/extraction.hpp), the file and the report.
 #include "common.hpp"
-#include "erosion/extract.hpp"
 #include "io/h5.hpp"
 #include "io/state_io.hpp"
+#include "stage/extraction.hpp"
 #include <cstdio>
 
 namespace erodem {
@@ -26,11 +27,9 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
                "Output: state file of kind 'eroded', per-step series under /observables, removed "
                "ids under /removed.");
     auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>();
-    auto p = std::make_shared<erosion::ExtractParams>();
+    auto p = std::make_shared<stage::ExtractionSettings>();
     p->criterion = fixed;
     auto crit = std::make_shared<std::string>("forcechain");
-    auto threads = std::make_shared<int>(0);
-    auto dscale = std::make_shared<double>(1.0);
     auto hold = std::make_shared<std::vector<double>>();
     add_input(app, *in, "input state (kind compacted, sheared or eroded; equilibrated)");
     app.add_option("-o,--output", *out, "output state file (kind eroded)")->required();
@@ -64,13 +63,13 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
         ->expected(3);
     app.add_flag("--allow-unequilibrated", p->allow_unequilibrated,
                  "accept an input that is not in equilibrium");
-    app.add_option("--threads", *threads, "OpenMP threads (0: default)")
+    app.add_option("--threads", p->threads, "OpenMP threads (0: default)")
         ->check(at_least(0))
         ->capture_default_str();
-    add_density_scaling(app, *dscale);
-    auto servo_inertia = std::make_shared<double>(dem::Options{}.servo_max_inertia);
-    add_servo_inertia(app, *servo_inertia);
-    return [=, &app]() -> int {
+    add_density_scaling(app, p->density_scaling);
+    add_servo_inertia(app, p->servo_inertia);
+    const OptionNames names = {{"mu_e", "--mu-e"}, {"delta mu_e", "--delta-mu-e"}};
+    return naming_options(names, [=, &app]() -> int {
       WallTimer timer;
       check_distinct_files({{"--input", *in}}, {{"--output", *out}});
       h5::check_writable(*out, "--output");
@@ -79,21 +78,26 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
             *crit == "moment" ? erosion::Criterion::moment : erosion::Criterion::forcechain;
       if (!hold->empty())
         p->hold_stress = Vec3((*hold)[0], (*hold)[1], (*hold)[2]);
+      stage::check_extraction_settings(*p);
       io::ReadOptions ro;
       ro.snapshots = false;
       ro.accept_kinds = {"compacted", "sheared", "eroded"};
-      io::StateFile src = io::read_state_file(*in, ro);
-      dem::Options dopt;
-      dopt.threads = *threads;
-      dopt.density_scaling = *dscale;
-      dopt.servo_max_inertia = *servo_inertia;
+      const io::StateFile src = io::read_state_file(*in, ro);
       auto progress = [&](int k, double mu, const stage::EquilibriumReport& er) {
         std::fprintf(stderr,
                      "%s: step %d mu_e = %.4f, re-stabilised in %lld steps (unbalanced %.3g)%s\n",
                      app.get_name().c_str(), k, mu, (long long)er.steps, er.unbalanced,
                      er.converged ? "" : " NOT CONVERGED");
       };
-      erosion::ExtractResult r = erosion::run_extraction(src.state, *p, dopt, progress);
+      stage::ExtractionResult r;
+      try {
+        r = stage::run_extraction(*p, src.state, progress);
+      } catch (const InputError& e) { // the refusal that --allow-unequilibrated lifts
+        const std::string m = e.what();
+        if (m.find("not in equilibrium") != std::string::npos)
+          throw InputError(m + " (--allow-unequilibrated)");
+        throw;
+      }
       if (!r.all_converged)
         throw NumericalError(
             "a removal step did not reach equilibrium within --max-steps-per-step " +
@@ -104,28 +108,8 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
       sf.series = r.series;
       sf.removed_id = r.removed_id;
       sf.removed_step = r.removed_step;
-      const auto& last = [&](const char* c) { return r.series.columns[r.series.column(c)].back(); };
-      sf.summary.set("criterion", std::string(erosion::criterion_name(p->criterion)));
-      sf.summary.set("mu_e", r.mu_e);
-      sf.summary.set("mu_e_target", p->mu_target);
-      sf.summary.set("delta_mu_e", p->dmu);
-      sf.summary.set("density_scaling", *dscale);
-      sf.summary.set("servo_inertia", *servo_inertia);
-      sf.summary.set("n_removed", double(r.removed_id.size()));
-      sf.summary.set("mass_from_skeleton_fraction",
-                     r.mu_e > 0 ? r.mass_from_skeleton / (r.mu_e * r.state.original_solid_mass)
-                                : 0.0);
-      sf.summary.set("e", last("e"));
-      sf.summary.set("e_c", last("e_c"));
-      sf.summary.set("e_f", last("e_f"));
-      sf.summary.set("fc", last("fc"));
-      sf.summary.set("eps_v", last("eps_v"));
-      sf.summary.set("unbalanced", last("unbalanced"));
-      sf.summary.set("max_stress_error", last("max_stress_error"));
-      sf.summary.set("all_converged", r.all_converged ? 1.0 : 0.0);
-      sf.summary.set("hold_s1", r.hold[0]);
-      sf.summary.set("hold_s2", r.hold[1]);
-      sf.summary.set("hold_s3", r.hold[2]);
+      sf.summary.values = r.summary.values;
+      sf.summary.text = r.summary.text;
       sf.provenance.tool = app.get_name();
       sf.provenance.seed = p->seed;
       sf.provenance.command_line = io::join_argv(argc, argv);
@@ -133,12 +117,13 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
       sf.provenance.inputs.push_back(io::input_ref(*in));
       sf.provenance.wall_time_s = timer.seconds();
       io::write_state_file(*out, sf);
+      const auto& S = r.summary;
       std::printf(
           "removed %zu fines, mu_e = %.5f (target %.5f), e = %.4f, e_c = %.4f, eps_v = %.3g\n",
-          r.removed_id.size(), r.mu_e, p->mu_target, last("e"), last("e_c"), last("eps_v"));
+          r.removed_id.size(), r.mu_e, p->mu_target, S.at("e"), S.at("e_c"), S.at("eps_v"));
       std::printf("wrote %s in %.1f s\n", out->c_str(), timer.seconds());
       return 0;
-    };
+    });
   });
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // Which fines one erosion step removes (METHODS 5). Pure functions of a state:
-// the remove-then-restabilise loop (erosion/extract.hpp) calls them each step.
+// the extraction stage (stage/extraction.hpp, the remove-then-restabilise loop) calls them
+// each step.
 #include "core/rng.hpp"
 #include "core/state.hpp"
 #include <cstdint>
