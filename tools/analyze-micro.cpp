@@ -27,7 +27,7 @@ std::string default_summary_path(const std::string& out) {
 } // namespace
 
 int main(int argc, char** argv) {
-  return tool_main("analyze-micro", argc, argv, [&](CLI::App& app) {
+  return tool_main("analyze-micro", argc, argv, [&](CLI::App& app, const ToolRun& run) {
     app.description(
         "Micro-mechanical analysis (METHODS 4) of a state file, or of every snapshot and the\n"
         "final state of a shear file: void ratios, coordination numbers, fabric, homogenised\n"
@@ -72,8 +72,7 @@ int main(int argc, char** argv) {
                    "below this |q/p| the categories use the shares of p, not q (-)")
         ->check(at_least(0))
         ->capture_default_str();
-    return [=, &app]() -> int {
-      WallTimer timer;
+    return [=, &run]() -> int {
       if (*final_only && !snaps->empty())
         throw UsageError("--final-only and --snapshot exclude each other");
       if (opt->pdf_bins < 1 || opt->pdf_bins > 1'000'000 || !(opt->pdf_x_max > 0))
@@ -154,14 +153,10 @@ int main(int argc, char** argv) {
                     a.homogenised_vs_wall_mismatch, t.seconds());
         af.entries.push_back(std::move(e));
       }
-      af.provenance.tool = "analyze-micro";
-      af.provenance.command_line = io::join_argv(argc, argv);
-      af.provenance.parameters_json = params_json(app);
-      af.provenance.inputs.push_back(io::input_ref(*in));
-      af.provenance.wall_time_s = timer.seconds();
+      af.provenance = run.provenance({io::input_ref(*in)});
       io::write_analysis_file(*out, sum_path, af);
       std::printf("wrote %s and %s (%zu analyses) in %.3f s\n", out->c_str(), sum_path.c_str(),
-                  af.entries.size(), timer.seconds());
+                  af.entries.size(), run.seconds());
       return 0;
     };
   });

@@ -13,7 +13,7 @@
 using namespace erodem;
 
 int main(int argc, char** argv) {
-  return tool_main("build-porenet", argc, argv, [&](CLI::App& app) {
+  return tool_main("build-porenet", argc, argv, [&](CLI::App& app, const ToolRun& run) {
     app.description(
         "Pore network of a state file (METHODS 6): CGAL regular triangulation of the particle\n"
         "centres weighted by R^2, the inscribed void sphere of every tetrahedron (closed-form\n"
@@ -69,8 +69,7 @@ int main(int argc, char** argv) {
                    "for any count")
         ->check(at_least(0))
         ->capture_default_str();
-    return [=, &app]() -> int {
-      WallTimer timer;
+    return [=, &run]() -> int {
       if (!std::isfinite(*gamma) || *gamma < -1 || *gamma > 1)
         throw UsageError("--gamma-th must be in [-1, 1]");
       if (!(*tol > 0 && *tol < 0.1))
@@ -124,11 +123,7 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < s.size(); ++i)
         if (meta.used[i])
           meta.max_radius = std::max(meta.max_radius, s.radius[i]);
-      meta.provenance.tool = "build-porenet";
-      meta.provenance.command_line = io::join_argv(argc, argv);
-      meta.provenance.parameters_json = params_json(app);
-      meta.provenance.inputs.push_back(io::input_ref(*in));
-      meta.provenance.wall_time_s = timer.seconds();
+      meta.provenance = run.provenance({io::input_ref(*in)});
       io::write_porenet_file(*out, net, meta);
 
       const auto& st = net.stats;
@@ -156,7 +151,7 @@ int main(int argc, char** argv) {
                   st.closed_form_rejected, st.tets, st.solver.calls, st.solver.failures,
                   st.plane_solver.calls, st.plane_solver.failures, st.fast_path, st.centre_outside,
                   st.overlap_tets);
-      std::printf("wrote %s in %.3f s\n", out->c_str(), timer.seconds());
+      std::printf("wrote %s in %.3f s\n", out->c_str(), run.seconds());
       return 0;
     };
   });

@@ -1,14 +1,17 @@
 #pragma once
 // Shared shell of every tool's main: maps errors to exit codes (README "Exit codes"),
-// times the run. Usage:
+// times the run and fills the provenance of its outputs. Usage:
 //   int main(int argc, char** argv) {
-//     return erodem::tool_main("generate", argc, argv, [&](CLI::App& app) {
-//       ...add options...;  return [&]() -> int { ...work...; return 0; };
+//     return erodem::tool_main("generate", argc, argv, [&](CLI::App& app, const ToolRun& run) {
+//       ...add options...;
+//       return [&]() -> int { ...work; f.provenance = run.provenance({io::input_ref(in)});
+//                             ...write, report; return 0; };
 //     });
 //   }
 #include "core/error.hpp"
 #include "core/version.hpp"
 #include "io/json.hpp"
+#include "io/state_io.hpp"
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
@@ -17,6 +20,7 @@
 #include <functional>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <unistd.h>
@@ -24,46 +28,6 @@
 #include <vector>
 
 namespace erodem {
-
-/// `setup` adds options to the app and returns the work to run after parsing.
-inline int tool_main(const std::string& name, int argc, char** argv,
-                     const std::function<std::function<int()>(CLI::App&)>& setup) {
-  CLI::App app;
-  app.name(name);
-  app.set_version_flag("--version", std::string(name) + " (erodem) " + version());
-  std::function<int()> work;
-  try {
-    work = setup(app);
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) { // every error says which tool: "<tool>: error: ..."
-    std::cerr << name << ": error: " << e.what() << "\nRun with --help for more information.\n";
-    return static_cast<int>(Exit::usage);
-  } catch (const Error& e) { // an option's own check (a callback) while parsing
-    std::cerr << name << ": error: " << e.what() << "\n";
-    return static_cast<int>(e.code());
-  } catch (const std::exception& e) { // a bug in the options (CLI::ConstructionError, ...)
-    std::cerr << name << ": internal error: " << e.what() << "\n";
-    return static_cast<int>(Exit::internal);
-  }
-  try {
-    return work();
-  } catch (const Error& e) {
-    std::cerr << name << ": error: " << e.what() << "\n";
-    return static_cast<int>(e.code());
-  } catch (const std::bad_alloc&) {
-    std::cerr << name << ": error: out of memory\n";
-    return static_cast<int>(Exit::internal);
-  } catch (const std::exception& e) {
-    std::cerr << name << ": internal error: " << e.what() << "\n";
-    return static_cast<int>(Exit::internal);
-  }
-}
 
 /// A CLI11 check that a number lies in an interval: `--help` shows it after the type ("in
 /// [0, 90)", "> 0", ">= 1") and a value outside, NaN included, is a parse error (exit 2,
@@ -207,6 +171,83 @@ inline std::string params_json(const CLI::App& app) {
     j[name] = val;
   }
   return io::dump_json(j);
+}
+
+/// What tool_main knows of a run, for the work: the provenance of every file a tool writes
+/// (one home: the tool's name, its command line, every option's value, the wall time).
+class ToolRun {
+public:
+  ToolRun(std::string name, int argc, char** argv, const CLI::App& app)
+      : name_(std::move(name)), command_line_(io::join_argv(argc, argv)), app_(&app) {}
+  /// The provenance of an output written now: the tool, the command line, the parameters
+  /// (params_json, read after parsing) and the wall time since the run started; `inputs`
+  /// (io::input_ref of each input file) and the seed are the tool's.
+  io::Provenance provenance(std::vector<io::InputRef> inputs = {},
+                            std::optional<std::uint64_t> seed = {}) const {
+    io::Provenance p;
+    p.tool = name_;
+    p.command_line = command_line_;
+    p.parameters_json = params_json(*app_);
+    p.seed = seed;
+    p.inputs = std::move(inputs);
+    p.wall_time_s = timer_.seconds();
+    return p;
+  }
+  /// wall-clock seconds since the run started
+  double seconds() const { return timer_.seconds(); }
+
+private:
+  std::string name_, command_line_;
+  const CLI::App* app_;
+  WallTimer timer_;
+};
+
+/// `setup` adds options to the app and returns the work to run after parsing; the work gets
+/// its provenance from `run` (ToolRun::provenance).
+inline int tool_main(const std::string& name, int argc, char** argv,
+                     const std::function<std::function<int()>(CLI::App&, const ToolRun&)>& setup) {
+  CLI::App app;
+  app.name(name);
+  app.set_version_flag("--version", std::string(name) + " (erodem) " + version());
+  const ToolRun run(name, argc, argv, app);
+  std::function<int()> work;
+  try {
+    work = setup(app, run);
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) { // every error says which tool: "<tool>: error: ..."
+    std::cerr << name << ": error: " << e.what() << "\nRun with --help for more information.\n";
+    return static_cast<int>(Exit::usage);
+  } catch (const Error& e) { // an option's own check (a callback) while parsing
+    std::cerr << name << ": error: " << e.what() << "\n";
+    return static_cast<int>(e.code());
+  } catch (const std::exception& e) { // a bug in the options (CLI::ConstructionError, ...)
+    std::cerr << name << ": internal error: " << e.what() << "\n";
+    return static_cast<int>(Exit::internal);
+  }
+  try {
+    return work();
+  } catch (const Error& e) {
+    std::cerr << name << ": error: " << e.what() << "\n";
+    return static_cast<int>(e.code());
+  } catch (const std::bad_alloc&) {
+    std::cerr << name << ": error: out of memory\n";
+    return static_cast<int>(Exit::internal);
+  } catch (const std::exception& e) {
+    std::cerr << name << ": internal error: " << e.what() << "\n";
+    return static_cast<int>(Exit::internal);
+  }
+}
+
+/// A tool that writes no provenance (its outputs are not erodem files).
+inline int tool_main(const std::string& name, int argc, char** argv,
+                     const std::function<std::function<int()>(CLI::App&)>& setup) {
+  return tool_main(name, argc, argv, [&](CLI::App& app, const ToolRun&) { return setup(app); });
 }
 
 /// --density-scaling F (METHODS 2.2, dem::Options::density_scaling), one text for every

@@ -43,7 +43,7 @@ struct Progress {
 } // namespace
 
 int main(int argc, char** argv) {
-  return tool_main("compact", argc, argv, [&](CLI::App& app) {
+  return tool_main("compact", argc, argv, [&](CLI::App& app, const ToolRun& run) {
     app.description(
         "Isotropic compaction of a generated sample (METHODS 3.2): radius expansion with the\n"
         "compaction friction phi_c (walls fixed), six-wall servo to --confining until "
@@ -137,8 +137,7 @@ int main(int argc, char** argv) {
         {"growth rate", "--growth-rate"},     {"unbalanced force tolerance", "--unbalanced-tol"},
         {"stress tolerance", "--stress-tol"}, {"max evaluations", "--max-evaluations"}};
 
-    return naming_options(names, [=, &app]() -> int {
-      WallTimer timer;
+    return naming_options(names, [=, &run]() -> int {
       const stage::CompactSettings& cf = *c;
       if (o_phi->count() && !(cf.phi >= 0 && cf.phi < 90))
         throw UsageError("--phi " + std::to_string(cf.phi) + ": must be in [0, 90) deg");
@@ -164,8 +163,7 @@ int main(int argc, char** argv) {
       const io::StateFile f = io::read_state_file(*in, ro);
       const stage::CompactInput si{*in, &f.state, f.kind == "sample", f.summary.values,
                                    h5::sha256_file(*in)};
-      io::Provenance prov;
-      prov.inputs.push_back({*in, si.sha256});
+      std::vector<io::InputRef> inputs = {{*in, si.sha256}};
       std::vector<stage::BracketState> brackets; // e_max, e_min
       if (cf.dr >= 0) {
         ro.accept_kinds = {"compacted"};
@@ -174,7 +172,7 @@ int main(int argc, char** argv) {
           brackets.push_back({b.option + " " + b.path, bf.state.size(),
                               bf.provenance.inputs.empty() ? "" : bf.provenance.inputs[0].sha256,
                               bf.summary.values});
-          prov.inputs.push_back(io::input_ref(b.path));
+          inputs.push_back(io::input_ref(b.path));
         }
       }
       stage::CompactHooks hooks;
@@ -199,12 +197,8 @@ int main(int argc, char** argv) {
       o.series = r.series;
       o.summary.values = r.summary.values;
       o.summary.text = r.summary.text;
-      o.summary.set("wall_time_s", timer.seconds());
-      o.provenance = prov;
-      o.provenance.tool = "compact";
-      o.provenance.command_line = io::join_argv(argc, argv);
-      o.provenance.parameters_json = params_json(app);
-      o.provenance.wall_time_s = timer.seconds();
+      o.summary.set("wall_time_s", run.seconds());
+      o.provenance = run.provenance(inputs);
       io::write_state_file(*out, o);
       std::error_code ec;
       std::filesystem::remove(io::checkpoint_path(*out), ec);
@@ -217,7 +211,7 @@ int main(int argc, char** argv) {
                   S.at("sigma_1"), S.at("sigma_2"), S.at("sigma_3"),
                   S.at("homogenised_vs_wall_mismatch"), S.at("unbalanced"),
                   (long long)S.at("steps"), S.at("dt"), S.text.at("dt_rule").c_str());
-      std::printf("compact: wrote %s in %.2f s\n", out->c_str(), timer.seconds());
+      std::printf("compact: wrote %s in %.2f s\n", out->c_str(), run.seconds());
       return 0;
     });
   });

@@ -12,7 +12,7 @@ namespace erodem {
 /// `choose`: the tool offers --criterion forcechain|moment (else the criterion is `fixed`).
 inline int extract_main(const char* name, erosion::Criterion fixed, bool choose, int argc,
                         char** argv) {
-  return tool_main(name, argc, argv, [&](CLI::App& app) {
+  return tool_main(name, argc, argv, [&](CLI::App& app, const ToolRun& run) {
     app.description(
         choose
             ? "Erosion by removal of fines chosen from the force network (METHODS 5): "
@@ -69,8 +69,7 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
     add_density_scaling(app, p->density_scaling);
     add_servo_inertia(app, p->servo_inertia);
     const OptionNames names = {{"mu_e", "--mu-e"}, {"delta mu_e", "--delta-mu-e"}};
-    return naming_options(names, [=, &app]() -> int {
-      WallTimer timer;
+    return naming_options(names, [=, &app, &run]() -> int {
       check_distinct_files({{"--input", *in}}, {{"--output", *out}});
       h5::check_writable(*out, "--output");
       if (choose)
@@ -110,18 +109,13 @@ inline int extract_main(const char* name, erosion::Criterion fixed, bool choose,
       sf.removed_step = r.removed_step;
       sf.summary.values = r.summary.values;
       sf.summary.text = r.summary.text;
-      sf.provenance.tool = app.get_name();
-      sf.provenance.seed = p->seed;
-      sf.provenance.command_line = io::join_argv(argc, argv);
-      sf.provenance.parameters_json = params_json(app);
-      sf.provenance.inputs.push_back(io::input_ref(*in));
-      sf.provenance.wall_time_s = timer.seconds();
+      sf.provenance = run.provenance({io::input_ref(*in)}, p->seed);
       io::write_state_file(*out, sf);
       const auto& S = r.summary;
       std::printf(
           "removed %zu fines, mu_e = %.5f (target %.5f), e = %.4f, e_c = %.4f, eps_v = %.3g\n",
           r.removed_id.size(), r.mu_e, p->mu_target, S.at("e"), S.at("e_c"), S.at("eps_v"));
-      std::printf("wrote %s in %.1f s\n", out->c_str(), timer.seconds());
+      std::printf("wrote %s in %.1f s\n", out->c_str(), run.seconds());
       return 0;
     });
   });

@@ -11,7 +11,7 @@
 using namespace erodem;
 
 int main(int argc, char** argv) {
-  return tool_main("flow-porenet", argc, argv, [&](CLI::App& app) {
+  return tool_main("flow-porenet", argc, argv, [&](CLI::App& app, const ToolRun& run) {
     app.description(
         "Steady Stokes flow through a pore network (build-porenet): one pressure per pore,\n"
         "a conductance per constriction (--law series, the default: Poiseuille tubes of the two\n"
@@ -68,8 +68,7 @@ int main(int argc, char** argv) {
                    "threads of the sparse solve (0: the OpenMP default; the result is the same)")
         ->check(at_least(0))
         ->capture_default_str();
-    return [=, &app]() -> int {
-      WallTimer timer;
+    return [=, &run]() -> int {
       if (!std::isfinite(o->p_inlet) || !std::isfinite(o->p_outlet) || o->p_inlet == o->p_outlet)
         throw UsageError("--p-inlet and --p-outlet must be finite and differ");
       if (!std::isfinite(o->viscosity))
@@ -85,7 +84,7 @@ int main(int argc, char** argv) {
       h5::check_writable(*out, "--output");
       check_distinct_files({{"input", *in}}, {{"--output", *out}});
       const io::PorenetFile net = io::read_porenet_file(*in, false); // no tetrahedra
-      const double t_read = timer.seconds();
+      const double t_read = run.seconds();
       double t_solve = 0.0;
       o->band = *band;
       if (o->boundary == porenet::FlowBoundary::band && !(o->band > 0.0)) {
@@ -121,15 +120,9 @@ int main(int argc, char** argv) {
         std::printf(")\n");
         flows.push_back(std::move(e));
       }
-      io::Provenance pv;
-      pv.tool = "flow-porenet";
-      pv.command_line = io::join_argv(argc, argv);
-      pv.parameters_json = params_json(app);
-      pv.inputs.push_back(io::input_ref(*in));
-      pv.wall_time_s = timer.seconds();
-      io::write_flow_file(*out, flows, pv);
+      io::write_flow_file(*out, flows, run.provenance({io::input_ref(*in)}));
       std::printf("timings (s): read %.3f, solve %.3f; wrote %s in %.3f s\n", t_read, t_solve,
-                  out->c_str(), timer.seconds());
+                  out->c_str(), run.seconds());
       return 0;
     };
   });

@@ -9,7 +9,7 @@
 using namespace erodem;
 
 int main(int argc, char** argv) {
-  return tool_main("generate", argc, argv, [&](CLI::App& app) {
+  return tool_main("generate", argc, argv, [&](CLI::App& app, const ToolRun& run) {
     app.description(
         "Generate a random non-overlapping cloud of spheres (state file kind 'sample').\n"
         "Binary gap-graded mixture by default (fine diameters [fine-min, fine-min*fine-width],\n"
@@ -100,8 +100,7 @@ int main(int argc, char** argv) {
         ->check(interval(0, 1, true))
         ->capture_default_str();
     opsd->excludes(otext);
-    return [=, &app]() -> int {
-      WallTimer timer;
+    return [=, &run]() -> int {
       check_distinct_files({{"--psd", *psd_file}, {"--from-text", *text_file}},
                            {{"--output", *out}});
       h5::check_writable(*out, "--output");
@@ -125,14 +124,13 @@ int main(int argc, char** argv) {
         o->sizing.l_over_dmax = *lod;
       io::StateFile sf;
       sf.kind = "sample";
-      sf.provenance.tool = "generate";
-      sf.provenance.command_line = io::join_argv(argc, argv);
-      sf.provenance.parameters_json = params_json(app);
+      std::vector<io::InputRef> inputs;
+      std::optional<std::uint64_t> seed;
       if (!text_file->empty()) {
         if (!(*fine_below > 0))
           throw UsageError("--from-text needs --fine-below-mm > 0");
         sf.state = sample::read_text_packing(*text_file, *fine_below * 1e-3, m);
-        sf.provenance.inputs.push_back(io::input_ref(*text_file));
+        inputs.push_back(io::input_ref(*text_file));
         sf.summary.set("radius_factor", 1.0);
         io::validate_state(sf.state, *text_file);
         std::size_t nf = 0;
@@ -146,13 +144,13 @@ int main(int argc, char** argv) {
           if (!(*fine_below > 0))
             throw UsageError("--psd needs --fine-below-mm > 0");
           psd = sample::read_psd_table(*psd_file, *fine_below * 1e-3);
-          sf.provenance.inputs.push_back(io::input_ref(*psd_file));
+          inputs.push_back(io::input_ref(*psd_file));
         } else {
           psd = sample::binary_psd(*fc, *gr, *fmin * 1e-3, *fw, *cw);
         }
         sample::GenerateReport rep;
         sf.state = sample::generate_cloud(psd, *o, rep);
-        sf.provenance.seed = o->seed;
+        seed = o->seed;
         sf.summary.set("radius_factor", o->radius_factor);
         sf.summary.set("n_coarse", double(rep.n_coarse));
         sf.summary.set("n_fine", double(rep.n_fine));
@@ -170,10 +168,10 @@ int main(int argc, char** argv) {
                     "L/D_max = %.3g\n",
                     rep.box_edge, o->radius_factor, rep.expected_edge, rep.expected_l_over_dmax);
       }
-      sf.provenance.wall_time_s = timer.seconds();
+      sf.provenance = run.provenance(inputs, seed);
       io::write_state_file(*out, sf);
       std::printf("wrote %s (%zu particles) in %.3f s\n", out->c_str(), sf.state.size(),
-                  timer.seconds());
+                  run.seconds());
       return 0;
     };
   });

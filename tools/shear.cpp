@@ -12,7 +12,7 @@
 using namespace erodem;
 
 int main(int argc, char** argv) {
-  return tool_main("shear", argc, argv, [&](CLI::App& app) {
+  return tool_main("shear", argc, argv, [&](CLI::App& app, const ToolRun& run) {
     app.description(
         "Drained triaxial compression along axis 1 (x): imposed axial strain rate, lateral\n"
         "stresses held by the servo, up to --final-strain or until q/p reaches --target-eta\n"
@@ -77,8 +77,7 @@ int main(int argc, char** argv) {
         {"record interval", "--record-every"}, {"snapshot strain", "--snapshot-at"},
         {"target eta", "--target-eta"},        {"friction", "--friction"},
         {"confining stress", "--confining"},   {"max lateral error", "--max-lateral-error"}};
-    return naming_options(names, [=, &app]() -> int {
-      WallTimer timer;
+    return naming_options(names, [=, &run]() -> int {
       // options first, before the input is read
       if (ofric->count())
         s->friction = *friction;
@@ -113,7 +112,7 @@ int main(int argc, char** argv) {
                      tty ? "\rshear: eps_1 = %6.4f  q/p = %6.4f  steps %lld  %.0f s   "
                          : "shear: eps_1 = %.4f q/p = %.4f steps %lld %.0f s\n",
                      eps1, measure::deviator_stress(sig) / measure::mean_stress(sig),
-                     (long long)sim.steps_done(), timer.seconds());
+                     (long long)sim.steps_done(), run.seconds());
       };
       stage::ShearResult r;
       try {
@@ -136,11 +135,7 @@ int main(int argc, char** argv) {
         sf.snapshots.push_back({sn.label, sn.state});
       sf.summary.values = r.summary.values;
       sf.summary.text = r.summary.text;
-      sf.provenance.tool = "shear";
-      sf.provenance.command_line = io::join_argv(argc, argv);
-      sf.provenance.parameters_json = params_json(app);
-      sf.provenance.inputs.push_back({*in, sha});
-      sf.provenance.wall_time_s = timer.seconds();
+      sf.provenance = run.provenance({{*in, sha}});
       io::write_state_file(*out, sf);
       std::filesystem::remove(io::checkpoint_path(*out));
       const stage::TriaxialResult& t = r.triaxial;
@@ -150,7 +145,7 @@ int main(int argc, char** argv) {
                   "%.2g, I = %.2g, lateral walls' I max %.2g\n",
                   t.max_lateral_error, t.max_hom_mismatch, r.inertia_number, t.max_lateral_inertia);
       std::printf("wrote %s: %lld steps, %zu rows, %zu snapshots, %.1f s\n", out->c_str(),
-                  (long long)t.steps, r.series.rows(), r.snapshots.size(), timer.seconds());
+                  (long long)t.steps, r.series.rows(), r.snapshots.size(), run.seconds());
       return 0;
     });
   });

@@ -14,7 +14,7 @@
 using namespace erodem;
 
 int main(int argc, char** argv) {
-  return tool_main("transport-fines", argc, argv, [&](CLI::App& app) {
+  return tool_main("transport-fines", argc, argv, [&](CLI::App& app, const ToolRun& run) {
     app.description(
         "Level-3 erosion (METHODS 6.5). Detachable particles = fines of the loose fraction\n"
         "(< 2 strong contacts, METHODS 4); the pore network is that of the skeleton (read\n"
@@ -95,8 +95,7 @@ int main(int argc, char** argv) {
             ->check(at_least(0))
             ->capture_default_str();
     app.add_option("--seed", *seed, "RNG seed (GSL mt19937)")->capture_default_str();
-    return [=, &app]() -> int {
-      WallTimer timer;
+    return [=, &run]() -> int {
       if (*axis < 1 || *axis > 3)
         throw UsageError("--axis must be 1, 2 or 3");
       if (*dir != -1 && *dir != 1)
@@ -149,7 +148,6 @@ int main(int argc, char** argv) {
             throw InputError(*netf + ": its particles are not this state's skeleton");
         g = std::move(pf.graph);
         meta.network = *netf;
-        meta.provenance.inputs.push_back(io::input_ref(*netf));
       } else {
         porenet::Options o;
         o.criterion = porenet::parse_criterion(*crit);
@@ -261,16 +259,11 @@ int main(int argc, char** argv) {
         meta.reflow_every = *clog ? to.reflow_every : 0;
       }
       meta.seed = *seed;
-      for (io::Provenance* pv : {&meta.provenance, &ef.provenance}) {
-        pv->tool = "transport-fines";
-        pv->command_line = io::join_argv(argc, argv);
-        pv->parameters_json = params_json(app);
-        pv->seed = *seed;
-      }
-      meta.provenance.inputs.insert(meta.provenance.inputs.begin(), io::input_ref(*in));
-      ef.provenance.inputs = meta.provenance.inputs;
+      std::vector<io::InputRef> inputs = {io::input_ref(*in)};
+      if (!netf->empty())
+        inputs.push_back(io::input_ref(*netf));
+      meta.provenance = ef.provenance = run.provenance(inputs, *seed);
       ef.summary = sm;
-      meta.provenance.wall_time_s = ef.provenance.wall_time_s = timer.seconds();
       // both files complete under temporary names, then renamed together (signals
       // blocked between the renames): a stop never leaves fates without their state
       h5::AtomicOutput fates_out(*fates), state_out(*out);
@@ -290,7 +283,7 @@ int main(int argc, char** argv) {
         std::printf("flow: k %.6g m2 before, %.6g m2 after (%zu solves)\n",
                     res.flow.front().permeability, res.flow.back().permeability, res.flow.size());
       std::printf("timings (s): network %.3f, transport %.3f; wrote %s and %s in %.3f s\n",
-                  t_network, t_walk, out->c_str(), fates->c_str(), timer.seconds());
+                  t_network, t_walk, out->c_str(), fates->c_str(), run.seconds());
       return 0;
     };
   });
