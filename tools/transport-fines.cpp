@@ -138,14 +138,7 @@ int main(int argc, char** argv) {
       WallTimer tnet;
       if (!netf->empty()) {
         io::PorenetFile pf = io::read_porenet_file(*netf);
-        if (!pf.meta.skeleton_only)
-          throw InputError(*netf + ": not a skeleton network (build it with --skeleton-only)");
-        if (pf.meta.particle_id != s.id)
-          throw InputError(*netf + ": built from another state (particle ids differ from " + *in +
-                           ")");
-        for (std::size_t i = 0; i < s.size(); ++i)
-          if (pf.meta.used[i] && !cls.in_skeleton[i])
-            throw InputError(*netf + ": its particles are not this state's skeleton");
+        io::check_skeleton_network(pf.meta, *netf, s, cls.in_skeleton, *in);
         g = std::move(pf.graph);
         meta.network = *netf;
       } else {

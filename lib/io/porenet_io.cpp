@@ -1,4 +1,5 @@
 #include "io/porenet_io.hpp"
+#include "core/error.hpp"
 #include "core/version.hpp"
 #include "io/h5.hpp"
 #include <cmath>
@@ -191,6 +192,19 @@ void write_porenet_file(const std::string& path, const Network& net, const Poren
     write_provenance(f, meta.provenance);
   }
   out.commit();
+}
+
+void check_skeleton_network(const PorenetMeta& meta, const std::string& network_name,
+                            const State& s, const std::vector<std::uint8_t>& in_skeleton,
+                            const std::string& state_name) {
+  if (!meta.skeleton_only)
+    throw InputError(network_name + ": not a skeleton network (build it with --skeleton-only)");
+  if (meta.particle_id != s.id)
+    throw InputError(network_name + ": built from another state (particle ids differ from " +
+                     state_name + ")");
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (meta.used[i] && !in_skeleton[i])
+      throw InputError(network_name + ": its particles are not this state's skeleton");
 }
 
 PorenetFile read_porenet_file(const std::string& path, bool tetrahedra) {

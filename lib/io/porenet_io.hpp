@@ -40,6 +40,14 @@ struct PorenetFile {
 /// constrictions; the tetrahedra are most of a large file)
 PorenetFile read_porenet_file(const std::string& path, bool tetrahedra = true);
 
+/// Refuses (InputError naming the files) a network that is not the skeleton network of the
+/// state `s` (named `state_name`): built without --skeleton-only, from another state (the
+/// particle ids differ), or on particles outside the skeleton (`in_skeleton`, from
+/// measure::classify_skeleton of s). The network of transport-fines --network.
+void check_skeleton_network(const PorenetMeta& meta, const std::string& network_name,
+                            const State& s, const std::vector<std::uint8_t>& in_skeleton,
+                            const std::string& state_name);
+
 inline constexpr const char* transport_schema = "erodem.transport";
 inline constexpr int transport_schema_version = 1;
 
