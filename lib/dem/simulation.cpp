@@ -1,6 +1,8 @@
 #include "dem/simulation.hpp"
 #include "core/error.hpp"
+#include "core/removal.hpp"
 #include "core/sphere.hpp"
+#include "core/walls.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/inertia.hpp"
 #include "dem/neighbour.hpp"
@@ -674,12 +676,10 @@ void Simulation::fix_axis(int axis) {
 }
 
 Vec3 Simulation::wall_stress() const {
-  const Vec3 s = box_.size();
-  Vec3 out;
+  Vec3 f; // total normal force on the two walls of each axis
   for (int k = 0; k < 3; ++k)
-    out[k] =
-        (wall_force_[2 * k] + wall_force_[2 * k + 1]) / (2.0 * s[(k + 1) % 3] * s[(k + 2) % 3]);
-  return out;
+    f[k] = wall_force_[2 * k] + wall_force_[2 * k + 1];
+  return erodem::wall_stress(f, box_.size());
 }
 
 Vec3 Simulation::strain() const {
@@ -812,43 +812,24 @@ State Simulation::state() const {
 // ---------------------------------------------------------------------------
 // particle set changes
 void Simulation::remove_particles(std::vector<std::size_t> idx) {
-  std::sort(idx.begin(), idx.end());
-  idx.erase(std::unique(idx.begin(), idx.end()), idx.end());
-  const std::size_t n = r_.size();
-  if (!idx.empty() && idx.back() >= n)
-    throw UsageError("dem: remove_particles: index out of range");
-  std::vector<std::int32_t> map(n, -1);
-  std::size_t q = 0, kept = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (q < idx.size() && idx[q] == i) {
-      ++q;
-      continue;
-    }
-    map[i] = static_cast<std::int32_t>(kept++);
-  }
-  auto compact = [&](auto& v) {
-    for (std::size_t i = 0; i < n; ++i)
-      if (map[i] >= 0)
-        v[map[i]] = v[i];
-    v.resize(kept);
-  };
-  compact(id_);
-  compact(fraction_);
-  compact(r_);
-  compact(x_);
-  compact(v_);
-  compact(w_);
-  compact(f_);
-  compact(t_);
-  compact(x_build_);
-  compact(r_build_);
+  const Renumbering map = renumbering_after_removal(r_.size(), idx, "dem: remove_particles");
+  map.compact(id_);
+  map.compact(fraction_);
+  map.compact(r_);
+  map.compact(x_);
+  map.compact(v_);
+  map.compact(w_);
+  map.compact(f_);
+  map.compact(t_);
+  map.compact(x_build_);
+  map.compact(r_build_);
   // keep the history of surviving pairs (the renumbering keeps the (a, b) order)
   std::size_t k = 0;
   for (std::size_t c = 0; c < pa_.size(); ++c) {
-    if (map[pa_[c]] < 0 || map[pb_[c]] < 0)
+    if (map.removed(pa_[c]) || map.removed(pb_[c]))
       continue;
-    pa_[k] = map[pa_[c]];
-    pb_[k] = map[pb_[c]];
+    pa_[k] = static_cast<std::int32_t>(map.new_index[pa_[c]]);
+    pb_[k] = static_cast<std::int32_t>(map.new_index[pb_[c]]);
     ft_[k] = ft_[c];
     nprev_[k] = nprev_[c];
     pf_[k] = pf_[c];

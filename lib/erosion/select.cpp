@@ -1,5 +1,6 @@
 #include "erosion/select.hpp"
 #include "core/error.hpp"
+#include "core/removal.hpp"
 #include "core/sphere.hpp"
 #include "measure/skeleton.hpp"
 #include "measure/stress.hpp"
@@ -34,35 +35,21 @@ double fine_mass(const State& s) {
 }
 
 void remove_particles(State& s, const std::vector<std::size_t>& indices) {
-  const std::size_t n = s.size();
-  std::vector<std::int64_t> map(n, 0);
-  for (std::size_t i : indices) {
-    if (i >= n)
-      throw Error(Exit::internal, "remove_particles: index out of range");
-    map[i] = -1;
-  }
-  std::size_t m = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (map[i] < 0)
-      continue;
-    map[i] = std::int64_t(m);
-    s.id[m] = s.id[i];
-    s.radius[m] = s.radius[i];
-    s.pos[m] = s.pos[i];
-    s.vel[m] = s.vel[i];
-    s.angvel[m] = s.angvel[i];
-    s.fraction[m] = s.fraction[i];
-    ++m;
-  }
-  s.resize(m);
+  const Renumbering r = renumbering_after_removal(s.size(), indices);
+  r.compact(s.id);
+  r.compact(s.radius);
+  r.compact(s.pos);
+  r.compact(s.vel);
+  r.compact(s.angvel);
+  r.compact(s.fraction);
   std::vector<Contact> kept;
   kept.reserve(s.contacts.size());
   for (Contact c : s.contacts) {
-    if (map[std::size_t(c.a)] < 0 || (c.b >= 0 && map[std::size_t(c.b)] < 0))
+    if (r.removed(std::size_t(c.a)) || (c.b >= 0 && r.removed(std::size_t(c.b))))
       continue;
-    c.a = map[std::size_t(c.a)];
+    c.a = r.new_index[std::size_t(c.a)];
     if (c.b >= 0)
-      c.b = map[std::size_t(c.b)];
+      c.b = r.new_index[std::size_t(c.b)];
     kept.push_back(c);
   }
   s.contacts.swap(kept);

@@ -1,6 +1,6 @@
 #include "measure/contact_geometry.hpp"
 #include "core/error.hpp"
-#include <limits>
+#include "core/walls.hpp"
 #include <string>
 
 namespace erodem::measure {
@@ -81,12 +81,7 @@ Vec3 wall_stress(const State& s) {
   for (const Contact& c : s.contacts)
     if (c.b < 0)
       f[wall_of_code(c.b) / 2] += c.fn;
-  const Vec3 L = s.box.size();
-  const Vec3 area(L[1] * L[2], L[0] * L[2], L[0] * L[1]);
-  Vec3 sig;
-  for (int i = 0; i < 3; ++i)
-    sig[i] = area[i] > 0.0 ? f[i] / (2.0 * area[i]) : std::numeric_limits<double>::quiet_NaN();
-  return sig;
+  return erodem::wall_stress(f, s.box.size());
 }
 
 } // namespace erodem::measure
