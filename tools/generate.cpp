@@ -2,6 +2,7 @@
 // six rigid walls, radii reduced by --radius-factor (METHODS 1, 3.1); or import a packing.
 #include "sample/generate.hpp"
 #include "common.hpp"
+#include "core/material_check.hpp"
 #include "io/h5.hpp"
 #include "io/state_io.hpp"
 #include <cstdio>
@@ -100,17 +101,18 @@ int main(int argc, char** argv) {
         ->check(interval(0, 1, true))
         ->capture_default_str();
     opsd->excludes(otext);
-    return [=, &app]() -> int {
+    const OptionNames names = {
+        {"solid density", "--density"}, {"k_n/D", "--kn-over-d"},
+        {"k_t/k_n", "--kt-over-kn"},    {"friction angle", "--friction"},
+        {"damping", "--damping"},       {"time-step safety factor", "--dt-safety"}};
+    return naming_options(names, [=, &app]() -> int {
       WallTimer timer;
       check_distinct_files({{"--psd", *psd_file}, {"--from-text", *text_file}},
                            {{"--output", *out}});
       h5::check_writable(*out, "--output");
       const Material& m = o->material;
-      if (!(m.density > 0) || !(m.kn_over_d > 0) || !(m.kt_over_kn >= 0) ||
-          !(m.friction_deg >= 0 && m.friction_deg < 90) || !(m.damping >= 0 && m.damping < 1) ||
-          !(m.dt_safety > 0 && m.dt_safety <= 1))
-        throw UsageError("material: density, --kn-over-d > 0; --kt-over-kn >= 0; --friction in "
-                         "[0,90); --damping in [0,1); --dt-safety in (0,1]");
+      if (const std::string bad = material_problem(m); !bad.empty())
+        throw UsageError(bad);
       if (m.damping < 0.05 && m.dt_safety > 0.2)
         std::fprintf(stderr,
                      "generate: warning: --damping %g with --dt-safety %g: collisions gain "
@@ -175,6 +177,6 @@ int main(int argc, char** argv) {
       std::printf("wrote %s (%zu particles) in %.3f s\n", out->c_str(), sf.state.size(),
                   timer.seconds());
       return 0;
-    };
+    });
   });
 }

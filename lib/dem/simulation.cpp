@@ -1,5 +1,6 @@
 #include "dem/simulation.hpp"
 #include "core/error.hpp"
+#include "core/material_check.hpp"
 #include "core/sphere.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/inertia.hpp"
@@ -70,10 +71,8 @@ Simulation::Simulation(const State& s, const Options& opt) : opt_(opt) {
   f_.assign(n, Vec3::Zero());
   t_.assign(n, Vec3::Zero());
   mat_ = s.material;
-  if (!(mat_.density > 0) || !(mat_.kn_over_d > 0) || !(mat_.kt_over_kn >= 0) ||
-      !(mat_.dt_safety > 0) || !(mat_.damping >= 0 && mat_.damping < 1) ||
-      !(mat_.friction_deg >= 0 && mat_.friction_deg < 90))
-    throw InputError("dem: material parameters out of range");
+  if (const std::string bad = material_problem(mat_); !bad.empty())
+    throw InputError("dem: material: " + bad);
   friction_deg_ = mat_.friction_deg;
   tan_phi_ = std::tan(friction_deg_ * std::numbers::pi / 180.0);
   zeta_ = mat_.damping;

@@ -1,4 +1,5 @@
 #include "io/state_io.hpp"
+#include "core/material_check.hpp"
 #include "core/version.hpp"
 #include "dem/neighbour.hpp"
 #include "io/h5.hpp"
@@ -441,10 +442,8 @@ StateFile read_state_file(const std::string& path, const ReadOptions& opt) {
   m.friction_deg = f.attr_double("/material", "friction_deg");
   m.damping = f.attr_double("/material", "damping");
   m.dt_safety = f.attr_double("/material", "dt_safety");
-  if (!(m.density > 0) || !(m.kn_over_d > 0) || !(m.kt_over_kn >= 0) ||
-      !(m.friction_deg >= 0 && m.friction_deg < 90) || !(m.damping >= 0 && m.damping < 1) ||
-      !(m.dt_safety > 0 && m.dt_safety <= 1))
-    f.fail("/material", "a material parameter is out of range");
+  if (const std::string bad = material_problem(m); !bad.empty())
+    f.fail("/material", bad);
   validate_state(sf.state, path);
 
   for (auto& name : f.attr_names("/summary")) {

@@ -1,6 +1,7 @@
 #include "sample/generate.hpp"
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "core/solid_mass.hpp"
 #include "core/sphere.hpp"
 #include <algorithm>
 #include <cmath>
@@ -310,10 +311,7 @@ State read_text_packing(const std::string& path, double fine_below, const Materi
   s.box.lo = lo;
   s.box.hi = hi;
   s.box.reference_size = hi - lo;
-  double mass = 0;
-  for (double r : s.radius)
-    mass += sphere_mass(r, m.density);
-  s.original_solid_mass = mass;
+  s.original_solid_mass = solid_mass(s);
   return s;
 }
 

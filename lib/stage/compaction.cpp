@@ -1,6 +1,6 @@
 #include "stage/compaction.hpp"
 #include "core/error.hpp"
-#include "core/sphere.hpp"
+#include "core/solid_mass.hpp"
 #include "dem/rigidity.hpp"
 #include "dem/time_step.hpp"
 #include "measure/contact_geometry.hpp"
@@ -216,8 +216,7 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
   double rmax = r_target[0];
   for (double r : r_target)
     rmax = std::max(rmax, r);
-  const dem::RigidityCheck rig =
-      dem::check_rigidity(m.kn_over_d, cf.stress, 2 * rmin, 2 * rmax);
+  const dem::RigidityCheck rig = dem::check_rigidity(m.kn_over_d, cf.stress, 2 * rmin, 2 * rmax);
   if (rig.refuse)
     throw UsageError(in.name + " at the confining stress: " + rig.message);
   if (!rig.message.empty())
@@ -419,12 +418,7 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
   // ---- the answer's summary ----
   CompactResult out;
   out.state = final_state;
-  if (!(out.state.original_solid_mass > 0)) {
-    double ms = 0.0;
-    for (double r : out.state.radius)
-      ms += m.density * measure::sphere_volume(r);
-    out.state.original_solid_mass = ms;
-  }
+  out.state.original_solid_mass = original_solid_mass(out.state);
   out.series = rs.series;
   const measure::VoidRatios v = measure::void_ratios(out.state);
   const measure::Coordination co = measure::coordination(out.state);
