@@ -87,16 +87,11 @@ std::vector<std::size_t> fines_of(const State& s) {
       f.push_back(i);
   return f;
 }
-/// seeded Fisher-Yates shuffle (portable: erodem::Rng, not std::shuffle)
-void shuffle(std::vector<std::size_t>& v, Rng& rng) {
-  for (std::size_t i = v.size(); i > 1; --i)
-    std::swap(v[i - 1], v[rng.index(i)]);
-}
 } // namespace
 
 Selection select_random(const State& s, double target, Rng& rng) {
   auto f = fines_of(s);
-  shuffle(f, rng);
+  rng.shuffle(f);
   return take_until(s, f, target);
 }
 
@@ -106,8 +101,8 @@ Selection select_forcechain(const State& s, double target, Rng& rng) {
   for (std::size_t i : fines_of(s))
     (k.in_skeleton[i] ? skel : loose).push_back(i);
   // random order first, then a stable sort by the key: ties stay in the random order
-  shuffle(loose, rng);
-  shuffle(skel, rng);
+  rng.shuffle(loose);
+  rng.shuffle(skel);
   std::stable_sort(loose.begin(), loose.end(),
                    [&](auto a, auto b) { return k.n_contacts[a] < k.n_contacts[b]; });
   std::stable_sort(skel.begin(), skel.end(),

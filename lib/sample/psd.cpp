@@ -86,22 +86,16 @@ double Psd::mean_mass(Fraction f, double rho) const {
 }
 double Psd::draw(Fraction f, Rng& rng) const {
   // segment by number share (mass share / mean particle mass), then inverse CDF
-  double total = 0;
+  std::vector<const PsdSegment*> seg;
+  std::vector<double> share;
   for (auto& s : segments)
-    if (s.fraction == f && s.mass_fraction > 0)
-      total += s.mass_fraction / mean_d3(s.d_lo, s.d_hi);
-  double u = rng.uniform() * total;
-  const PsdSegment* pick = nullptr;
-  for (auto& s : segments) {
-    if (s.fraction != f || s.mass_fraction <= 0)
-      continue;
-    pick = &s;
-    u -= s.mass_fraction / mean_d3(s.d_lo, s.d_hi);
-    if (u < 0)
-      break;
-  }
-  if (!pick)
+    if (s.fraction == f && s.mass_fraction > 0) {
+      seg.push_back(&s);
+      share.push_back(s.mass_fraction / mean_d3(s.d_lo, s.d_hi));
+    }
+  if (seg.empty())
     throw Error(Exit::internal, "PSD has no segment of the requested fraction");
+  const PsdSegment* pick = seg[rng.discrete(share)];
   return inverse_cdf_inv_cube(pick->d_lo, pick->d_hi, rng.uniform());
 }
 
