@@ -2,10 +2,10 @@
 #include "io/porenet_io.hpp"
 #include "io/state_io.hpp"
 #include "test_porenet_fixtures.hpp"
+#include "tool_runner.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
-#include <sys/wait.h>
 #include <unistd.h>
 
 using namespace erodem;
@@ -130,6 +130,14 @@ TEST_CASE("build-porenet: bad input gives a clear error, an exit code and no fil
   }
   SECTION("bad option") {
     bad(p, "--criterion nonsense", 2);
+    // the library names the quantity, the tool its option
+    const std::string in = (d / "in.h5").string(), log = (d / "log").string();
+    CHECK(test::run_tool("build-porenet", "-i " + in + " -o " + out + " --optimizer x", log) == 2);
+    CHECK(test::slurp(log).find("build-porenet: error: --optimizer 'x': not one of constrained, "
+                                "study") != std::string::npos);
+    CHECK(test::run_tool("build-porenet", "-i " + in + " -o " + out + " --criterion y", log) == 2);
+    CHECK(test::slurp(log).find("build-porenet: error: --criterion 'y': not one of") !=
+          std::string::npos);
   }
   SECTION("missing input") {
     CHECK(run("-i " + (d / "missing.h5").string() + " -o " + out) == 4);

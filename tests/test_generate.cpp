@@ -54,6 +54,12 @@ TEST_CASE("bad options give exit code 2 and no file", "[generate]") {
   CHECK(run_tool("generate", "--coarse 0" + o) == 2);
   CHECK(run_tool("generate", "--total 0" + o) == 2);
   CHECK(run_tool("generate", "--coarse 5 --total 10" + o) == 2); // two sizings
+  // a library error names the quantity; generate reports it under its option
+  const std::string log = test::temp_dir("gen3_log") + "/log";
+  CHECK(run_tool("generate", "--fc 1 --coarse 5" + o, log) == 2);
+  CHECK(test::slurp(log).find("generate: error: --coarse: fc = 1 leaves no coarse") !=
+        std::string::npos);
+  fs::remove_all(fs::path(log).parent_path());
   CHECK(run_tool("generate", "--coarse 5 --no-such-option" + o) == 2);
   CHECK(run_tool("generate", "--coarse 5 -o /nonexistent_dir_q/x.h5") == 4); // I/O failure
   CHECK(run_tool("generate", "--coarse 5 --friction 95" + o) == 2);

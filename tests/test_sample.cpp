@@ -136,6 +136,23 @@ TEST_CASE("bad PSD parameters are usage errors", "[sample]") {
   CHECK_THROWS_AS(binary_psd(-0.1, 3, 1e-3, 2, 2), UsageError);
   CHECK_THROWS_AS(binary_psd(1.1, 3, 1e-3, 2, 2), UsageError);
   CHECK_THROWS_AS(binary_psd(0.3, 0.5, 1e-3, 2, 2), UsageError);
+  // the library names quantities, not the tools' options (tools/generate.cpp maps them)
+  using Catch::Matchers::StartsWith;
+  CHECK_THROWS_WITH(binary_psd(1.1, 3, 1e-3, 2, 2), StartsWith("fine content 1.1"));
+  CHECK_THROWS_WITH(binary_psd(0.3, 0.5, 1e-3, 2, 2), StartsWith("gap ratio 0.5"));
+  CHECK_THROWS_WITH(binary_psd(0.3, 3, 0, 2, 2), StartsWith("smallest fine diameter:"));
+  CHECK_THROWS_WITH(binary_psd(0.3, 3, 1e-3, 0.5, 2), StartsWith("fine width ratio:"));
+  CHECK_THROWS_WITH(binary_psd(0.3, 3, 1e-3, 2, 0.5), StartsWith("coarse width ratio:"));
+  GenerateOptions go;
+  GenerateReport rep;
+  CHECK_THROWS_WITH(generate_cloud(binary_psd(0.3, 3, 1e-3, 2, 2), go, rep),
+                    StartsWith("sample size: give exactly one of"));
+  go.sizing.n_total = 0;
+  CHECK_THROWS_WITH(generate_cloud(binary_psd(0.3, 3, 1e-3, 2, 2), go, rep),
+                    StartsWith("total count 0: must be > 0"));
+  go.radius_factor = 2;
+  CHECK_THROWS_WITH(generate_cloud(binary_psd(0.3, 3, 1e-3, 2, 2), go, rep),
+                    StartsWith("radius factor: must be in (0, 1]"));
   CHECK_THROWS_AS(table_psd({1e-3, 2e-3}, {0, 50}, 1e-3), InputError);
   CHECK_THROWS_AS(table_psd({2e-3, 1e-3}, {0, 100}, 1e-3), InputError);
 }

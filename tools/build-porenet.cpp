@@ -69,7 +69,9 @@ int main(int argc, char** argv) {
                    "for any count")
         ->check(at_least(0))
         ->capture_default_str();
-    return [=, &app]() -> int {
+    const OptionNames names = {{"merging criterion", "--criterion"},
+                               {"inscribed-sphere optimizer", "--optimizer"}};
+    return naming_options(names, [=, &app]() -> int {
       WallTimer timer;
       if (!std::isfinite(*gamma) || *gamma < -1 || *gamma > 1)
         throw UsageError("--gamma-th must be in [-1, 1]");
@@ -158,6 +160,6 @@ int main(int argc, char** argv) {
                   st.overlap_tets);
       std::printf("wrote %s in %.3f s\n", out->c_str(), timer.seconds());
       return 0;
-    };
+    });
   });
 }

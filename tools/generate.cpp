@@ -101,10 +101,23 @@ int main(int argc, char** argv) {
         ->check(interval(0, 1, true))
         ->capture_default_str();
     opsd->excludes(otext);
-    const OptionNames names = {
-        {"solid density", "--density"}, {"k_n/D", "--kn-over-d"},
-        {"k_t/k_n", "--kt-over-kn"},    {"friction angle", "--friction"},
-        {"damping", "--damping"},       {"time-step safety factor", "--dt-safety"}};
+    const OptionNames names = {{"fine content", "--fc"},
+                               {"gap ratio", "--gap-ratio"},
+                               {"smallest fine diameter", "--fine-min-mm"},
+                               {"fine width ratio", "--fine-width"},
+                               {"coarse width ratio", "--coarse-width"},
+                               {"coarse count", "--coarse"},
+                               {"total count", "--total"},
+                               {"L/D_max", "--l-over-dmax"},
+                               {"assumed porosity", "--porosity"},
+                               {"initial porosity", "--initial-porosity"},
+                               {"radius factor", "--radius-factor"},
+                               {"solid density", "--density"},
+                               {"k_n/D", "--kn-over-d"},
+                               {"k_t/k_n", "--kt-over-kn"},
+                               {"friction angle", "--friction"},
+                               {"damping", "--damping"},
+                               {"time-step safety factor", "--dt-safety"}};
     return naming_options(names, [=, &app]() -> int {
       WallTimer timer;
       check_distinct_files({{"--psd", *psd_file}, {"--from-text", *text_file}},
@@ -143,6 +156,8 @@ int main(int argc, char** argv) {
         std::printf("imported %zu particles (%zu fines) from %s\n", sf.state.size(), nf,
                     text_file->c_str());
       } else {
+        if (onc->count() + ont->count() + olod->count() != 1)
+          throw UsageError("give exactly one of --coarse, --total, --l-over-dmax");
         sample::Psd psd;
         if (!psd_file->empty()) {
           if (!(*fine_below > 0))

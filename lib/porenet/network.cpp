@@ -17,7 +17,7 @@ Criterion parse_criterion(const std::string& s) {
     return Criterion::shire;
   if (s == "l1")
     return Criterion::l1;
-  throw UsageError("--criterion: '" + s + "' is not one of new, shire, l1");
+  throw UsageError("merging criterion '" + s + "': not one of new, shire, l1");
 }
 std::string to_string(Criterion c) {
   return c == Criterion::new_technique ? "new" : c == Criterion::shire ? "shire" : "l1";
@@ -27,7 +27,7 @@ Optimizer parse_optimizer(const std::string& s) {
     return Optimizer::constrained;
   if (s == "study")
     return Optimizer::study;
-  throw UsageError("--optimizer: '" + s + "' is not one of constrained, study");
+  throw UsageError("inscribed-sphere optimizer '" + s + "': not one of constrained, study");
 }
 std::string to_string(Optimizer o) {
   return o == Optimizer::constrained ? "constrained" : "study";

@@ -17,7 +17,8 @@ void draw_diameters(const Psd& psd, const GenerateOptions& opt, double rho,
   int given =
       int(sz.n_coarse.has_value()) + int(sz.n_total.has_value()) + int(sz.l_over_dmax.has_value());
   if (given != 1)
-    throw UsageError("give exactly one of --coarse, --total, --l-over-dmax");
+    throw UsageError(
+        "sample size: give exactly one of the coarse count, the total count and L/D_max");
   const double fc = psd.fine_content();
   rep.fc_target = fc;
   const bool hasC = psd.has(coarse), hasF = psd.has(fine);
@@ -28,14 +29,14 @@ void draw_diameters(const Psd& psd, const GenerateOptions& opt, double rho,
   double fine_mass_target = 0;
   if (sz.n_coarse) {
     if (*sz.n_coarse <= 0)
-      throw UsageError("--coarse " + std::to_string(*sz.n_coarse) + ": must be > 0");
+      throw UsageError("coarse count " + std::to_string(*sz.n_coarse) + ": must be > 0");
     if (!hasC)
       throw UsageError(
-          "--coarse: fc = 1 leaves no coarse particles; size by --total or --l-over-dmax");
+          "coarse count: fc = 1 leaves no coarse particles; size by the total count or L/D_max");
     n_c = *sz.n_coarse;
   } else if (sz.n_total) {
     if (*sz.n_total <= 0)
-      throw UsageError("--total " + std::to_string(*sz.n_total) + ": must be > 0");
+      throw UsageError("total count " + std::to_string(*sz.n_total) + ": must be > 0");
     if (hasC) {
       // expected N_f/N_c = (fc/(1-fc)) * mean coarse mass / mean fine mass
       double ratio = hasF ? fc / (1 - fc) * mC / mF : 0.0;
@@ -46,9 +47,9 @@ void draw_diameters(const Psd& psd, const GenerateOptions& opt, double rho,
   } else {
     double l = *sz.l_over_dmax;
     if (!(l > 0) || !std::isfinite(l))
-      throw UsageError("--l-over-dmax: must be > 0");
+      throw UsageError("L/D_max: must be > 0");
     if (!(sz.porosity > 0 && sz.porosity < 1))
-      throw UsageError("--porosity: must be in (0, 1)");
+      throw UsageError("assumed porosity: must be in (0, 1)");
     double edge = l * psd.d_max();
     double solid = (1 - sz.porosity) * edge * edge * edge;
     if (hasC)
@@ -218,9 +219,9 @@ void spatial_order(State& s) {
 
 State generate_cloud(const Psd& psd, const GenerateOptions& opt, GenerateReport& rep) {
   if (!(opt.initial_porosity > 0 && opt.initial_porosity < 1))
-    throw UsageError("--initial-porosity: must be in (0, 1)");
+    throw UsageError("initial porosity: must be in (0, 1)");
   if (!(opt.radius_factor > 0 && opt.radius_factor <= 1))
-    throw UsageError("--radius-factor: must be in (0, 1]");
+    throw UsageError("radius factor: must be in (0, 1]");
   const double rho = opt.material.density;
   std::vector<double> d;
   std::vector<std::uint8_t> fr;
@@ -261,7 +262,7 @@ State generate_cloud(const Psd& psd, const GenerateOptions& opt, GenerateReport&
     if (!placed)
       throw UsageError("could not place particle " + std::to_string(i) + " (d = " +
                        std::to_string(d[i]) + " m) after " + std::to_string(opt.max_attempts) +
-                       " trials: raise --initial-porosity or lower --radius-factor");
+                       " trials: raise the initial porosity or lower the radius factor");
     s.id[i] = static_cast<std::int64_t>(i);
     s.radius[i] = r;
     s.fraction[i] = fr[i];

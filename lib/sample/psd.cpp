@@ -101,13 +101,15 @@ double Psd::draw(Fraction f, Rng& rng) const {
 
 Psd binary_psd(double fc, double gr, double dmin, double fw, double cw) {
   if (!(fc >= 0 && fc <= 1))
-    throw UsageError("--fc " + std::to_string(fc) + ": fine content must be in [0, 1]");
+    throw UsageError("fine content " + std::to_string(fc) + ": must be in [0, 1]");
   if (!(gr >= 1))
-    throw UsageError("--gap-ratio " + std::to_string(gr) + ": must be >= 1 (D_min/d_max)");
+    throw UsageError("gap ratio " + std::to_string(gr) + ": must be >= 1 (D_min/d_max)");
   if (!(dmin > 0) || !std::isfinite(dmin))
-    throw UsageError("--fine-min: must be > 0");
-  if (!(fw >= 1) || !(cw >= 1))
-    throw UsageError("--fine-width/--coarse-width: max/min ratio must be >= 1");
+    throw UsageError("smallest fine diameter: must be > 0");
+  if (!(fw >= 1))
+    throw UsageError("fine width ratio: must be >= 1 (d_max/d_min)");
+  if (!(cw >= 1))
+    throw UsageError("coarse width ratio: must be >= 1 (D_max/D_min)");
   Psd p;
   const double dmaxf = dmin * fw;
   p.fine_below = dmaxf * (1 + 1e-12);
