@@ -4,6 +4,7 @@
 #include "dem/contact_law.hpp"
 #include "dem/inertia.hpp"
 #include "dem/neighbour.hpp"
+#include "dem/pair_arrays.hpp"
 #include "dem/rigidity.hpp"
 #include "dem/simulation.hpp"
 #include "measure/stress.hpp"
@@ -626,4 +627,37 @@ TEST_CASE("triaxial rows carry the homogenised vs wall mismatch", "[dem][shear]"
   };
   REQUIRE(at(rows) < rows.names.size());
   CHECK(rows.columns[at(rows)] == std::vector<double>{want});
+}
+
+TEST_CASE("PairArrays gathered carries every field of the source entry and zeroes new pairs",
+          "[dem]") {
+  dem::PairArrays p;
+  std::size_t fields = 0;
+  dem::PairArrays::each_member([&](auto) { ++fields; });
+  CHECK(fields == 9); // a b ft nprev force n_cross_ft fn la lb
+  for (int k = 0; k < 3; ++k) {
+    p.a.push_back(k);
+    p.b.push_back(10 + k);
+    p.ft.push_back(Vec3(k, 1, 2));
+    p.nprev.push_back(Vec3(0, k, 1));
+    p.force.push_back(Vec3(1, 0, k));
+    p.n_cross_ft.push_back(Vec3(k, k, k));
+    p.fn.push_back(1.5 * k);
+    p.la.push_back(2.5 * k);
+    p.lb.push_back(3.5 * k);
+  }
+  const dem::PairArrays q = p.gathered({2, -1, 0});
+  REQUIRE(q.size() == 3);
+  dem::PairArrays::each_member([&](auto m) { CHECK((q.*m).size() == 3); });
+  CHECK(q.a == std::vector<std::int32_t>{2, 0, 0});
+  CHECK(q.b == std::vector<std::int32_t>{12, 0, 10});
+  CHECK(q.ft[0] == Vec3(2, 1, 2));
+  CHECK(q.ft[1] == Vec3::Zero());
+  CHECK(q.nprev[2] == Vec3(0, 0, 1));
+  CHECK(q.force[0] == Vec3(1, 0, 2));
+  CHECK(q.n_cross_ft[1] == Vec3::Zero());
+  CHECK(q.fn == std::vector<double>{3.0, 0.0, 0.0});
+  CHECK(q.la == std::vector<double>{5.0, 0.0, 0.0});
+  CHECK(q.lb == std::vector<double>{7.0, 0.0, 0.0});
+  CHECK(p.gathered({}).size() == 0);
 }

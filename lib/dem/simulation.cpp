@@ -98,14 +98,15 @@ Simulation::Simulation(const State& s, const Options& opt) : opt_(opt) {
       throw InputError("dem: contact force not finite");
     const auto a = static_cast<std::int32_t>(std::min(c.a, c.b));
     const auto b = static_cast<std::int32_t>(std::max(c.a, c.b));
-    const auto first = pb_.begin() + own_start_[a], last = pb_.begin() + own_start_[a + 1];
+    const auto first = pairs_.b.begin() + own_start_[a],
+               last = pairs_.b.begin() + own_start_[a + 1];
     auto it = std::lower_bound(first, last, b);
     if (it == last || *it != b)
       continue; // not touching: no history to keep
-    const auto k = it - pb_.begin();
+    const auto k = it - pairs_.b.begin();
     if (tan_phi_ > 0.0)
-      ft_[k] = (c.a == a) ? c.ft : Vec3(-c.ft);
-    nprev_[k] = (x_[b] - x_[a]).normalized();
+      pairs_.ft[k] = (c.a == a) ? c.ft : Vec3(-c.ft);
+    pairs_.nprev[k] = (x_[b] - x_[a]).normalized();
   }
   compute_forces_static();
   if (opt_.fixed_dt > 0.0) {
@@ -169,38 +170,25 @@ void Simulation::rebuild() {
   const std::size_t np = pl.a.size();
   // carry the history and the last force of pairs present in both lists (both sorted
   // by (a, b)); a carried fn > 0 marks a pair that was touching
-  std::vector<Vec3> ft(np, Vec3::Zero()), nprev(np, Vec3::Zero()), pf(np, Vec3::Zero()),
-      pnxt(np, Vec3::Zero());
-  std::vector<double> pfn(np, 0.0), pla(np, 0.0), plb(np, 0.0);
+  std::vector<std::int64_t> src(np, -1);
+  const std::vector<std::int32_t>&oa = pairs_.a, &ob = pairs_.b;
   std::size_t o = 0;
-  for (std::size_t k = 0; k < np && o < pa_.size(); ++k) {
+  for (std::size_t k = 0; k < np && o < oa.size(); ++k) {
     const std::int64_t key = (std::int64_t(pl.a[k]) << 32) | pl.b[k];
-    while (o < pa_.size() && ((std::int64_t(pa_[o]) << 32) | pb_[o]) < key)
+    while (o < oa.size() && ((std::int64_t(oa[o]) << 32) | ob[o]) < key)
       ++o;
-    if (o < pa_.size() && pa_[o] == pl.a[k] && pb_[o] == pl.b[k]) {
-      ft[k] = ft_[o];
-      nprev[k] = nprev_[o];
-      pf[k] = pf_[o];
-      pnxt[k] = pnxt_[o];
-      pfn[k] = pfn_[o];
-      pla[k] = pla_[o];
-      plb[k] = plb_[o];
-    }
+    if (o < oa.size() && oa[o] == pl.a[k] && ob[o] == pl.b[k])
+      src[k] = static_cast<std::int64_t>(o);
   }
-  pa_ = std::move(pl.a);
-  pb_ = std::move(pl.b);
-  ft_ = std::move(ft);
-  nprev_ = std::move(nprev);
-  pf_ = std::move(pf);
-  pnxt_ = std::move(pnxt);
-  pfn_ = std::move(pfn);
-  pla_ = std::move(pla);
-  plb_ = std::move(plb);
+  PairArrays next = pairs_.gathered(src);
+  next.a = std::move(pl.a);
+  next.b = std::move(pl.b);
+  pairs_ = std::move(next);
   own_start_.assign(n + 1, 0);
   in_start_.assign(n + 1, 0);
   for (std::size_t k = 0; k < np; ++k) {
-    ++own_start_[pa_[k] + 1];
-    ++in_start_[pb_[k] + 1];
+    ++own_start_[pairs_.a[k] + 1];
+    ++in_start_[pairs_.b[k] + 1];
   }
   for (std::size_t i = 1; i <= n; ++i) {
     own_start_[i] += own_start_[i - 1];
@@ -210,7 +198,7 @@ void Simulation::rebuild() {
   {
     std::vector<std::int32_t> fill(in_start_.begin(), in_start_.end() - 1);
     for (std::size_t k = 0; k < np; ++k)
-      in_list_[fill[pb_[k]]++] = static_cast<std::int32_t>(k);
+      in_list_[fill[pairs_.b[k]]++] = static_cast<std::int32_t>(k);
   }
   // wall candidates
   wp_.clear();
@@ -257,37 +245,37 @@ void Simulation::maybe_rebuild(double dmax2) {
 // ---------------------------------------------------------------------------
 // forces
 template <bool Friction> void Simulation::compute_forces() {
-  const std::int64_t np = static_cast<std::int64_t>(pa_.size());
+  const std::int64_t np = static_cast<std::int64_t>(pairs_.size());
   const double dt = dt_, tp = tan_phi_;
   double worst = 0.0; // largest relative overlap of this step
 #pragma omp parallel num_threads(nt_)
   {
 #pragma omp for schedule(static) reduction(max : worst)
     for (std::int64_t c = 0; c < np; ++c) {
-      const std::int32_t a = pa_[c], b = pb_[c];
+      const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
       // most Verlet pairs are not touching: leave them untouched unless they just separated
       const double rs = r_[a] + r_[b];
       if ((x_[b] - x_[a]).squaredNorm() >= rs * rs) {
-        if (pfn_[c] != 0.0) {
-          pfn_[c] = 0.0;
-          pf_[c].setZero();
+        if (pairs_.fn[c] != 0.0) {
+          pairs_.fn[c] = 0.0;
+          pairs_.force[c].setZero();
           if constexpr (Friction) {
-            pnxt_[c].setZero();
-            pla_[c] = plb_[c] = 0.0;
-            ft_[c].setZero(); // history lost on separation (METHODS 2.1)
+            pairs_.n_cross_ft[c].setZero();
+            pairs_.la[c] = pairs_.lb[c] = 0.0;
+            pairs_.ft[c].setZero(); // history lost on separation (METHODS 2.1)
           }
         }
         continue;
       }
       const PairForce pf =
           contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
-                                kn_[b], kt_[a], kt_[b], dt, tp, ft_[c], nprev_[c]);
-      pfn_[c] = pf.fn;
-      pf_[c] = pf.force;
+                                kn_[b], kt_[a], kt_[b], dt, tp, pairs_.ft[c], pairs_.nprev[c]);
+      pairs_.fn[c] = pf.fn;
+      pairs_.force[c] = pf.force;
       if constexpr (Friction) {
-        pnxt_[c] = pf.n_cross_ft;
-        pla_[c] = pf.la;
-        plb_[c] = pf.lb;
+        pairs_.n_cross_ft[c] = pf.n_cross_ft;
+        pairs_.la[c] = pf.la;
+        pairs_.lb[c] = pf.lb;
       }
       worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
     }
@@ -307,18 +295,19 @@ template <bool Friction> void Simulation::compute_forces() {
 }
 
 void Simulation::compute_forces_static() {
-  const std::int64_t np = static_cast<std::int64_t>(pa_.size());
+  const std::int64_t np = static_cast<std::int64_t>(pairs_.size());
 #pragma omp parallel for schedule(static) num_threads(nt_)
   for (std::int64_t c = 0; c < np; ++c) {
-    const std::int32_t a = pa_[c], b = pb_[c];
-    const PairForce pf = contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], ft_[c]);
-    pfn_[c] = pf.fn;
-    pf_[c] = pf.force;
-    pnxt_[c] = pf.n_cross_ft;
-    pla_[c] = pf.la;
-    plb_[c] = pf.lb;
+    const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
+    const PairForce pf =
+        contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], pairs_.ft[c]);
+    pairs_.fn[c] = pf.fn;
+    pairs_.force[c] = pf.force;
+    pairs_.n_cross_ft[c] = pf.n_cross_ft;
+    pairs_.la[c] = pf.la;
+    pairs_.lb[c] = pf.lb;
     if (pf.fn == 0.0)
-      ft_[c].setZero();
+      pairs_.ft[c].setZero();
   }
   const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
   for (std::int64_t e = 0; e < nw; ++e) {
@@ -350,15 +339,15 @@ template <bool Friction> void Simulation::gather_particles() {
   for (std::int64_t i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c) {
-      f += pf_[c];
+      f += pairs_.force[c];
       if constexpr (Friction)
-        t += pla_[c] * pnxt_[c];
+        t += pairs_.la[c] * pairs_.n_cross_ft[c];
     }
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q) {
       const std::int32_t c = in_list_[q];
-      f -= pf_[c];
+      f -= pairs_.force[c];
       if constexpr (Friction)
-        t += plb_[c] * pnxt_[c];
+        t += pairs_.lb[c] * pairs_.n_cross_ft[c];
     }
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
       const int w = ww_[e];
@@ -523,10 +512,10 @@ double Simulation::critical_dt() const {
     Vec3 ktr = Vec3::Zero(), krot = Vec3::Zero();
     bool any = false;
     auto add_pair = [&](std::int32_t c, double arm) {
-      if (pfn_[c] <= 0.0)
+      if (pairs_.fn[c] <= 0.0)
         return;
       any = true;
-      const std::int32_t a = pa_[c], b = pb_[c];
+      const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
       const Vec3 nn = (x_[b] - x_[a]).normalized().cwiseAbs2();
       const double kn = series_stiffness(kn_[a], kn_[b]);
       // translational dof k: K_n n_k^2 (+ K_t (1 - n_k^2) with friction)
@@ -538,9 +527,9 @@ double Simulation::critical_dt() const {
       }
     };
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      add_pair(c, pla_[c]);
+      add_pair(c, pairs_.la[c]);
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
-      add_pair(in_list_[q], plb_[in_list_[q]]);
+      add_pair(in_list_[q], pairs_.lb[in_list_[q]]);
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
       if (wfn_[e] > 0.0) {
         any = true;
@@ -564,7 +553,7 @@ double Simulation::critical_dt() const {
 
 void Simulation::update_dt() {
   bool any = false;
-  for (double fn : pfn_)
+  for (double fn : pairs_.fn)
     if (fn > 0.0) {
       any = true;
       break;
@@ -595,8 +584,8 @@ void Simulation::fail_particle(std::size_t i, const std::string& what) const {
 
 Simulation::Overlap Simulation::worst_overlap() const {
   Overlap w;
-  for (std::size_t c = 0; c < pa_.size(); ++c) {
-    const std::int32_t a = pa_[c], b = pb_[c];
+  for (std::size_t c = 0; c < pairs_.size(); ++c) {
+    const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
     const double rel = (r_[a] + r_[b] - (x_[b] - x_[a]).norm()) / std::min(r_[a], r_[b]);
     if (rel > w.rel) {
       w.rel = rel;
@@ -641,11 +630,11 @@ void Simulation::set_friction(double deg) {
     throw UsageError("dem: friction angle must be in [0, 90) deg");
   friction_deg_ = deg;
   tan_phi_ = std::tan(deg * std::numbers::pi / 180.0);
-  for (std::size_t c = 0; c < ft_.size(); ++c) {
-    const double fmax = pfn_[c] * tan_phi_;
-    const double f2 = ft_[c].squaredNorm();
+  for (std::size_t c = 0; c < pairs_.size(); ++c) {
+    const double fmax = pairs_.fn[c] * tan_phi_;
+    const double f2 = pairs_.ft[c].squaredNorm();
     if (f2 > fmax * fmax)
-      ft_[c] *= (fmax > 0.0 ? fmax / std::sqrt(f2) : 0.0);
+      pairs_.ft[c] *= (fmax > 0.0 ? fmax / std::sqrt(f2) : 0.0);
   }
   compute_forces_static();
 }
@@ -691,12 +680,12 @@ double Simulation::unbalanced_ratio(int min_contacts) const {
   std::vector<std::int32_t> nc(f_.size(), 0);
   double sum_c = 0.0, sum_res = 0.0;
   std::size_t n_c = 0, n_p = 0;
-  for (std::size_t c = 0; c < pf_.size(); ++c)
-    if (pfn_[c] > 0.0) {
-      sum_c += pf_[c].norm();
+  for (std::size_t c = 0; c < pairs_.size(); ++c)
+    if (pairs_.fn[c] > 0.0) {
+      sum_c += pairs_.force[c].norm();
       ++n_c;
-      ++nc[pa_[c]];
-      ++nc[pb_[c]];
+      ++nc[pairs_.a[c]];
+      ++nc[pairs_.b[c]];
     }
   for (std::size_t e = 0; e < wfn_.size(); ++e)
     if (wfn_[e] > 0.0) {
@@ -746,14 +735,14 @@ double Simulation::kinetic_energy_synchronized() const {
 
 double Simulation::elastic_energy() const {
   double e = 0.0;
-  for (std::size_t c = 0; c < pa_.size(); ++c) {
-    if (pfn_[c] <= 0.0)
+  for (std::size_t c = 0; c < pairs_.size(); ++c) {
+    if (pairs_.fn[c] <= 0.0)
       continue;
-    const std::int32_t a = pa_[c], b = pb_[c];
-    e += pfn_[c] * pfn_[c] / (2.0 * series_stiffness(kn_[a], kn_[b]));
+    const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
+    e += pairs_.fn[c] * pairs_.fn[c] / (2.0 * series_stiffness(kn_[a], kn_[b]));
     const double kt = series_stiffness(kt_[a], kt_[b]);
     if (kt > 0.0)
-      e += ft_[c].squaredNorm() / (2.0 * kt);
+      e += pairs_.ft[c].squaredNorm() / (2.0 * kt);
   }
   for (std::size_t e2 = 0; e2 < wp_.size(); ++e2)
     if (wfn_[e2] > 0.0)
@@ -763,7 +752,7 @@ double Simulation::elastic_energy() const {
 
 std::size_t Simulation::contact_count() const {
   return static_cast<std::size_t>(
-      std::count_if(pfn_.begin(), pfn_.end(), [](double f) { return f > 0.0; }));
+      std::count_if(pairs_.fn.begin(), pairs_.fn.end(), [](double f) { return f > 0.0; }));
 }
 std::size_t Simulation::wall_contact_count() const {
   return static_cast<std::size_t>(
@@ -775,8 +764,8 @@ std::size_t Simulation::memory_bytes() const {
   auto add = [&](const auto& v) { b += v.capacity() * sizeof(v[0]); };
   add(id_), add(fraction_), add(r_), add(m_), add(inv_m_), add(inv_i_), add(kn_), add(kt_);
   add(x_), add(v_), add(w_), add(f_), add(t_);
-  add(pa_), add(pb_), add(ft_), add(nprev_), add(pf_), add(pnxt_), add(pfn_), add(pla_);
-  add(plb_), add(own_start_), add(in_start_), add(in_list_);
+  b += pairs_.bytes();
+  add(own_start_), add(in_start_), add(in_list_);
   add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
   return b;
 }
@@ -795,8 +784,8 @@ State Simulation::state() const {
   s.material.damping = zeta_;
   for (std::size_t i = 0; i < r_.size(); ++i) {
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      if (pfn_[c] > 0.0)
-        s.contacts.push_back(Contact{pa_[c], pb_[c], pfn_[c], ft_[c]});
+      if (pairs_.fn[c] > 0.0)
+        s.contacts.push_back(Contact{pairs_.a[c], pairs_.b[c], pairs_.fn[c], pairs_.ft[c]});
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
       if (wfn_[e] > 0.0)
         s.contacts.push_back(Contact{std::int64_t(i), wall_code(ww_[e]), wfn_[e], Vec3::Zero()});
@@ -842,27 +831,15 @@ void Simulation::remove_particles(std::vector<std::size_t> idx) {
   compact(x_build_);
   compact(r_build_);
   // keep the history of surviving pairs (the renumbering keeps the (a, b) order)
-  std::size_t k = 0;
-  for (std::size_t c = 0; c < pa_.size(); ++c) {
-    if (map[pa_[c]] < 0 || map[pb_[c]] < 0)
-      continue;
-    pa_[k] = map[pa_[c]];
-    pb_[k] = map[pb_[c]];
-    ft_[k] = ft_[c];
-    nprev_[k] = nprev_[c];
-    pf_[k] = pf_[c];
-    pnxt_[k] = pnxt_[c];
-    pfn_[k] = pfn_[c];
-    pla_[k] = pla_[c];
-    plb_[k] = plb_[c];
-    ++k;
+  std::vector<std::int64_t> keep;
+  for (std::size_t c = 0; c < pairs_.size(); ++c)
+    if (map[pairs_.a[c]] >= 0 && map[pairs_.b[c]] >= 0)
+      keep.push_back(static_cast<std::int64_t>(c));
+  pairs_ = pairs_.gathered(keep);
+  for (std::size_t c = 0; c < pairs_.size(); ++c) {
+    pairs_.a[c] = map[pairs_.a[c]];
+    pairs_.b[c] = map[pairs_.b[c]];
   }
-  for (auto* v : {&ft_, &nprev_, &pf_, &pnxt_})
-    v->resize(k);
-  for (auto* v : {&pfn_, &pla_, &plb_})
-    v->resize(k);
-  pa_.resize(k);
-  pb_.resize(k);
   update_particle_properties(false);
   rebuild();
   compute_forces_static();

@@ -27,6 +27,7 @@
 // step(n) the kernel is chosen once from the scene: friction > 0 or not (tangential
 // history and rotations), damping > 0 or not. No feature branch in the inner loops.
 #include "core/state.hpp"
+#include "dem/pair_arrays.hpp"
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -164,9 +165,9 @@ public:
   double mean_simulated_mass() const { return m_mean_sim_; }
   /// per-particle simulated mass (kg): rho V, times (r_s/r)^2 under density scaling
   const std::vector<double>& simulated_masses() const { return m_; }
-  double mean_diameter() const { return d_mean_; }      ///< over particles (m)
-  std::size_t contact_count() const;                    ///< touching particle-particle contacts
-  std::size_t pair_count() const { return pa_.size(); } ///< Verlet pairs (touching or not)
+  double mean_diameter() const { return d_mean_; }         ///< over particles (m)
+  std::size_t contact_count() const;                       ///< touching particle-particle contacts
+  std::size_t pair_count() const { return pairs_.size(); } ///< Verlet pairs (touching or not)
   /// bytes held by the simulation's arrays (capacities), between steps; a Verlet rebuild
   /// briefly holds the old and the new pair arrays together
   std::size_t memory_bytes() const;
@@ -207,9 +208,7 @@ private:
   std::vector<double> r_, m_, inv_m_, inv_i_, kn_, kt_;
   std::vector<Vec3> x_, v_, w_, f_, t_;
   // Verlet pairs (sorted by a then b), their history and their last force
-  std::vector<std::int32_t> pa_, pb_;
-  std::vector<Vec3> ft_, nprev_, pf_, pnxt_;
-  std::vector<double> pfn_, pla_, plb_;
+  PairArrays pairs_;
   std::vector<std::int32_t> own_start_;          // CSR: pairs with a == i
   std::vector<std::int32_t> in_start_, in_list_; // CSR: pairs with b == i
   // wall candidates (sorted by particle then wall)

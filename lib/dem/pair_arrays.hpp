@@ -1,0 +1,72 @@
+#pragma once
+// The per-pair data of the DEM (a structure of arrays, one entry per Verlet pair): the pair,
+// the contact's history and its last force. A new per-pair field is one member here and one
+// line in `each_member`; the Verlet rebuild and the removal of particles carry every field
+// through `gathered`.
+#include "core/state.hpp"
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+namespace erodem::dem {
+
+struct PairArrays {
+  std::vector<std::int32_t> a, b; ///< the particles, a < b; the list is sorted by (a, b)
+  std::vector<Vec3> ft;           ///< tangential force on a: the spring's history (METHODS 2.1)
+  std::vector<Vec3> nprev;        ///< contact normal a -> b of the last step (rotates ft)
+  std::vector<Vec3> force;        ///< last contact force on a (N)
+  std::vector<Vec3> n_cross_ft;   ///< last n x ft (the torques' direction, lever arms below)
+  std::vector<double> fn;         ///< last normal force (N): > 0 while touching
+  std::vector<double> la, lb;     ///< last lever arms of a and b (m)
+
+  /// f(&PairArrays::field) for every per-pair array: the one list of the fields
+  template <class F> static void each_member(F&& f) {
+    f(&PairArrays::a);
+    f(&PairArrays::b);
+    f(&PairArrays::ft);
+    f(&PairArrays::nprev);
+    f(&PairArrays::force);
+    f(&PairArrays::n_cross_ft);
+    f(&PairArrays::fn);
+    f(&PairArrays::la);
+    f(&PairArrays::lb);
+  }
+
+  std::size_t size() const { return a.size(); }
+
+  /// The arrays of src.size() pairs whose entry k is this one's entry src[k], every field
+  /// (a and b included), or zero where src[k] < 0 (a new pair: no history, no force). The one
+  /// permute/compact routine: the Verlet rebuild carries the history of the pairs present in
+  /// both lists, the removal of particles keeps the pairs of the survivors.
+  PairArrays gathered(const std::vector<std::int64_t>& src) const {
+    PairArrays out;
+    const std::size_t n = src.size();
+    each_member([&](auto m) {
+      const auto& from = this->*m;
+      auto& to = out.*m;
+      using T = typename std::decay_t<decltype(to)>::value_type;
+      T zero;
+      if constexpr (std::is_same_v<T, Vec3>)
+        zero = Vec3::Zero();
+      else
+        zero = T(0);
+      to.assign(n, zero);
+      for (std::size_t k = 0; k < n; ++k)
+        if (src[k] >= 0)
+          to[k] = from[static_cast<std::size_t>(src[k])];
+    });
+    return out;
+  }
+
+  /// bytes held (capacities)
+  std::size_t bytes() const {
+    std::size_t n = 0;
+    each_member([&](auto m) {
+      const auto& v = this->*m;
+      n += v.capacity() * sizeof(v[0]);
+    });
+    return n;
+  }
+};
+
+} // namespace erodem::dem
