@@ -4,6 +4,7 @@
 #include "io/analysis_io.hpp"
 #include "io/h5.hpp"
 #include "io/state_io.hpp"
+#include "lattice_fixture.hpp"
 #include "stage/compaction.hpp"
 #include "test_dem_util.hpp"
 #include "tool_runner.hpp"
@@ -23,34 +24,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// 3x3x3 simple cubic lattice of radius R touching the walls, force f[i] on every
-/// contact along axis i, the centre particle fine (as in test_measure_stress).
+/// the cubic lattice (tests/lattice_fixture.hpp), ids from 1000, at time 1.5 after 42 steps
 State lattice(double R, Vec3 f, const std::vector<int>& fines = {13}) {
-  State s;
-  s.box.hi = Vec3::Constant(6.0 * R);
-  s.box.reference_size = s.box.size();
-  auto index = [](int i, int j, int k) { return 9 * i + 3 * j + k; };
-  s.resize(27);
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k) {
-        const int p = index(i, j, k);
-        s.id[p] = 1000 + p;
-        s.radius[p] = R;
-        s.pos[p] = Vec3((2 * i + 1) * R, (2 * j + 1) * R, (2 * k + 1) * R);
-        s.fraction[p] = std::find(fines.begin(), fines.end(), p) != fines.end() ? fine : coarse;
-        const int ijk[3] = {i, j, k};
-        for (int ax = 0; ax < 3; ++ax) {
-          int q[3] = {i, j, k};
-          q[ax] += 1;
-          if (q[ax] < 3)
-            s.contacts.push_back(Contact{p, index(q[0], q[1], q[2]), f[ax], Vec3::Zero()});
-          if (ijk[ax] == 0)
-            s.contacts.push_back(Contact{p, wall_code(2 * ax), f[ax], Vec3::Zero()});
-          if (ijk[ax] == 2)
-            s.contacts.push_back(Contact{p, wall_code(2 * ax + 1), f[ax], Vec3::Zero()});
-        }
-      }
+  State s = test::cubic_lattice(R, f, fines, 1000);
   s.time = 1.5;
   s.step = 42;
   return s;
@@ -77,19 +53,14 @@ bool no_leftovers(const std::string& dir, const std::vector<std::string>& keep) 
 }
 
 int validate(const std::string& file) {
-  const std::string cmd = "/usr/bin/python3 " ERODEM_SOURCE_DIR "/data-schema/validate.py " + file +
-                          " > /dev/null 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return test::validate(file);
 }
 
 /// validate.py's exit code, its report in `report`
 int validate(const std::string& file, std::string& report) {
-  const std::string cmd = "/usr/bin/python3 " ERODEM_SOURCE_DIR "/data-schema/validate.py " + file +
-                          " > " + file + ".report 2>&1";
-  const int rc = std::system(cmd.c_str());
+  const int rc = test::validate(file, file + ".report");
   report = test::slurp(file + ".report");
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return rc;
 }
 
 /// A copy of `from` edited with the HDF5 C API, its erodem checksum cleared (the 512-byte

@@ -22,10 +22,7 @@ fs::path tmpdir() {
 }
 
 int run(const std::string& args) {
-  const std::string cmd =
-      std::string(ERODEM_BIN_DIR) + "/build-porenet " + args + " >/dev/null 2>&1";
-  const int st = std::system(cmd.c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return test::run_tool("build-porenet", args);
 }
 
 io::StateFile state_of(const porenet_fixtures::Packing& p) {
@@ -64,9 +61,7 @@ TEST_CASE("build-porenet: FCC lattice file", "[build-porenet]") {
     }
   CHECK(oct == 14);
   CHECK(f.meta.criterion == "new");
-  const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
-                        "/data-schema/validate.py " + out + " >/dev/null 2>&1";
-  CHECK(std::system(v.c_str()) == 0);
+  CHECK(test::validate(out) == 0);
   for (const char* c : {"shire", "l1"}) {
     const std::string o2 = (d / (std::string(c) + ".h5")).string();
     REQUIRE(run("-i " + in + " -o " + o2 + " --criterion " + c) == 0);
@@ -113,7 +108,7 @@ TEST_CASE("build-porenet: bad input gives a clear error, an exit code and no fil
                            "', 'r+'); x = f['particles/all/position']; v = x[()]; v[4] = v[1]; "
                            "x[...] = v; f.close(); b = open('" +
                            in + "', 'r+b'); b.write(bytes(512))\"";
-    REQUIRE(std::system(py.c_str()) == 0);
+    REQUIRE(test::run_command(py) == 0);
     CHECK(run("-i " + in + " -o " + out) == 3);
     CHECK_FALSE(fs::exists(out));
   }

@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <sys/wait.h>
 
 using erodem::test::slurp;
 using erodem::test::temp_dir;
@@ -26,10 +25,7 @@ std::set<std::string> listing(const std::string& dir) {
 
 // run a command line inside `dir` (relative names are part of what is tested)
 static int run_in(const std::string& dir, const std::string& tool, const std::string& args) {
-  const std::string cmd = "cd '" + dir + "' && " + std::string(ERODEM_BIN_DIR) + "/" + tool + " " +
-                          args + " > /dev/null 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return erodem::test::run_tool_in(dir, tool, args);
 }
 
 static void expect_refused(const std::string& dir, const std::string& tool, const std::string& args,
@@ -97,7 +93,7 @@ TEST_CASE("every tool answers --version with the version its files carry", "[cli
   const std::string py = "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + d +
                          "/s.h5', 'r'); print(f['provenance'].attrs['project_version'])\" > " + d +
                          "/v.txt";
-  REQUIRE(std::system(py.c_str()) == 0);
+  REQUIRE(erodem::test::run_command(py) == 0);
   std::string written = slurp(d + "/v.txt");
   while (!written.empty() && (written.back() == '\n' || written.back() == ' '))
     written.pop_back();
@@ -106,9 +102,7 @@ TEST_CASE("every tool answers --version with the version its files carry", "[cli
        {"generate", "compact", "shear", "extract-random", "extract-forcechain", "analyze-micro",
         "build-porenet", "transport-fines", "flow-porenet", "erodem-export", "rev-stats"}) {
     INFO(tool);
-    const std::string cmd =
-        std::string(ERODEM_BIN_DIR) + "/" + tool + " --version > " + d + "/" + tool + ".txt 2>&1";
-    REQUIRE(std::system(cmd.c_str()) == 0);
+    REQUIRE(erodem::test::run_tool(tool, "--version", d + "/" + tool + ".txt") == 0);
     CHECK(slurp(d + "/" + tool + ".txt") == std::string(tool) + " (erodem) " + written + "\n");
   }
   fs::remove_all(d);
@@ -118,10 +112,7 @@ namespace {
 /// run a command line inside `dir`, stdout and stderr into `log` (a name inside `dir`)
 int run_log(const std::string& dir, const std::string& tool, const std::string& args,
             const std::string& log) {
-  const std::string cmd = "cd '" + dir + "' && " + std::string(ERODEM_BIN_DIR) + "/" + tool + " " +
-                          args + " > " + log + " 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return erodem::test::run_tool_in(dir, tool, args, log);
 }
 bool starts_with(const std::string& s, const std::string& p) {
   return s.rfind(p, 0) == 0;

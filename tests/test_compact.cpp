@@ -3,50 +3,32 @@
 #include "io/json.hpp"
 #include "io/state_io.hpp"
 #include "measure/stress.hpp"
+#include "tool_runner.hpp"
 #include <catch2/catch.hpp>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
-#include <sys/wait.h>
-#include <unistd.h>
 
 using namespace erodem;
 namespace fs = std::filesystem;
 
 namespace {
-const std::string bin = ERODEM_BIN_DIR;
+using test::slurp;
+using Dir = test::TempDir;
 
 int run(const std::string& args, const std::string& log = "/dev/null") {
-  const std::string cmd = bin + "/compact " + args + " >" + log + " 2>&1";
-  const int st = std::system(cmd.c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return test::run_tool("compact", args, log);
 }
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  return std::string(std::istreambuf_iterator<char>(f), {});
-}
-
-struct Dir {
-  fs::path p = fs::temp_directory_path() / ("erodem_test_compact_" + std::to_string(::getpid()));
-  Dir() { fs::create_directories(p); }
-  ~Dir() { fs::remove_all(p); }
-  std::string operator/(const std::string& f) const { return (p / f).string(); }
-};
 
 /// a generated sample (150 coarse spheres, 6-12 mm)
 std::string sample(const Dir& d) {
   const std::string path = d / "sample.h5";
-  const std::string cmd =
-      bin + "/generate -o " + path + " --fc 0 --coarse 150 --seed 2 >/dev/null 2>&1";
-  REQUIRE(std::system(cmd.c_str()) == 0);
+  REQUIRE(test::run_tool("generate", "-o " + path + " --fc 0 --coarse 150 --seed 2") == 0);
   return path;
 }
 } // namespace
 
 TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[compact]") {
-  Dir d;
+  Dir d("test_compact");
   const std::string s = sample(d), out = d / "out.h5";
   CHECK(run(s + " -o " + out) == 2);                               // no mode
   CHECK(run(s + " -o " + out + " --phi 10 --target-ec 0.8") == 2); // two modes
@@ -117,7 +99,7 @@ TEST_CASE("compact refuses bad input with an exit code and writes nothing", "[co
 
 TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 % and resumes exactly",
           "[compact]") {
-  Dir d;
+  Dir d("test_compact");
   const std::string s = sample(d), a = d / "a.h5", b = d / "b.h5";
   REQUIRE(run(s + " -o " + a + " --phi 20 --threads 2") == 0);
   io::ReadOptions ro;
@@ -209,19 +191,16 @@ TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 % and resu
     CHECK_FALSE(fs::exists(o));
   }
   // the file passes the schema validator
-  const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
-                        "/data-schema/validate.py " + a + " >/dev/null 2>&1";
-  CHECK(std::system(v.c_str()) == 0);
+  CHECK(test::validate(a) == 0);
 }
 
 TEST_CASE("a small gap-graded sample (Gr = 3, 15 coarse) compacts at phi_c = 35 deg", "[compact]") {
   // Regression: before the quasi-static cap on the servo speed (dem::Options::
   // servo_max_inertia) the walls closed this loose cloud at I ~ 1e-2 and the coarse
   // skeleton crushed a fine (overlap > 25 % of its radius, exit code 5).
-  Dir d;
+  Dir d("test_compact");
   const std::string g = d / "g.h5", out = d / "c.h5";
-  REQUIRE(std::system((bin + "/generate -o " + g + " --fc 0.2 --coarse 15 --seed 1 >/dev/null 2>&1")
-                          .c_str()) == 0);
+  REQUIRE(test::run_tool("generate", "-o " + g + " --fc 0.2 --coarse 15 --seed 1") == 0);
   REQUIRE(run(g + " -o " + out + " --phi 35") == 0);
   io::ReadOptions ro;
   ro.accept_kinds = {"compacted"};

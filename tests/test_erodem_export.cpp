@@ -136,9 +136,7 @@ TEST_CASE("erodem-export xdmf: in-place references, contact lines by index, time
   for (std::size_t i = 0; i < cls.size(); ++i)
     CHECK(int(cls[i]) == (i % 2 == 0 ? int(i % 3) : 3)); // 3: not in the analysis
   CHECK_FALSE(c.exists("/frames/0/class"));              // no analysis of that snapshot
-  const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
-                        "/data-schema/validate.py " + d + "/s.xdmf.h5 >/dev/null 2>&1";
-  CHECK(std::system(v.c_str()) == 0);
+  CHECK(test::validate(d + "/s.xdmf.h5") == 0);
   const auto corners = c.read_double("/frames/1/box_corners", {8, 3});
   CHECK(corners[0] == sf.state.box.lo.x());
   CHECK(corners[18] == sf.state.box.hi.x()); // corner 6 = (hi, hi, hi)
@@ -205,9 +203,7 @@ TEST_CASE("erodem-export openpnm: Statoil files read back as OpenPNM reads them"
   h5::File c = h5::File::open_read(d + "/n.xdmf.h5");
   CHECK(c.dims("/vertices")[0] == np);
   CHECK(c.dims("/constriction_pairs")[0] == net.graph.constrictions.size());
-  const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
-                        "/data-schema/validate.py " + d + "/n.xdmf.h5 >/dev/null 2>&1";
-  CHECK(std::system(v.c_str()) == 0);
+  CHECK(test::validate(d + "/n.xdmf.h5") == 0);
   fs::remove_all(d);
 }
 

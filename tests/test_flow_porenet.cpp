@@ -46,9 +46,7 @@ TEST_CASE("flow-porenet: k of an FCC lattice is the same along x, y and z", "[fl
   CHECK(f.attr_double("/axis1", "max_imbalance") < 1e-10);
   CHECK(f.attr_double("/axis1", "inflow") ==
         Approx(f.attr_double("/axis1", "outflow")).epsilon(1e-10));
-  const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
-                        "/data-schema/validate.py " + d + "/f.h5 >/dev/null 2>&1";
-  CHECK(std::system(v.c_str()) == 0);
+  CHECK(test::validate(d + "/f.h5") == 0);
   // refusals: nothing written
   CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/x.h5 --p-inlet 0") == 2); // no gradient
   CHECK(run_tool("flow-porenet", d + "/n.h5 -o " + d + "/x.h5 --axis 4") == 2);

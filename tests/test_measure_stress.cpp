@@ -3,6 +3,7 @@
 // on a cubic lattice in equilibrium.
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "lattice_fixture.hpp"
 #include "measure/micro.hpp"
 #include "stage/compaction.hpp"
 #include "test_dem_util.hpp"
@@ -53,41 +54,10 @@ State random_state(std::uint64_t seed, int n = 60, int m = 300) {
   return s;
 }
 
-/// Simple cubic lattice of 3x3x3 spheres of radius R touching each other and
-/// the walls; every contact along axis i carries f[i]; the centre one is fine.
+/// the cubic lattice of tests/lattice_fixture.hpp: every contact along axis i carries f[i];
+/// the centre one is fine.
 State lattice(double R, Vec3 f) {
-  State s;
-  s.box.lo = Vec3::Zero();
-  s.box.hi = Vec3::Constant(6.0 * R);
-  s.box.reference_size = s.box.size();
-  auto index = [](int i, int j, int k) { return 9 * i + 3 * j + k; };
-  s.resize(27);
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k) {
-        const int p = index(i, j, k);
-        s.id[p] = p;
-        s.radius[p] = R;
-        s.pos[p] = Vec3((2 * i + 1) * R, (2 * j + 1) * R, (2 * k + 1) * R);
-        s.fraction[p] = p == index(1, 1, 1) ? fine : coarse;
-      }
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k) {
-        const int p = index(i, j, k);
-        const int ijk[3] = {i, j, k};
-        for (int ax = 0; ax < 3; ++ax) {
-          int q[3] = {i, j, k};
-          q[ax] += 1;
-          if (q[ax] < 3)
-            s.contacts.push_back(Contact{p, index(q[0], q[1], q[2]), f[ax], Vec3::Zero()});
-          if (ijk[ax] == 0)
-            s.contacts.push_back(Contact{p, wall_code(2 * ax), f[ax], Vec3::Zero()});
-          if (ijk[ax] == 2)
-            s.contacts.push_back(Contact{p, wall_code(2 * ax + 1), f[ax], Vec3::Zero()});
-        }
-      }
-  return s;
+  return test::cubic_lattice(R, f);
 }
 
 } // namespace

@@ -6,12 +6,12 @@
 #include "porenet/detach.hpp"
 #include "porenet/transport.hpp"
 #include "test_porenet_fixtures.hpp"
+#include "tool_runner.hpp"
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <sys/wait.h>
 #include <unistd.h>
 
 using namespace erodem;
@@ -264,10 +264,7 @@ TEST_CASE("transport --weight flux with clogging: the flow is solved again and k
 
 namespace {
 int run(const std::string& args) {
-  const std::string cmd =
-      std::string(ERODEM_BIN_DIR) + "/transport-fines " + args + " >/dev/null 2>&1";
-  const int st = std::system(cmd.c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return test::run_tool("transport-fines", args);
 }
 fs::path tmpdir() {
   fs::path d = fs::temp_directory_path() / ("erodem_test_transport_" + std::to_string(getpid()));
@@ -326,9 +323,7 @@ TEST_CASE("transport-fines tool: eroded state and fates", "[transport-fines]") {
     REQUIRE(run("-i " + in + " -o " + out + " --fates " + fa + " --seed 5") == 0);
   }
   SECTION("network from build-porenet --skeleton-only") {
-    const std::string b = std::string(ERODEM_BIN_DIR) + "/build-porenet -i " + in + " -o " + net +
-                          " --skeleton-only >/dev/null 2>&1";
-    REQUIRE(std::system(b.c_str()) == 0);
+    REQUIRE(test::run_tool("build-porenet", "-i " + in + " -o " + net + " --skeleton-only") == 0);
     REQUIRE(run("-i " + in + " -o " + out + " --fates " + fa + " --network " + net) == 0);
   }
   const io::StateFile e = io::read_state_file(out);
@@ -339,9 +334,7 @@ TEST_CASE("transport-fines tool: eroded state and fates", "[transport-fines]") {
   CHECK(e.summary.get("n_blocked_first_pore") == n * n * n - n_small);
   CHECK(e.state.original_solid_mass == Approx(2600.0 * solid).epsilon(1e-12));
   for (const char* f : {out.c_str(), fa.c_str()}) {
-    const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
-                          "/data-schema/validate.py " + f + " >/dev/null 2>&1";
-    CHECK(std::system(v.c_str()) == 0);
+    CHECK(test::validate(f) == 0);
   }
   fs::remove_all(d);
 }
@@ -362,9 +355,8 @@ TEST_CASE("transport-fines tool: bad input", "[transport-fines]") {
     const std::string other = (d / "other.h5").string(), net = (d / "net.h5").string();
     io::StateFile o2 = state_of(lattice_with_fines(3, 0.5 * d_con));
     io::write_state_file(other, o2);
-    const std::string b = std::string(ERODEM_BIN_DIR) + "/build-porenet -i " + other + " -o " +
-                          net + " --skeleton-only >/dev/null 2>&1";
-    REQUIRE(std::system(b.c_str()) == 0);
+    REQUIRE(test::run_tool("build-porenet", "-i " + other + " -o " + net + " --skeleton-only") ==
+            0);
     CHECK(run("-i " + in + " -o " + out + " --fates " + fa + " --network " + net) == 3);
   }
   SECTION("bad axis") {
@@ -442,9 +434,7 @@ TEST_CASE("detachment under a gradient: the seepage force against the contact fo
     CHECK(mu[0] > 0.0);
     CHECK(mu[2] == Approx(n * n * n * mu[0]).epsilon(1e-12));
     CHECK(io::read_state_file(out).summary.get("mu_e") == Approx(mu[2]).epsilon(1e-12));
-    const std::string v = "/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
-                          "/data-schema/validate.py " + fa + " >/dev/null 2>&1";
-    CHECK(std::system(v.c_str()) == 0);
+    CHECK(test::validate(fa) == 0);
     CHECK(run("-i " + in + " -o " + out + "2 --fates " + fa + "2 --gradients 1") == 2); // area
     CHECK(run("-i " + in + " -o " + out + "2 --fates " + fa + "2 --weight flux --gradients -1") ==
           2);

@@ -1,5 +1,7 @@
 #pragma once
-// Helpers for tool tests: run a built tool, get its exit code; per-test temp dirs.
+// Helpers for tool tests, the one copy: run a built tool (or any command line) and get its exit
+// code and output; the schema validator; per-test temp dirs; a file's bytes.
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -8,12 +10,30 @@
 
 namespace erodem::test {
 
-/// runs "<bin>/<tool> <args>" (output to <log>), returns the exit code
+/// runs a shell command line, returns its exit code (-1 when it did not exit normally)
+inline int run_command(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+/// runs "<bin>/<tool> <args>" (stdout and stderr to <log>), returns the exit code
 inline int run_tool(const std::string& tool, const std::string& args,
                     const std::string& log = "/dev/null") {
-  std::string cmd = std::string(ERODEM_BIN_DIR) + "/" + tool + " " + args + " > " + log + " 2>&1";
-  int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return run_command(std::string(ERODEM_BIN_DIR) + "/" + tool + " " + args + " > " + log + " 2>&1");
+}
+
+/// runs "<bin>/<tool> <args>" inside `dir` (relative names are resolved there; a relative
+/// `log` is a name inside `dir`), returns the exit code
+inline int run_tool_in(const std::string& dir, const std::string& tool, const std::string& args,
+                       const std::string& log = "/dev/null") {
+  return run_command("cd '" + dir + "' && " + std::string(ERODEM_BIN_DIR) + "/" + tool + " " +
+                     args + " > " + log + " 2>&1");
+}
+
+/// the exit code of data-schema/validate.py on `file` (0: valid), its report to `log`
+inline int validate(const std::string& file, const std::string& log = "/dev/null") {
+  return run_command("/usr/bin/python3 " + std::string(ERODEM_SOURCE_DIR) +
+                     "/data-schema/validate.py " + file + " > " + log + " 2>&1");
 }
 
 /// a fresh directory under the system temp dir, unique to this process and name
@@ -25,7 +45,21 @@ inline std::string temp_dir(const std::string& name) {
   return p.string();
 }
 
-/// whole file as a string
+/// a fresh temp dir (temp_dir) removed with the object; `d / "name"` is a path inside it
+struct TempDir {
+  std::filesystem::path p;
+  explicit TempDir(const std::string& name) : p(temp_dir(name)) {}
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(p, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string operator/(const std::string& f) const { return (p / f).string(); }
+  std::string str() const { return p.string(); }
+};
+
+/// whole file as a string ("" when it cannot be read)
 inline std::string slurp(const std::string& path) {
   std::string s;
   if (FILE* f = std::fopen(path.c_str(), "rb")) {
