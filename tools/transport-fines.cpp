@@ -95,7 +95,8 @@ int main(int argc, char** argv) {
             ->check(at_least(0))
             ->capture_default_str();
     app.add_option("--seed", *seed, "RNG seed (GSL mt19937)")->capture_default_str();
-    return [=, &run]() -> int {
+    const OptionNames names = {{"merging criterion", "--criterion"}};
+    return naming_options(names, [=, &run]() -> int {
       if (*axis < 1 || *axis > 3)
         throw UsageError("--axis must be 1, 2 or 3");
       if (*dir != -1 && *dir != 1)
@@ -278,6 +279,6 @@ int main(int argc, char** argv) {
       std::printf("timings (s): network %.3f, transport %.3f; wrote %s and %s in %.3f s\n",
                   t_network, t_walk, out->c_str(), fates->c_str(), run.seconds());
       return 0;
-    };
+    });
   });
 }

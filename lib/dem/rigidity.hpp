@@ -68,7 +68,7 @@ inline RigidityCheck check_rigidity(double kn_over_d, double p, double d_min, do
                            " mm) would overlap about " + g(c.fine_overlap) + " of its radius";
   if (c.fine_overlap >= kRefuseFineOverlap) {
     c.refuse = true;
-    c.message = what + ": stiffen the material (generate --kn-over-d) or lower the stress";
+    c.message = what + ": stiffen the material (a larger k_n/D) or lower the stress";
   } else if (c.kappa < 500.0 || c.fine_overlap > 0.25) {
     c.message = what + ": soft contacts, results depend on the stiffness (METHODS 1.3)";
   } else if (c.kappa > 1e6) {

@@ -1,6 +1,7 @@
 #include "porenet/transport.hpp"
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "core/solid_mass.hpp"
 #include "core/sphere.hpp"
 #include "erosion/select.hpp"
 #include "porenet/flow.hpp"
@@ -169,8 +170,7 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
     if (detachable[i])
       order.push_back(static_cast<int>(i));
   Rng rng(opt.seed);
-  for (std::size_t i = order.size(); i > 1; --i) // Fisher-Yates, portable
-    std::swap(order[i - 1], order[rng.index(i)]);
+  rng.shuffle(order);
 
   const std::vector<int> start = start_pores(g, pos, detachable); // as detachment_gradient's
   std::vector<int> cand;
@@ -197,7 +197,6 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
     while (f.fate != eroded) {
       cand.clear();
       w.clear();
-      double sum = 0;
       for (auto [c, Q] : down[P]) {
         if (plugged[c] || !(2 * g.constrictions[c].radius > d))
           continue;
@@ -205,29 +204,24 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
           continue;
         cand.push_back(c);
         w.push_back(weight(c));
-        sum += w.back();
       }
       if (cand.empty() || stuck || f.moves >= opt.max_moves) {
         f.fate = blocked;
         if (opt.clogging) {
           // plug one downstream constriction it could not pass, drawn by weight
+          cand.clear();
+          w.clear();
           double s2 = 0;
           for (auto [c, Q] : down[P])
-            if (!plugged[c])
-              s2 += weight(c);
-          if (s2 > 0) {
-            double u = rng.uniform() * s2;
-            for (auto [c, Q] : down[P]) {
-              if (plugged[c])
-                continue;
-              u -= weight(c);
-              if (u <= 0) {
-                plugged[c] = 1;
-                ++res.plugged_constrictions;
-                ++plugs_since_flow;
-                break;
-              }
+            if (!plugged[c]) {
+              cand.push_back(c);
+              w.push_back(weight(c));
+              s2 += w.back();
             }
+          if (s2 > 0) {
+            plugged[cand[rng.discrete(w)]] = 1;
+            ++res.plugged_constrictions;
+            ++plugs_since_flow;
           }
           if (filled[P] <= g.pores[P].void_volume && filled[P] + vol > g.pores[P].void_volume)
             ++res.filled_pores;
@@ -235,16 +229,7 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
         }
         break;
       }
-      int pick = static_cast<int>(cand.size()) - 1;
-      double u = rng.uniform() * sum;
-      for (std::size_t k = 0; k < cand.size(); ++k) {
-        u -= w[k];
-        if (u < 0) {
-          pick = static_cast<int>(k);
-          break;
-        }
-      }
-      const int c = cand[pick];
+      const int c = cand[rng.discrete(w)];
       const Constriction& k = g.constrictions[c];
       ++f.moves;
       if (k.pore_b < 0) { // the outlet
@@ -373,12 +358,8 @@ ErodedSample erode(const State& s, const PoreGraph& g, const TransportResult& re
   e.placement = place_blocked(g, s.pos, s.radius, res, s.box.lo, s.box.hi, new_pos);
   e.state = s;
   State& st = e.state;
-  double solid = 0;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    solid += erosion::particle_mass(s, i);
-  e.reference_mass = s.original_solid_mass > 0 ? s.original_solid_mass : solid;
-  if (!(s.original_solid_mass > 0))
-    st.original_solid_mass = solid;
+  e.reference_mass = original_solid_mass(s); // METHODS 5: mu_e of the original sample
+  st.original_solid_mass = e.reference_mass;
   std::vector<std::size_t> gone;
   std::vector<std::uint8_t> drop(s.size(), 0);
   for (std::size_t k = 0; k < res.fates.size(); ++k) {

@@ -86,34 +86,30 @@ double Psd::mean_mass(Fraction f, double rho) const {
 }
 double Psd::draw(Fraction f, Rng& rng) const {
   // segment by number share (mass share / mean particle mass), then inverse CDF
-  double total = 0;
+  std::vector<const PsdSegment*> seg;
+  std::vector<double> share;
   for (auto& s : segments)
-    if (s.fraction == f && s.mass_fraction > 0)
-      total += s.mass_fraction / mean_d3(s.d_lo, s.d_hi);
-  double u = rng.uniform() * total;
-  const PsdSegment* pick = nullptr;
-  for (auto& s : segments) {
-    if (s.fraction != f || s.mass_fraction <= 0)
-      continue;
-    pick = &s;
-    u -= s.mass_fraction / mean_d3(s.d_lo, s.d_hi);
-    if (u < 0)
-      break;
-  }
-  if (!pick)
+    if (s.fraction == f && s.mass_fraction > 0) {
+      seg.push_back(&s);
+      share.push_back(s.mass_fraction / mean_d3(s.d_lo, s.d_hi));
+    }
+  if (seg.empty())
     throw Error(Exit::internal, "PSD has no segment of the requested fraction");
+  const PsdSegment* pick = seg[rng.discrete(share)];
   return inverse_cdf_inv_cube(pick->d_lo, pick->d_hi, rng.uniform());
 }
 
 Psd binary_psd(double fc, double gr, double dmin, double fw, double cw) {
   if (!(fc >= 0 && fc <= 1))
-    throw UsageError("--fc " + std::to_string(fc) + ": fine content must be in [0, 1]");
+    throw UsageError("fine content " + std::to_string(fc) + ": must be in [0, 1]");
   if (!(gr >= 1))
-    throw UsageError("--gap-ratio " + std::to_string(gr) + ": must be >= 1 (D_min/d_max)");
+    throw UsageError("gap ratio " + std::to_string(gr) + ": must be >= 1 (D_min/d_max)");
   if (!(dmin > 0) || !std::isfinite(dmin))
-    throw UsageError("--fine-min: must be > 0");
-  if (!(fw >= 1) || !(cw >= 1))
-    throw UsageError("--fine-width/--coarse-width: max/min ratio must be >= 1");
+    throw UsageError("smallest fine diameter: must be > 0");
+  if (!(fw >= 1))
+    throw UsageError("fine width ratio: must be >= 1 (d_max/d_min)");
+  if (!(cw >= 1))
+    throw UsageError("coarse width ratio: must be >= 1 (D_max/D_min)");
   Psd p;
   const double dmaxf = dmin * fw;
   p.fine_below = dmaxf * (1 + 1e-12);

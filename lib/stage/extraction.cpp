@@ -1,4 +1,5 @@
 #include "stage/extraction.hpp"
+#include "core/solid_mass.hpp"
 #include "core/error.hpp"
 #include "measure/void_ratio.hpp"
 #include <algorithm>
@@ -62,12 +63,7 @@ void check_extraction_settings(const ExtractionSettings& s) {
 ExtractionResult run_extraction(const ExtractionSettings& s, const State& in,
                                 const ExtractionProgress& progress) {
   check_extraction_settings(s);
-  const double M0 = in.original_solid_mass > 0 ? in.original_solid_mass : [&] {
-    double m = 0;
-    for (std::size_t i = 0; i < in.size(); ++i)
-      m += erosion::particle_mass(in, i);
-    return m;
-  }();
+  const double M0 = original_solid_mass(in);
   const double mf = erosion::fine_mass(in);
   if (mf <= 0)
     throw InputError("the sample has no fines to remove");
