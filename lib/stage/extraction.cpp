@@ -1,6 +1,6 @@
 #include "stage/extraction.hpp"
-#include "core/solid_mass.hpp"
 #include "core/error.hpp"
+#include "core/solid_mass.hpp"
 #include "measure/void_ratio.hpp"
 #include <algorithm>
 #include <cmath>
