@@ -322,8 +322,7 @@ ShearResult run_shear(const ShearSettings& s, const State& input, const std::str
     const double kd = start.material.kn_over_d, dmin = 2 * *lo, dmax = 2 * *hi;
     const dem::RigidityCheck peak =
         dem::check_rigidity(kd, dem::peak_axial_stress(p.confining), dmin, dmax);
-    const dem::RigidityCheck lat =
-        dem::check_rigidity(kd, p.confining, dmin, dmax);
+    const dem::RigidityCheck lat = dem::check_rigidity(kd, p.confining, dmin, dmax);
     if (peak.refuse && !s.force)
       throw UsageError(name + ": at the axial stress of a dense peak, " + peak.message);
     if (peak.refuse || !lat.message.empty())
