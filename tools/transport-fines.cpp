@@ -5,11 +5,10 @@
 #include "io/h5.hpp"
 #include "io/porenet_io.hpp"
 #include "io/state_io.hpp"
-#include "measure/skeleton.hpp"
-#include "porenet/detach.hpp"
-#include "porenet/transport.hpp"
+#include "porenet/transport_stage.hpp"
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 using namespace erodem;
 
@@ -121,135 +120,63 @@ int main(int argc, char** argv) {
       ro.snapshots = false;
       const io::StateFile sf = io::read_state_file(*in, ro);
       const State& s = sf.state;
-      if (s.contacts.empty())
-        throw InputError(*in + ": no contacts: the skeleton and loose fraction (METHODS 4) "
-                               "cannot be identified (run compact first)");
-      const auto cls = measure::classify_skeleton(s);
-      const std::vector<std::uint8_t> detach = porenet::detachable_fines(s, cls.loose);
-      long nd = 0, nskel = 0;
-      for (std::size_t i = 0; i < s.size(); ++i) {
-        nd += detach[i];
-        nskel += cls.in_skeleton[i];
-      }
-      if (nskel < 4)
-        throw InputError(*in + ": the skeleton has " + std::to_string(nskel) +
-                         " particles; a pore network needs at least 4");
-      porenet::PoreGraph g;
+      // the stage's input errors concern the state file
+      auto about_input = [&](auto&& f) {
+        try {
+          return f();
+        } catch (const InputError& e) {
+          throw InputError(*in + ": " + e.what());
+        }
+      };
+      const porenet::TransportScene scene =
+          about_input([&] { return porenet::transport_scene(s); });
+      porenet::TransportStageSettings st;
       io::TransportMeta meta;
-      WallTimer tnet;
+      std::optional<porenet::PoreGraph> network;
       if (!netf->empty()) {
         io::PorenetFile pf = io::read_porenet_file(*netf);
-        io::check_skeleton_network(pf.meta, *netf, s, cls.in_skeleton, *in);
-        g = std::move(pf.graph);
+        io::check_skeleton_network(pf.meta, *netf, s, scene.in_skeleton, *in);
+        network = std::move(pf.graph);
         meta.network = *netf;
       } else {
-        porenet::Options o;
-        o.criterion = porenet::parse_criterion(*crit);
-        o.gamma_th = *gamma;
-        o.wall_lo = s.box.lo;
-        o.wall_hi = s.box.hi;
-        g = porenet::graph_of(porenet::build_network(s.pos, s.radius, cls.in_skeleton, o));
+        st.network.criterion = porenet::parse_criterion(*crit);
+        st.network.gamma_th = *gamma;
       }
-      const double t_network = tnet.seconds();
-
-      io::Summary sm;
-      porenet::TransportOptions to;
+      porenet::TransportOptions& to = st.transport;
       to.axis = *axis - 1;
       to.direction = *dir;
-      to.box_lo = s.box.lo;
-      to.box_hi = s.box.hi;
       to.weight = *weight == "area"    ? porenet::Weight::area
                   : *weight == "size2" ? porenet::Weight::size2
                                        : porenet::Weight::flux;
       to.clogging = *clog;
       to.seed = *seed;
-      to.band = *band;
+      to.band = band_opt->count() > 0 ? *band : 0.0;
       to.reflow_every = *reflow;
-      if (!(to.band > 0.0))
-        for (std::size_t i = 0; i < s.size(); ++i)
-          if (cls.in_skeleton[i])
-            to.band = std::max(to.band, 2.0 * s.radius[i]); // one largest grain diameter
-      if (to.weight == porenet::Weight::flux && band_opt->count() == 0 &&
-          !(s.box.hi[to.axis] - s.box.lo[to.axis] > 2.0 * to.band))
-        throw InputError(*in + ": the sample (" +
-                         std::to_string(s.box.hi[to.axis] - s.box.lo[to.axis]) +
-                         " m along --axis) is too short for the default end bands of the flow "
-                         "(the largest grain diameter, " +
-                         std::to_string(to.band) + " m each): give a narrower --band");
-      WallTimer twalk;
-      porenet::TransportResult res;
-      porenet::ErodedSample es;
-      if (gradients->empty()) {
-        res = porenet::transport_fines(g, s.pos, s.radius, detach, to);
-        es = porenet::erode(s, g, res);
-      } else {
-        // the unit flow of the transport (mean gradient dp/L), the gradient each fine
-        // detaches at, then one transport per i of the fines detached at i
-        porenet::FlowOptions fo;
-        fo.axis = to.axis;
-        fo.band = to.band;
-        fo.p_inlet = to.direction > 0 ? 1.0 : 0.0;
-        fo.p_outlet = to.direction > 0 ? 0.0 : 1.0;
-        const porenet::FlowResult unit = porenet::solve_flow(g, to.box_lo, to.box_hi, fo);
-        const std::vector<double> icrit = porenet::detachment_gradient(
-            g, unit, fo, to.box_lo, to.box_hi, s, detach, porenet::start_pores(g, s.pos, detach));
-        std::vector<double> is = *gradients;
-        std::sort(is.begin(), is.end());
-        for (double gi : is) {
-          std::vector<std::uint8_t> m(detach.size(), 0);
-          io::TransportMeta::GradientRow row;
-          row.i = gi;
-          for (std::size_t i = 0; i < m.size(); ++i) {
-            m[i] = detach[i] && icrit[i] <= gi;
-            row.n_detached += m[i];
-          }
-          res = porenet::transport_fines(g, s.pos, s.radius, m, to);
-          es = porenet::erode(s, g, res);
-          row.n_eroded = res.n_eroded;
-          row.mu_e = es.mu_e;
-          meta.gradients.push_back(row);
-          std::printf("i = %.6g: %ld detached, %ld eroded, mu_e %.6f\n", gi, row.n_detached,
-                      row.n_eroded, row.mu_e);
-        }
-        sm.set("i_max", is.back());
-        sm.set("n_detached", double(meta.gradients.back().n_detached));
+      st.gradients = *gradients;
+      const porenet::TransportStageResult r = about_input([&] {
+        return porenet::run_transport_stage(s, scene, st, network ? &*network : nullptr);
+      });
+      meta.gradients = r.gradients;
+      for (const porenet::GradientRow& g : r.gradients) {
+        std::printf("i = %.6g: %ld detached, %ld eroded, mu_e %.6f\n", g.i, g.n_detached,
+                    g.n_eroded, g.mu_e);
       }
-      const double t_walk = twalk.seconds();
+      const porenet::TransportResult& res = r.result;
+      const porenet::ErodedSample& es = r.eroded;
+      io::Summary sm;
+      sm.values = r.summary.values;
+      sm.text = r.summary.text;
       io::StateFile ef;
       ef.kind = "eroded";
       ef.state = es.state;
       ef.removed_id = es.removed_id;
       ef.removed_step.assign(es.removed_id.size(), 1);
-      const double mu_e = es.mu_e, m_er = es.eroded_mass, ref = es.reference_mass;
-      const long n_moved = es.n_moved, n_flagged = es.n_flagged;
-      const auto& place = es.placement;
-
-      sm.set("mu_e", mu_e);
-      sm.set("eroded_mass", m_er);
-      sm.set("reference_mass", ref);
-      sm.set("n_detachable", double(nd));
-      sm.set("n_skeleton", double(nskel));
-      sm.set("n_eroded", double(res.n_eroded));
-      sm.set("n_blocked", double(res.n_blocked));
-      sm.set("n_blocked_first_pore", double(res.n_blocked_first_pore));
-      sm.set("n_moved", double(n_moved));
-      sm.set("n_flagged", double(n_flagged));
-      sm.set("plugged_constrictions", double(res.plugged_constrictions));
-      sm.set("filled_pores", double(res.filled_pores));
-      if (!res.flow.empty()) {
-        sm.set("k_initial", res.flow.front().permeability);
-        sm.set("k_final", res.flow.back().permeability);
-      }
-      sm.set("n_pores", double(g.pores.size()));
-      sm.set("time_network_s", t_network);
-      sm.set("time_transport_s", t_walk);
-      sm.set("level", 3.0);
       meta.axis = *axis;
       meta.direction = *dir;
       meta.weight = *weight;
       meta.clogging = *clog;
       if (to.weight == porenet::Weight::flux) {
-        meta.band = to.band;
+        meta.band = r.walk.band;
         meta.reflow_every = *clog ? to.reflow_every : 0;
       }
       meta.seed = *seed;
@@ -261,15 +188,15 @@ int main(int argc, char** argv) {
       // both files complete under temporary names, then renamed together (signals
       // blocked between the renames): a stop never leaves fates without their state
       h5::AtomicOutput fates_out(*fates), state_out(*out);
-      io::write_transport_file(fates_out.temp_path(), res, place, s, sm, meta);
+      io::write_transport_file(fates_out.temp_path(), res, es.placement, s, sm, meta);
       io::write_state_file(state_out.temp_path(), ef);
       h5::commit_together(fates_out, state_out);
-      std::printf("skeleton %ld particles, %zu pores; detachable loose fines %ld\n", nskel,
-                  g.pores.size(), nd);
+      std::printf("skeleton %ld particles, %zu pores; detachable loose fines %ld\n",
+                  scene.n_skeleton, r.graph.pores.size(), scene.n_detachable);
       std::printf("eroded %ld, blocked %ld (%ld in their first pore; moved %ld, flagged %ld); "
                   "mu_e = %.6f (eroded %.6g kg of %.6g kg)\n",
-                  res.n_eroded, res.n_blocked, res.n_blocked_first_pore, n_moved, n_flagged, mu_e,
-                  m_er, ref);
+                  res.n_eroded, res.n_blocked, res.n_blocked_first_pore, es.n_moved, es.n_flagged,
+                  es.mu_e, es.eroded_mass, es.reference_mass);
       if (*clog)
         std::printf("clogging: %ld constrictions plugged, %ld pores filled\n",
                     res.plugged_constrictions, res.filled_pores);
@@ -277,7 +204,8 @@ int main(int argc, char** argv) {
         std::printf("flow: k %.6g m2 before, %.6g m2 after (%zu solves)\n",
                     res.flow.front().permeability, res.flow.back().permeability, res.flow.size());
       std::printf("timings (s): network %.3f, transport %.3f; wrote %s and %s in %.3f s\n",
-                  t_network, t_walk, out->c_str(), fates->c_str(), run.seconds());
+                  sm.values.at("time_network_s"), sm.values.at("time_transport_s"), out->c_str(),
+                  fates->c_str(), run.seconds());
       return 0;
     });
   });

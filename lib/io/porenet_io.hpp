@@ -5,6 +5,7 @@
 #include "io/state_io.hpp"
 #include "porenet/flow.hpp"
 #include "porenet/transport.hpp"
+#include "porenet/transport_stage.hpp"
 #include <string>
 #include <vector>
 
@@ -62,11 +63,7 @@ struct TransportMeta {
   double band = 0.0;             ///< --weight flux: the flow's end band used (m); 0 otherwise
   long reflow_every = 0;         ///< --weight flux with clogging: plugs between flow solves
   /// --gradients: per hydraulic gradient i (ascending) the fines detached and eroded, and mu_e
-  struct GradientRow {
-    double i = 0.0;
-    long n_detached = 0, n_eroded = 0;
-    double mu_e = 0.0;
-  };
+  using GradientRow = porenet::GradientRow; ///< one row per hydraulic gradient i
   std::vector<GradientRow> gradients;
   Provenance provenance;
 };
