@@ -68,9 +68,7 @@ ExtractionResult run_extraction(const ExtractionSettings& s, const State& in,
   if (mf <= 0)
     throw InputError("the sample has no fines to remove");
   // The state may already be eroded: mu_e counts from the original sample.
-  double current = 0;
-  for (std::size_t i = 0; i < in.size(); ++i)
-    current += erosion::particle_mass(in, i);
+  const double current = solid_mass(in);
   const double mu_before = std::max(0.0, (M0 - current) / M0);
   if (s.mu_target > mu_before + mf / M0 + 1e-12)
     throw UsageError("mu_e " + std::to_string(s.mu_target) + " exceeds the fine mass available (" +
