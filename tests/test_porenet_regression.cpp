@@ -24,23 +24,23 @@ State gg_packing() {
   return sample::generate_cloud(psd, go, rep);
 }
 
-Network build(const State& s, int threads) {
+Network build(const State& s, int threads, Optimizer which = Optimizer::constrained) {
   Options o;
   o.wall_lo = s.box.lo;
   o.wall_hi = s.box.hi;
   o.threads = threads;
+  o.optimizer = which;
   return build_network(s.pos, s.radius, {}, o);
 }
 } // namespace
 
-TEST_CASE("pore-network regression: gap-graded packing, counts, d50, 1 and 2 threads",
+TEST_CASE("pore-network regression: the solver before (slsqp) keeps the network before",
           "[porenet]") {
   const State s = gg_packing();
   REQUIRE(s.size() == 1881); // n_total 2000: what RSA places
-  const Network a = build(s, 1);
+  const Network a = build(s, 1, Optimizer::slsqp);
   // the values of the code before issue 12 (commit 959b76f, bench_porenet --n 2000: the
-  // same counts, solver calls and evaluations, d50 to the last printed digit); the faster
-  // code builds the same network here
+  // same counts, solver calls and evaluations, d50 to the last printed digit)
   CHECK(a.stats.tets == 10999);
   CHECK(a.pores.size() == 1564);
   CHECK(a.constrictions.size() == 5285);
@@ -50,6 +50,28 @@ TEST_CASE("pore-network regression: gap-graded packing, counts, d50, 1 and 2 thr
   CHECK(a.stats.fast_path == 8493);
   CHECK(a.psd_number.quantile(0.5) == Approx(1.2245043407773035e-3).epsilon(1e-12));
   CHECK(a.csd_number.quantile(0.5) == Approx(0.87552837964032548e-3).epsilon(1e-12));
+}
+
+TEST_CASE("pore-network regression: gap-graded packing, counts, d50, 1 and 2 threads",
+          "[porenet]") {
+  const State s = gg_packing();
+  REQUIRE(s.size() == 1881);
+  const Network a = build(s, 1);
+  // the exact maximal-ball solver (ball_slp.hpp, issue 12). Against SLSQP above: 3 more
+  // pores of 1,564 and one more constriction; d50 of pores +0.056 %, of constrictions
+  // +0.28 %. SLSQP stops at xtol 1e-6 below the maximum (8 % of the fallback balls of a
+  // 25k state were 1e-6 to 1e-4 smaller than the exact ones), and the merging rules
+  // compare radii and overlaps, so pores near a threshold change; SLSQP's own change from
+  // --tol 1e-6 to 1e-8 moves the 25k state's d50 by as much (README "Pore network")
+  CHECK(a.stats.tets == 10999);
+  CHECK(a.pores.size() == 1567);
+  CHECK(a.constrictions.size() == 5286);
+  CHECK(a.stats.solver.calls == 13502);
+  CHECK(a.stats.solver.evaluations == 51560);
+  CHECK(a.stats.plane_solver.calls == 7787);
+  CHECK(a.stats.fast_path == 8619);
+  CHECK(a.psd_number.quantile(0.5) == Approx(1.22518504486488e-3).epsilon(1e-12));
+  CHECK(a.csd_number.quantile(0.5) == Approx(0.87794862250693e-3).epsilon(1e-12));
 
   const Network b = build(s, 2);
   REQUIRE(b.pores.size() == a.pores.size());

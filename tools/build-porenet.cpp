@@ -54,7 +54,9 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_option("--optimizer", *optim,
                    "inscribed sphere of merged sub-domains: constrained (max R s.t. |x-x_i|-R_i "
-                   ">= R, NLopt SLSQP) or study (min sum_i ||x-x_i|-(R+R_i)|, Nelder-Mead)")
+                   ">= R, exact by sequential LP), study (min sum_i ||x-x_i|-(R+R_i)|, "
+                   "Nelder-Mead) or slsqp (the constrained problem by NLopt SLSQP to --tol, the "
+                   "solver before; also for the constrictions)")
         ->capture_default_str();
     app.add_option("--tol", *tol,
                    "relative tolerance (-): optimizer xtol_rel and geometric tests (x radius)")

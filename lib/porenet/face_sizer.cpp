@@ -92,20 +92,20 @@ double FaceSizer::size(int t, int k) {
   }
   Ball bs = tb.ball;
   if (!ok_s) {
-    bs = max_plane_ball(ps, seed, opt.tol, sst);
+    bs = max_plane_ball(ps, seed, opt.tol, sst, opt.optimizer);
     for (int it = 0; it < 40; ++it) {
       bool added = false;
       for (int j : grid.deepest(bs, opt.tol * bs.r, 12))
         added = add_s(j) || added;
       if (!added)
         break;
-      bs = max_plane_ball(ps, bs, opt.tol, sst);
+      bs = max_plane_ball(ps, bs, opt.tol, sst, opt.optimizer);
     }
     bs = grid.shrink(bs);
   }
   double rd = tb.ball.r;
   if (!ok_d) {
-    Ball bd = max_plane_ball(pd, seed, opt.tol, sst);
+    Ball bd = max_plane_ball(pd, seed, opt.tol, sst, opt.optimizer);
     for (int it = 0; it < 40; ++it) {
       bool added = false;
       int tries = 0;
@@ -117,7 +117,7 @@ double FaceSizer::size(int t, int k) {
       }
       if (!added)
         break;
-      bd = max_plane_ball(pd, bd, opt.tol, sst);
+      bd = max_plane_ball(pd, bd, opt.tol, sst, opt.optimizer);
     }
     rd = bd.r;
   }

@@ -1,4 +1,5 @@
 #include "porenet/inscribed.hpp"
+#include "porenet/ball_slp.hpp"
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -151,6 +152,54 @@ Ball max_ball(const BallProblem& p, const Ball& seed, Optimizer which, double to
   v[3] = std::clamp(v[3], 0.0, scale);
   double f = 0;
   if (which == Optimizer::constrained) {
+    // exact: sequential LP on the tangent planes (ball_slp.hpp)
+    thread_local detail::SlpProblem<3> q;
+    const std::size_t n = p.size();
+    q.c.resize(n);
+    q.h2.assign(n, 0.0);
+    q.r.assign(p.r.begin(), p.r.end());
+    for (std::size_t i = 0; i < n; ++i)
+      q.c[i] = Vec3(p.x[i], p.y[i], p.z[i]);
+    q.L.clear();
+    q.b.clear();
+    if (p.walls)
+      for (int a = 0; a < 3; ++a) {
+        Eigen::Vector4d row = Eigen::Vector4d::Zero();
+        row[a] = 1.0;
+        row[3] = -1.0;
+        q.L.push_back(row); // x_a - R >= lo_a
+        q.b.push_back(p.wall_lo[a]);
+        row[a] = -1.0;
+        q.L.push_back(row); // hi_a - x_a >= R
+        q.b.push_back(-p.wall_hi[a]);
+      }
+    q.lo = p.lo;
+    q.hi = p.hi;
+    Vec3 x = c0;
+    detail::SlpResult res;
+    Ball out{x, 0.0};
+    out.r = detail::slp_max_ball(q, x, tol, res);
+    out.c = x;
+    st.evaluations += res.iterations;
+    if (res.iterations >= 100)
+      ++st.failures;
+    st.max_constraints = std::max<long>(st.max_constraints, static_cast<long>(n));
+    st.max_evaluations = std::max<long>(st.max_evaluations, res.iterations);
+    out.r = free_radius(p, out.c);
+    if (out.r < r0)
+      out = Ball{c0, r0}; // never worse than the (feasible) seed
+    if (!(out.r > 0.0)) {
+      // the climb is monotone: from a seed inside a solid it can end trapped against the
+      // bounds at a negative clearance (about 1e-4 of the tetrahedra); SLSQP, which is not
+      // monotone, is run from the seed there (counted as a failure of the exact solve)
+      ++st.failures;
+      const Ball alt = max_ball(p, seed, Optimizer::slsqp, tol, st);
+      if (alt.r > out.r)
+        out = alt;
+    }
+    return out;
+  }
+  if (which == Optimizer::slsqp) {
     // NLopt's C interface: the same solver as the C++ one without its copies
     Nlopt o(NLOPT_LD_SLSQP, 4);
     nlopt_set_lower_bounds(o.o, lb);
@@ -236,7 +285,8 @@ double plane_objective(unsigned, const double* v, double* grad, void* data) {
 }
 } // namespace
 
-Ball max_plane_ball(const PlaneProblem& p, const Ball& seed, double tol, SolveStats& st) {
+Ball max_plane_ball(const PlaneProblem& p, const Ball& seed, double tol, SolveStats& st,
+                    Optimizer which) {
   ++st.calls;
   PlaneData d;
   d.p = &p;
@@ -280,6 +330,42 @@ Ball max_plane_ball(const PlaneProblem& p, const Ball& seed, double tol, SolveSt
   double smin = std::min({d.ts[0], d.ts[1], d.ts[2]}), smax = std::max({d.ts[0], d.ts[1], d.ts[2]});
   double tmin = std::min({d.tt[0], d.tt[1], d.tt[2]}), tmax = std::max({d.tt[0], d.tt[1], d.tt[2]});
   const double scale = std::hypot(smax - smin, tmax - tmin);
+  if (which != Optimizer::slsqp) {
+    // exact: sequential LP on the tangent planes (ball_slp.hpp), the triangle's edges as
+    // bounds of the centre
+    thread_local detail::SlpProblem<2> q;
+    const std::size_t n = p.r.size();
+    q.c.resize(n);
+    q.h2.resize(n);
+    q.r.assign(p.r.begin(), p.r.end());
+    for (std::size_t i = 0; i < n; ++i) {
+      q.c[i] = Eigen::Vector2d(p.s[i], p.t[i]);
+      q.h2[i] = p.h[i] * p.h[i];
+    }
+    q.L.resize(3);
+    q.b.resize(3);
+    for (int e = 0; e < 3; ++e) {
+      q.L[e] = Eigen::Vector3d(d.ms[e], d.mt[e], 0.0); // inside the triangle
+      q.b[e] = -d.mc[e];
+    }
+    q.lo = Eigen::Vector2d(smin, tmin);
+    q.hi = Eigen::Vector2d(smax, tmax);
+    Eigen::Vector2d x(s0, t0);
+    detail::SlpResult res;
+    const double r0 = clear(s0, t0);
+    detail::slp_max_ball(q, x, tol, res);
+    st.evaluations += res.iterations;
+    if (res.iterations >= 100)
+      ++st.failures;
+    st.max_constraints = std::max<long>(st.max_constraints, static_cast<long>(n));
+    st.max_evaluations = std::max<long>(st.max_evaluations, res.iterations);
+    double rr = clear(x[0], x[1]);
+    if (rr < r0) {
+      x = Eigen::Vector2d(s0, t0);
+      rr = r0;
+    }
+    return Ball{p.origin + x[0] * p.e1 + x[1] * p.e2, rr};
+  }
   double v[3] = {s0, t0, clear(s0, t0)};
   Nlopt o(NLOPT_LD_SLSQP, 3);
   const double lb[3] = {smin, tmin, 0.0}, ub[3] = {smax, tmax, scale};

@@ -1,6 +1,8 @@
 #pragma once
-// METHODS 6.2 (sub-domains) and 6.4 (constrictions): maximal void balls found by
-// NLopt. The constraint spheres are passed as structure-of-arrays.
+// METHODS 6.2 (sub-domains) and 6.4 (constrictions): maximal void balls, found exactly by
+// sequential linear programming (ball_slp.hpp), or by NLopt (SLSQP, the solver before
+// issue 12, kept for comparison; Nelder-Mead for the study's cost). The constraint spheres
+// are passed as structure-of-arrays.
 #include "porenet/geometry.hpp"
 #include <vector>
 
@@ -8,9 +10,15 @@ namespace erodem::porenet {
 
 /// How the inscribed sphere of a merged sub-domain is found (METHODS 6.2).
 enum class Optimizer {
-  constrained, ///< default: maximise R s.t. |x - x_i| - R_i >= R (NLopt SLSQP, gradients)
+  constrained, ///< default: maximise R s.t. |x - x_i| - R_i >= R (exact: sequential LP)
   study,       ///< the study's: minimise f = sum_i | |x - x_i| - (R + R_i) | (NLopt Nelder-Mead)
+  slsqp,       ///< the constrained problem by NLopt SLSQP to xtol_rel (the solver before)
 };
+
+/// True for the optimizers of the constrained problem (constrained, slsqp).
+inline bool is_constrained(Optimizer o) {
+  return o != Optimizer::study;
+}
 
 /// Solid spheres constraining a void ball, plus optional wall planes.
 struct BallProblem {
@@ -40,6 +48,8 @@ double free_radius(const BallProblem& p, const Vec3& c);
 bool locked(const BallProblem& p, const Ball& b, double act_tol);
 
 struct SolveStats {
+  /// solves; evaluations: linear programs (exact solver) or constraint evaluations (NLopt);
+  /// failures: NLopt's error returns, or exact climbs stopped at their iteration cap
   long calls = 0, evaluations = 0, failures = 0;
   long max_constraints = 0, max_evaluations = 0; ///< largest problem, most evaluations of one solve
 };
@@ -59,6 +69,8 @@ struct PlaneProblem {
 /// Largest ball centred in the face triangle, within the plane, with clearance
 /// |p - c_j| - r_j >= rho for every constraint (h = height above the plane:
 /// sphere definition; pass h = 0 and the cut-disk radius for the disk definition).
-Ball max_plane_ball(const PlaneProblem& p, const Ball& seed, double tol, SolveStats& st);
+/// which: slsqp for NLopt SLSQP, anything else for the exact solver.
+Ball max_plane_ball(const PlaneProblem& p, const Ball& seed, double tol, SolveStats& st,
+                    Optimizer which = Optimizer::constrained);
 
 } // namespace erodem::porenet

@@ -85,7 +85,8 @@ Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos
   // the constrained maximisation is the fallback for both optimizers (the study's cost
   // has its minimum 0 at the tangent ball, which was rejected here)
   Options o = opt;
-  o.optimizer = Optimizer::constrained;
+  if (o.optimizer == Optimizer::study)
+    o.optimizer = Optimizer::constrained;
   const Ball centroid{(c[0] + c[1] + c[2] + c[3]) / 4.0, 0.0};
   return feasible_max_ball(p, tb.found ? tb.ball : centroid, grid, o, st.solver);
 }

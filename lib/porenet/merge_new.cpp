@@ -274,7 +274,7 @@ private:
     BallProblem p = problem(S);
     Ball best;
     bool done = false;
-    if (opt_.optimizer == Optimizer::constrained) {
+    if (is_constrained(opt_.optimizer)) {
       for (const Ball& s : seeds) {
         if (clearance(p, s) >= -opt_.tol * s.r && !grid_.cuts_any(s, opt_.tol * s.r) &&
             locked(p, s, 10 * opt_.tol * s.r)) {
@@ -289,10 +289,10 @@ private:
       // a large sub-domain: the constrained solve starts from the spheres near the seeds
       // only (the others cannot bind near them, and any the result cuts is added by
       // feasible_max_ball from the grid), so its cost does not grow with the sub-domain
-      if (opt_.optimizer == Optimizer::constrained && p.size() > kNearAbove)
+      if (is_constrained(opt_.optimizer) && p.size() > kNearAbove)
         p = near_seeds(p, seeds);
       best = feasible_max_ball(p, seeds[0], grid_, opt_, net_.stats.solver);
-      if (opt_.optimizer == Optimizer::constrained && seeds[1].r > 0 &&
+      if (is_constrained(opt_.optimizer) && seeds[1].r > 0 &&
           (seeds[1].c - seeds[0].c).norm() > opt_.tol * seeds[0].r) {
         const Ball b2 = feasible_max_ball(p, seeds[1], grid_, opt_, net_.stats.solver);
         if (b2.r > best.r)

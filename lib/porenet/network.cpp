@@ -27,10 +27,12 @@ Optimizer parse_optimizer(const std::string& s) {
     return Optimizer::constrained;
   if (s == "study")
     return Optimizer::study;
-  throw UsageError("inscribed-sphere optimizer '" + s + "': not one of constrained, study");
+  if (s == "slsqp")
+    return Optimizer::slsqp;
+  throw UsageError("inscribed-sphere optimizer '" + s + "': not one of constrained, study, slsqp");
 }
 std::string to_string(Optimizer o) {
-  return o == Optimizer::constrained ? "constrained" : "study";
+  return o == Optimizer::constrained ? "constrained" : o == Optimizer::study ? "study" : "slsqp";
 }
 
 double Pore::eq_diameter() const {
