@@ -25,15 +25,17 @@ template <int N> class SmallLp {
 public:
   using VecN = Eigen::Matrix<double, N, 1>;
   std::vector<VecN> G;
-  std::vector<double> h;
+  std::vector<double> h, gnorm; // gnorm: |G_j|
 
   void clear() {
     G.clear();
     h.clear();
+    gnorm.clear();
   }
   void add(const VecN& g, double rhs) {
     G.push_back(g);
     h.push_back(rhs);
+    gnorm.push_back(g.norm());
   }
 
   int solve(VecN& y, int max_pivots = 64) const {
@@ -64,9 +66,10 @@ public:
         // ratio test: the first row the move along p meets (smallest index on ties)
         double step = std::numeric_limits<double>::infinity();
         int block = -1;
+        const double pn = 1e-14 * p.norm();
         for (int j = 0; j < m; ++j) {
           const double gp = G[j].dot(p);
-          if (gp >= -1e-14 * G[j].norm() * p.norm())
+          if (gp >= -pn * gnorm[j])
             continue;
           bool in = false;
           for (int k = 0; k < nw; ++k)
