@@ -40,6 +40,14 @@ find_path(CLI11_INCLUDE CLI/CLI.hpp REQUIRED)
 # erosion porenet io (what each may include: ARCHITECTURE.md, tests/py/test_architecture.py) ----
 file(GLOB_RECURSE ERODEM_LIB_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/lib/*.cpp)
 add_library(erodem STATIC ${ERODEM_LIB_SRC})
+# the SIMD lanes of the pair pass (lib/dem/contact_batch.hpp): only these two files get the
+# instruction sets, called after a run-time check of the CPU (portable binaries)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/lib/dem/contact_batch_avx2.cpp
+    PROPERTIES COMPILE_OPTIONS "-mavx2")
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/lib/dem/contact_batch_avx512.cpp
+    PROPERTIES COMPILE_OPTIONS "-mavx512f")
+endif()
 target_include_directories(erodem PUBLIC ${CMAKE_SOURCE_DIR}/lib ${HDF5_INCLUDE_DIRS})
 # the version written into provenance and printed by --version: the project version and the
 # commit ("0.1.0+g<12 hex>[-dirty]"), regenerated at every build (cmake/git_version.cmake)

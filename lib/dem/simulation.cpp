@@ -4,6 +4,7 @@
 #include "core/removal.hpp"
 #include "core/sphere.hpp"
 #include "core/walls.hpp"
+#include "dem/contact_batch.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/inertia.hpp"
 #include "dem/neighbour.hpp"
@@ -46,7 +47,8 @@ const char* dt_rule_name(DtRule r) {
   return "?";
 }
 
-Simulation::Simulation(const State& s, const Options& opt) : opt_(opt) {
+Simulation::Simulation(const State& s, const Options& opt)
+    : opt_(opt), kernel_(resolve_kernel(opt.kernel)) {
   const std::size_t n = s.radius.size();
   // small scenes run on one thread: fork/join costs more than the work there
   nt_ = n < static_cast<std::size_t>(std::max(0, opt_.serial_below))
@@ -250,36 +252,83 @@ template <bool Friction> void Simulation::compute_forces() {
   const std::int64_t np = static_cast<std::int64_t>(pairs_.size());
   const double dt = dt_, tp = tan_phi_;
   double worst = 0.0; // largest relative overlap of this step
+  // most Verlet pairs are not touching; a pair that just separated loses its force and its
+  // history (METHODS 2.1)
+  auto separate = [&](std::int64_t c) {
+    pairs_.fn[c] = 0.0;
+    pairs_.force[c].setZero();
+    if constexpr (Friction) {
+      pairs_.n_cross_ft[c].setZero();
+      pairs_.la[c] = pairs_.lb[c] = 0.0;
+      pairs_.ft[c].setZero();
+    }
+  };
+  auto touching = [&](std::int64_t c) { // the distance test; true if the pair touches
+    const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
+    const double rs = r_[a] + r_[b];
+    if (!((x_[b] - x_[a]).squaredNorm() >= rs * rs)) // NaN: touching (the law gives NaN)
+      return true;
+    if (pairs_.fn[c] != 0.0)
+      separate(c);
+    return false;
+  };
+  const Kernel kernel = kernel_;
+  PairBatch pb;
+  if (kernel != Kernel::scalar) {
+    pb.a = pairs_.a.data();
+    pb.b = pairs_.b.data();
+    pb.x = x_.data()->data();
+    pb.v = v_.data()->data();
+    pb.w = w_.data()->data();
+    pb.r = r_.data();
+    pb.kn = kn_.data();
+    pb.kt = kt_.data();
+    pb.ft = pairs_.ft.data()->data();
+    pb.nprev = pairs_.nprev.data()->data();
+    pb.force = pairs_.force.data()->data();
+    pb.n_cross_ft = pairs_.n_cross_ft.data()->data();
+    pb.fn = pairs_.fn.data();
+    pb.la = pairs_.la.data();
+    pb.lb = pairs_.lb.data();
+    pb.dt = dt;
+    pb.tan_phi = tp;
+  }
 #pragma omp parallel num_threads(nt_)
   {
+    if (kernel == Kernel::scalar) {
+      // the reference: contact_law pair by pair
 #pragma omp for schedule(static) reduction(max : worst)
-    for (std::int64_t c = 0; c < np; ++c) {
-      const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
-      // most Verlet pairs are not touching: leave them untouched unless they just separated
-      const double rs = r_[a] + r_[b];
-      if ((x_[b] - x_[a]).squaredNorm() >= rs * rs) {
-        if (pairs_.fn[c] != 0.0) {
-          pairs_.fn[c] = 0.0;
-          pairs_.force[c].setZero();
-          if constexpr (Friction) {
-            pairs_.n_cross_ft[c].setZero();
-            pairs_.la[c] = pairs_.lb[c] = 0.0;
-            pairs_.ft[c].setZero(); // history lost on separation (METHODS 2.1)
-          }
+      for (std::int64_t c = 0; c < np; ++c) {
+        if (!touching(c))
+          continue;
+        const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
+        const PairForce pf =
+            contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
+                                  kn_[b], kt_[a], kt_[b], dt, tp, pairs_.ft[c], pairs_.nprev[c]);
+        pairs_.fn[c] = pf.fn;
+        pairs_.force[c] = pf.force;
+        if constexpr (Friction) {
+          pairs_.n_cross_ft[c] = pf.n_cross_ft;
+          pairs_.la[c] = pf.la;
+          pairs_.lb[c] = pf.lb;
         }
-        continue;
+        worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
       }
-      const PairForce pf =
-          contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
-                                kn_[b], kt_[a], kt_[b], dt, tp, pairs_.ft[c], pairs_.nprev[c]);
-      pairs_.fn[c] = pf.fn;
-      pairs_.force[c] = pf.force;
-      if constexpr (Friction) {
-        pairs_.n_cross_ft[c] = pf.n_cross_ft;
-        pairs_.la[c] = pf.la;
-        pairs_.lb[c] = pf.lb;
+    } else {
+      // blocks of pairs: the distance test collects the touching ones, whose contact law
+      // runs in SIMD lanes, bitwise the scalar one's (contact_batch.hpp)
+      constexpr std::int64_t block = 256;
+      const std::int64_t nb = (np + block - 1) / block;
+#pragma omp for schedule(static) reduction(max : worst)
+      for (std::int64_t k = 0; k < nb; ++k) {
+        std::int32_t idx[block + 4], sep[block];
+        std::size_t nsep = 0;
+        const std::int64_t c1 = std::min(np, (k + 1) * block);
+        const std::size_t m = touching_avx2(pb, k * block, c1, idx, sep, nsep);
+        for (std::size_t q = 0; q < nsep; ++q)
+          separate(sep[q]);
+        worst = contact_batch(kernel, Friction, pb, idx, m, worst);
       }
-      worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
     }
     const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
 #pragma omp for schedule(static) reduction(max : worst)
@@ -337,6 +386,27 @@ void Simulation::gather(bool friction) {
 
 template <bool Friction> void Simulation::gather_particles() {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
+  if (kernel_ != Kernel::scalar) { // the same sums, a Vec3 per SIMD register
+    GatherBatch g;
+    g.own_start = own_start_.data();
+    g.in_start = in_start_.data();
+    g.in_list = in_list_.data();
+    g.wstart = wstart_.data();
+    g.ww = ww_.data();
+    g.wfn = wfn_.data();
+    g.force = pairs_.force.data()->data();
+    g.n_cross_ft = pairs_.n_cross_ft.data()->data();
+    g.la = pairs_.la.data();
+    g.lb = pairs_.lb.data();
+    g.f = f_.data()->data();
+    g.t = t_.data()->data();
+    constexpr std::int64_t block = 256;
+    const std::int64_t nb = (n + block - 1) / block;
+#pragma omp parallel for schedule(static) num_threads(nt_)
+    for (std::int64_t k = 0; k < nb; ++k)
+      gather_avx2(Friction, g, k * block, std::min(n, (k + 1) * block));
+    return;
+  }
 #pragma omp parallel for schedule(static) num_threads(nt_)
   for (std::int64_t i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
@@ -444,35 +514,58 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
       update_dt();
     const double dt = dt_, z = zeta_, lim = opt_.max_step_move;
     bool bad = false;
-    double dmax2 = 0.0; // largest squared displacement since the last Verlet build
+    double dmax2 = 0.0;              // largest squared displacement since the last Verlet build
+    if (kernel_ != Kernel::scalar) { // the same leapfrog, 4 particles per SIMD lane set
+      ParticleBatch pb;
+      pb.f = f_.data()->data();
+      pb.t = t_.data()->data();
+      pb.x_build = x_build_.data()->data();
+      pb.inv_m = inv_m_.data();
+      pb.inv_i = inv_i_.data();
+      pb.r = r_.data();
+      pb.x = x_.data()->data();
+      pb.v = v_.data()->data();
+      pb.w = w_.data()->data();
+      pb.dt = dt;
+      pb.zeta = z;
+      pb.lim = lim;
+      constexpr std::int64_t block = 256;
+      const std::int64_t nb = (n + block - 1) / block;
 #pragma omp parallel for schedule(static) num_threads(nt_) reduction(||                            \
                                                                      : bad) reduction(max          \
                                                                                       : dmax2)
-    for (std::int64_t i = 0; i < n; ++i) {
-      Vec3 a = f_[i] * inv_m_[i];
-      Vec3 v = v_[i];
-      if constexpr (Damping) {
-        // Cundall local damping, YADE form (METHODS 2.2, Appendix A):
-        // a_k *= 1 - zeta sign(a_k (v_k + dt a_k / 2))
-        for (int k = 0; k < 3; ++k)
-          a[k] *= 1.0 - z * sgn(a[k] * (v[k] + 0.5 * dt * a[k]));
-      }
-      v += dt * a;
-      const Vec3 dx = dt * v;
-      const Vec3 x = x_[i] + dx;
-      x_[i] = x;
-      v_[i] = v;
-      dmax2 = std::max(dmax2, (x - x_build_[i]).squaredNorm());
-      const double l = lim * r_[i];
-      bad = bad || !(dx.squaredNorm() <= l * l);
-      if constexpr (Friction) {
-        Vec3 al = t_[i] * inv_i_[i];
-        Vec3 w = w_[i];
+      for (std::int64_t k = 0; k < nb; ++k)
+        integrate_avx2(Friction, Damping, pb, k * block, std::min(n, (k + 1) * block), dmax2, bad);
+    } else {
+#pragma omp parallel for schedule(static) num_threads(nt_) reduction(||                            \
+                                                                     : bad) reduction(max          \
+                                                                                      : dmax2)
+      for (std::int64_t i = 0; i < n; ++i) {
+        Vec3 a = f_[i] * inv_m_[i];
+        Vec3 v = v_[i];
         if constexpr (Damping) {
+          // Cundall local damping, YADE form (METHODS 2.2, Appendix A):
+          // a_k *= 1 - zeta sign(a_k (v_k + dt a_k / 2))
           for (int k = 0; k < 3; ++k)
-            al[k] *= 1.0 - z * sgn(al[k] * (w[k] + 0.5 * dt * al[k]));
+            a[k] *= 1.0 - z * sgn(a[k] * (v[k] + 0.5 * dt * a[k]));
         }
-        w_[i] = w + dt * al;
+        v += dt * a;
+        const Vec3 dx = dt * v;
+        const Vec3 x = x_[i] + dx;
+        x_[i] = x;
+        v_[i] = v;
+        dmax2 = std::max(dmax2, (x - x_build_[i]).squaredNorm());
+        const double l = lim * r_[i];
+        bad = bad || !(dx.squaredNorm() <= l * l);
+        if constexpr (Friction) {
+          Vec3 al = t_[i] * inv_i_[i];
+          Vec3 w = w_[i];
+          if constexpr (Damping) {
+            for (int k = 0; k < 3; ++k)
+              al[k] *= 1.0 - z * sgn(al[k] * (w[k] + 0.5 * dt * al[k]));
+          }
+          w_[i] = w + dt * al;
+        }
       }
     }
     if (bad && opt_.health_checks) {

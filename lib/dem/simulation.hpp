@@ -27,6 +27,7 @@
 // step(n) the kernel is chosen once from the scene: friction > 0 or not (tangential
 // history and rotations), damping > 0 or not. No feature branch in the inner loops.
 #include "core/state.hpp"
+#include "dem/contact_batch.hpp"
 #include "dem/pair_arrays.hpp"
 #include <algorithm>
 #include <array>
@@ -76,6 +77,9 @@ struct Options {
   /// are those of the scaled system; the inertia number (METHODS 2.4) uses the true
   /// masses, the servo cap the scaled ones. r_s is kept when particles are removed.
   double density_scaling = 1.0;
+  /// the pair pass's contact law: SIMD lanes where the CPU has them (automatic), or the
+  /// scalar reference; every kernel gives the same bits (dem/contact_batch.hpp)
+  Kernel kernel = Kernel::automatic;
 };
 
 /// How the time step was chosen (written to files).
@@ -152,6 +156,8 @@ public:
   double time() const { return time_; }
   std::int64_t steps_done() const { return step_; }
   std::int64_t rebuilds() const { return rebuilds_; }
+  /// the pair-pass kernel in use (Options::kernel resolved on this CPU)
+  Kernel kernel() const { return kernel_; }
 
   // ---- particles ----
   std::size_t size() const { return r_.size(); }
@@ -201,6 +207,7 @@ private:
   [[noreturn]] void fail_particle(std::size_t i, const std::string& what) const;
 
   Options opt_;
+  Kernel kernel_ = Kernel::scalar;
   int nt_ = 1;
   // particles (structure of arrays)
   std::vector<std::int64_t> id_;

@@ -16,6 +16,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <sys/resource.h>
@@ -155,7 +156,20 @@ int main(int argc, char** argv) {
   bool random_order = false;
   app.add_flag("--random-order", random_order,
                "shuffle the particles' storage order (generate writes them in Morton order)");
+  std::vector<std::string> kernel_names{"automatic"};
+  app.add_option("--kernel", kernel_names,
+                 "pair-pass kernels to time, alternating repeat by repeat on the same scene "
+                 "(automatic, scalar, avx2, avx512; every kernel gives the same bits); the "
+                 "first one's figures go to erodem.txt")
+      ->check(CLI::IsMember({"automatic", "scalar", "avx2", "avx512"}))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  std::vector<dem::Kernel> kernels;
+  for (const std::string& k : kernel_names)
+    kernels.push_back(k == "scalar"   ? dem::Kernel::scalar
+                      : k == "avx2"   ? dem::Kernel::avx2
+                      : k == "avx512" ? dem::Kernel::avx512
+                                      : dem::Kernel::automatic);
   std::filesystem::create_directories(dir);
   const std::string cache = dir + "/packing_" + std::to_string(n_total) + "_" +
                             std::to_string(seed) + (random_order ? "_random" : "_morton") + ".h5";
@@ -225,37 +239,66 @@ int main(int argc, char** argv) {
     o.threads = t;
     o.fixed_dt = dt;
     o.skin = skin;
-    dem::Simulation sim(s, o);
-    sim.step(warm);
-    std::vector<double> us, cpu;
-    const std::int64_t rb0 = sim.rebuilds();
-    for (int r = 0; r < repeats; ++r) {
-      const double t0 = now();
-      const std::clock_t c0 = std::clock();
-      sim.step(steps);
-      us.push_back((now() - t0) / (double(steps) * double(n)) * 1e6);
-      cpu.push_back(double(std::clock() - c0) / CLOCKS_PER_SEC / (double(steps) * double(n)) * 1e6);
+    // one simulation per kernel, timed in turn (repeat r of each kernel, then r + 1): the
+    // machine's load falls on all of them alike
+    std::vector<std::unique_ptr<dem::Simulation>> sims;
+    for (dem::Kernel k : kernels) {
+      o.kernel = k;
+      sims.push_back(std::make_unique<dem::Simulation>(s, o));
+      sims.back()->step(warm);
     }
-    std::sort(us.begin(), us.end());
-    std::sort(cpu.begin(), cpu.end());
-    medians.push_back(us[us.size() / 2]);
-    cpus.push_back(cpu[cpu.size() / 2]);
-    std::printf("erodem threads %d: %.4f us per particle-step wall (median of %d x %lld steps; min "
-                "%.4f max %.4f); process CPU %.4f us; %lld Verlet rebuilds; %zu contacts, %zu "
-                "Verlet pairs\n",
-                t, medians.back(), repeats, (long long)steps, us.front(), us.back(), cpus.back(),
-                (long long)(sim.rebuilds() - rb0), sim.contact_count(), sim.pair_count());
-    struct rusage ru {};
-    getrusage(RUSAGE_SELF, &ru);
-    std::printf("erodem threads %d memory: the simulation's arrays %.0f bytes per particle "
-                "(%.1f MB), process peak %.1f MB\n",
-                t, double(sim.memory_bytes()) / double(n), double(sim.memory_bytes()) / 1e6,
-                double(ru.ru_maxrss) / 1024.0);
-    const Vec3 sw = sim.wall_stress();
-    std::printf("erodem threads %d after timing: wall stresses %.1f %.1f %.1f kPa, unbalanced "
-                "%.3g, box %.5f %.5f %.5f m\n",
-                t, sw[0] / 1e3, sw[1] / 1e3, sw[2] / 1e3, sim.unbalanced_force_ratio(),
-                sim.box().size()[0], sim.box().size()[1], sim.box().size()[2]);
+    const std::size_t nk = kernels.size();
+    std::vector<std::vector<double>> us(nk), cpu(nk);
+    std::vector<std::int64_t> rb0(nk);
+    for (std::size_t q = 0; q < nk; ++q)
+      rb0[q] = sims[q]->rebuilds();
+    for (int r = 0; r < repeats; ++r)
+      for (std::size_t q = 0; q < nk; ++q) {
+        const double t0 = now();
+        const std::clock_t c0 = std::clock();
+        sims[q]->step(steps);
+        us[q].push_back((now() - t0) / (double(steps) * double(n)) * 1e6);
+        cpu[q].push_back(double(std::clock() - c0) / CLOCKS_PER_SEC / (double(steps) * double(n)) *
+                         1e6);
+      }
+    std::vector<double> med(nk);
+    for (std::size_t q = 0; q < nk; ++q) {
+      const dem::Simulation& sim = *sims[q];
+      std::sort(us[q].begin(), us[q].end());
+      std::sort(cpu[q].begin(), cpu[q].end());
+      med[q] = us[q][us[q].size() / 2];
+      if (q == 0) {
+        medians.push_back(med[q]);
+        cpus.push_back(cpu[q][cpu[q].size() / 2]);
+      }
+      const std::string kn = dem::kernel_name(sim.kernel());
+      const std::string tag = nk > 1 ? " kernel " + kn : "";
+      std::printf("erodem threads %d%s: %.4f us per particle-step wall (median of %d x %lld "
+                  "steps; min %.4f max %.4f); process CPU %.4f us; %lld Verlet rebuilds; %zu "
+                  "contacts, %zu Verlet pairs; kernel %s\n",
+                  t, tag.c_str(), med[q], repeats, (long long)steps, us[q].front(), us[q].back(),
+                  cpu[q][cpu[q].size() / 2], (long long)(sim.rebuilds() - rb0[q]),
+                  sim.contact_count(), sim.pair_count(), kn.c_str());
+      struct rusage ru {};
+      getrusage(RUSAGE_SELF, &ru);
+      std::printf("erodem threads %d%s memory: the simulation's arrays %.0f bytes per particle "
+                  "(%.1f MB), process peak %.1f MB\n",
+                  t, tag.c_str(), double(sim.memory_bytes()) / double(n),
+                  double(sim.memory_bytes()) / 1e6, double(ru.ru_maxrss) / 1024.0);
+      const Vec3 sw = sim.wall_stress();
+      std::printf("erodem threads %d%s after timing: wall stresses %.1f %.1f %.1f kPa, "
+                  "unbalanced %.3g, box %.5f %.5f %.5f m\n",
+                  t, tag.c_str(), sw[0] / 1e3, sw[1] / 1e3, sw[2] / 1e3,
+                  sim.unbalanced_force_ratio(), sim.box().size()[0], sim.box().size()[1],
+                  sim.box().size()[2]);
+    }
+    for (std::size_t q = 1; q < nk; ++q) {
+      const bool same = sims[q]->state().pos == sims[0]->state().pos;
+      std::printf("erodem threads %d: kernel %s / kernel %s (wall medians): %.3fx; positions "
+                  "%s\n",
+                  t, dem::kernel_name(sims[0]->kernel()), dem::kernel_name(sims[q]->kernel()),
+                  med[0] / med[q], same ? "bit-identical" : "DIFFER");
+    }
   }
   for (std::size_t k = 1; k < medians.size(); ++k)
     std::printf("erodem speed-up %d -> %d threads (wall): %.3fx\n", threads[0], threads[k],

@@ -1,0 +1,88 @@
+#pragma once
+// The pair pass's contact law in SIMD lanes (README "Performance"): the touching pairs of a
+// block, W at a time (4 doubles with AVX2, 8 with AVX-512), each lane doing the same IEEE
+// operations in the same order as the scalar `contact_law` (contact_law.hpp; no FMA: the
+// build has -ffp-contract=off; sqrt and division are correctly rounded in the lanes too), the
+// branches as masks. So the forces, the history and the lever arms are bitwise those of the
+// scalar law, and everything downstream (the gather, the integration, every file) is the same.
+// The lanes are compiled in their own translation units (-mavx2, -mavx512f) that include no
+// Eigen nor any other inline code shared with the rest of the library, and are called only
+// after a run-time check of the CPU: the binaries stay portable (no -march=native).
+#include <cstddef>
+#include <cstdint>
+
+namespace erodem::dem {
+
+/// Which pair-pass kernel the simulation uses (Options::kernel).
+enum class Kernel {
+  automatic, ///< avx2 where the CPU has it, else scalar (avx512 was not faster, README)
+  scalar,    ///< the scalar loops: `contact_law` pair by pair, Eigen (the reference)
+  avx2,      ///< 4 lanes (falls back to scalar without AVX2)
+  avx512     ///< the pair lanes 8 wide, the rest as avx2 (falls back to avx2, then scalar)
+};
+const char* kernel_name(Kernel k);
+/// the kernel that runs for a request on this CPU (never `automatic`)
+Kernel resolve_kernel(Kernel requested);
+
+/// The pair and particle arrays the lanes read and write: Vec3 arrays as 3 doubles each
+/// (Eigen::Vector3d is an array of 3 doubles; std::vector<Vec3> is contiguous).
+struct PairBatch {
+  const std::int32_t *a = nullptr, *b = nullptr;           ///< the pairs' particles
+  const double *x = nullptr, *v = nullptr, *w = nullptr;   ///< particles: position, velocity, spin
+  const double *r = nullptr, *kn = nullptr, *kt = nullptr; ///< particles: radius, k_n, k_t
+  double *ft = nullptr, *nprev = nullptr;                  ///< pairs: history (in/out)
+  double *force = nullptr, *n_cross_ft = nullptr;          ///< pairs: out
+  double *fn = nullptr, *la = nullptr, *lb = nullptr;      ///< pairs: out
+  double dt = 0.0, tan_phi = 0.0;
+};
+
+/// `contact_law<friction>` on the pairs idx[0..m), every one touching (|x_b - x_a|^2 < (r_a +
+/// r_b)^2, as the pair pass tests it), results stored as the scalar pass stores them (fn,
+/// force; with friction also ft, nprev, n_cross_ft, la, lb). Returns the largest delta /
+/// min(r_a, r_b) of those pairs, or `worst` if larger (NaN ratios ignored, as std::max does).
+/// k must be avx2 or avx512 (resolved).
+double contact_batch(Kernel k, bool friction, const PairBatch& p, const std::int32_t* idx,
+                     std::size_t m, double worst);
+
+/// The pair pass's distance test on the pairs [c0, c1) (at most 256), bitwise the scalar one
+/// (not |x_b - x_a|^2 >= (r_a + r_b)^2, in Eigen's order: NaN touches): the touching pairs'
+/// indices to idx (room for c1 - c0 + 4), their count returned; the pairs that do not touch and
+/// have fn != 0 (they just separated) to sep (room for c1 - c0), their count to nsep.
+std::size_t touching_avx2(const PairBatch& p, std::int64_t c0, std::int64_t c1, std::int32_t* idx,
+                          std::int32_t* sep, std::size_t& nsep);
+
+/// The integration's arrays (Simulation::run): per particle f, t (in), x, v, w (in/out), x at
+/// the last Verlet build, 1/m, 1/I, radius.
+struct ParticleBatch {
+  const double *f = nullptr, *t = nullptr, *x_build = nullptr;
+  const double *inv_m = nullptr, *inv_i = nullptr, *r = nullptr;
+  double *x = nullptr, *v = nullptr, *w = nullptr;
+  double dt = 0.0, zeta = 0.0, lim = 0.0; ///< time step, damping, blow-up limit (radii)
+};
+/// The leapfrog step of Simulation::run<friction, damping> on the particles [i0, i1), in
+/// 4 AVX2 lanes (any SIMD kernel), bitwise the scalar loop's; dmax2 := max(dmax2, the largest
+/// squared displacement since the build), bad := bad || a move past the limit (or NaN).
+void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::int64_t i0,
+                    std::int64_t i1, double& dmax2, bool& bad);
+
+/// The gather's arrays (Simulation::gather_particles): the CSR lists of pairs per particle,
+/// the pairs' last forces, the wall contacts; out f, t per particle.
+struct GatherBatch {
+  const std::int32_t *own_start = nullptr, *in_start = nullptr, *in_list = nullptr;
+  const std::int32_t* wstart = nullptr;
+  const std::int8_t* ww = nullptr;
+  const double* wfn = nullptr;
+  const double *force = nullptr, *n_cross_ft = nullptr, *la = nullptr, *lb = nullptr;
+  double *f = nullptr, *t = nullptr;
+};
+/// Simulation::gather_particles<friction> on the particles [i0, i1), a Vec3 per AVX2 register
+/// (the same additions in the same order), bitwise the scalar loop's.
+void gather_avx2(bool friction, const GatherBatch& g, std::int64_t i0, std::int64_t i1);
+
+// the per-ISA entry points (contact_batch_avx2.cpp, contact_batch_avx512.cpp)
+double contact_batch_avx2(bool friction, const PairBatch& p, const std::int32_t* idx, std::size_t m,
+                          double worst);
+double contact_batch_avx512(bool friction, const PairBatch& p, const std::int32_t* idx,
+                            std::size_t m, double worst);
+
+} // namespace erodem::dem

@@ -1,0 +1,310 @@
+// contact_batch.hpp in 4 AVX2 lanes; this file is compiled with -mavx2 (CMakeLists.txt) and
+// runs only where the CPU has AVX2 (resolve_kernel)
+#include "dem/contact_batch.hpp"
+
+#ifdef __AVX2__
+#include <immintrin.h>
+
+namespace {
+constexpr int W = 4;
+typedef double vd __attribute__((vector_size(32)));
+typedef long long vm __attribute__((vector_size(32)));
+// the lanes' loads: each lane's Vec3 as two doubles and one, transposed
+struct Idx {
+  std::ptrdiff_t i1[4], i3[4]; // i, 3 i
+};
+[[gnu::always_inline]] inline Idx make_idx(const std::int32_t* i) {
+  Idx j;
+  for (int l = 0; l < 4; ++l) {
+    j.i1[l] = i[l];
+    j.i3[l] = 3 * std::ptrdiff_t(i[l]);
+  }
+  return j;
+}
+[[gnu::always_inline]] inline vd load1(const double* p, const Idx& j) {
+  return vd{p[j.i1[0]], p[j.i1[1]], p[j.i1[2]], p[j.i1[3]]};
+}
+/// p[o[l]] = v[l]
+[[gnu::always_inline]] inline void put(double* p, const std::ptrdiff_t* o, vd v) {
+  const __m128d lo = _mm256_castpd256_pd128(__m256d(v)), hi = _mm256_extractf128_pd(__m256d(v), 1);
+  _mm_storel_pd(p + o[0], lo);
+  _mm_storeh_pd(p + o[1], lo);
+  _mm_storel_pd(p + o[2], hi);
+  _mm_storeh_pd(p + o[3], hi);
+}
+[[gnu::always_inline]] inline void store1_full(double* p, const Idx& j, vd v) {
+  put(p, j.i1, v);
+}
+[[gnu::always_inline]] inline vd vsqrt(vd a) {
+  return vd(_mm256_sqrt_pd(__m256d(a)));
+}
+} // namespace
+
+namespace {
+struct V3 {
+  vd x, y, z;
+};
+[[gnu::always_inline]] inline V3 load3(const double* p, const Idx& j) {
+  // rows (x, y) of lanes 0 and 2, of lanes 1 and 3
+  const __m256d r02 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p + j.i3[0])),
+                                           _mm_loadu_pd(p + j.i3[2]), 1);
+  const __m256d r13 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p + j.i3[1])),
+                                           _mm_loadu_pd(p + j.i3[3]), 1);
+  return {vd(_mm256_unpacklo_pd(r02, r13)), vd(_mm256_unpackhi_pd(r02, r13)),
+          vd{p[j.i3[0] + 2], p[j.i3[1] + 2], p[j.i3[2] + 2], p[j.i3[3] + 2]}};
+}
+[[gnu::always_inline]] inline void store3_full(double* p, const Idx& j, const V3& v) {
+  // (x, y) of lanes 0 and 2, of lanes 1 and 3; then z
+  const __m256d r02 = _mm256_unpacklo_pd(__m256d(v.x), __m256d(v.y));
+  const __m256d r13 = _mm256_unpackhi_pd(__m256d(v.x), __m256d(v.y));
+  _mm_storeu_pd(p + j.i3[0], _mm256_castpd256_pd128(r02));
+  _mm_storeu_pd(p + j.i3[1], _mm256_castpd256_pd128(r13));
+  _mm_storeu_pd(p + j.i3[2], _mm256_extractf128_pd(r02, 1));
+  _mm_storeu_pd(p + j.i3[3], _mm256_extractf128_pd(r13, 1));
+  put(p + 2, j.i3, v.z);
+}
+} // namespace
+
+#include "dem/contact_batch_lanes.hpp"
+
+namespace {
+
+// ---- the distance test of the pair pass, 4 consecutive pairs at a time ----
+/// for each 4-bit mask, the lanes whose bit is set, packed to the front (as int32 lanes)
+struct PackTable {
+  std::int32_t lane[16][4];
+  constexpr PackTable() : lane{} {
+    for (int m = 0; m < 16; ++m) {
+      int k = 0;
+      for (int l = 0; l < 4; ++l)
+        if (m >> l & 1)
+          lane[m][k++] = l;
+      for (; k < 4; ++k)
+        lane[m][k] = 0;
+    }
+  }
+};
+constexpr PackTable pack_table;
+
+std::size_t touching(const erodem::dem::PairBatch& p, std::int64_t c0, std::int64_t c1,
+                     std::int32_t* idx, std::int32_t* sep, std::size_t& nsep) {
+  std::size_t m = 0;
+  nsep = 0;
+  std::int64_t c = c0;
+  auto one = [&](std::int64_t q) { // the scalar test (the tail)
+    const std::ptrdiff_t a = p.a[q], b = p.b[q];
+    const double d0 = p.x[3 * b] - p.x[3 * a], d1 = p.x[3 * b + 1] - p.x[3 * a + 1],
+                 d2 = p.x[3 * b + 2] - p.x[3 * a + 2];
+    const double rs = p.r[a] + p.r[b];
+    const bool touch = !((d0 * d0 + d1 * d1) + d2 * d2 >= rs * rs); // NaN: touching
+    idx[m] = std::int32_t(q);
+    m += touch;
+    sep[nsep] = std::int32_t(q);
+    nsep += !touch & (p.fn[q] != 0.0);
+  };
+  for (; c + 4 <= c1; c += 4) {
+    const Idx ja = make_idx(p.a + c), jb = make_idx(p.b + c);
+    const V3 d = load3(p.x, jb) - load3(p.x, ja);
+    const vd rs = load1(p.r, ja) + load1(p.r, jb);
+    const vm touch = ~(vm)(dot(d, d) >= rs * rs); // as the scalar pass: NaN touches
+    const int mask = _mm256_movemask_pd(__m256d(touch));
+    const __m128i lanes4 =
+        _mm_add_epi32(_mm_set1_epi32(std::int32_t(c)), _mm_setr_epi32(0, 1, 2, 3));
+    const __m128i packed = _mm_castps_si128(_mm_permutevar_ps(
+        _mm_castsi128_ps(lanes4),
+        _mm_loadu_si128(reinterpret_cast<const __m128i*>(pack_table.lane[mask]))));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(idx + m), packed);
+    m += std::size_t(__builtin_popcount(unsigned(mask)));
+    // not touching and fn != 0: just separated (rare)
+    const vd fn = vd(_mm256_loadu_pd(p.fn + c));
+    const int gone = _mm256_movemask_pd(__m256d(~touch & (vm)(fn != 0.0)));
+    if (gone != 0) [[unlikely]]
+      for (int l = 0; l < 4; ++l)
+        if (gone >> l & 1)
+          sep[nsep++] = std::int32_t(c + l);
+  }
+  for (; c < c1; ++c)
+    one(c);
+  return m;
+}
+
+// ---- integration (Simulation::run), 4 consecutive particles per step of the loop ----
+[[gnu::always_inline]] inline Idx consecutive(std::int64_t i) {
+  Idx j;
+  for (int l = 0; l < 4; ++l) {
+    j.i1[l] = std::ptrdiff_t(i) + l;
+    j.i3[l] = 3 * (std::ptrdiff_t(i) + l);
+  }
+  return j;
+}
+/// 1 - z sgn(s): sgn as Simulation's sgn, (s > 0) - (s < 0) as a double
+[[gnu::always_inline]] inline vd damp_factor(vd z, vd s) {
+  const vd one = splat(1.0), zero = splat(0.0);
+  const vd sg = select((vm)(s > 0.0), one, zero) - select((vm)(s < 0.0), one, zero);
+  return one - z * sg;
+}
+template <bool Damping>
+[[gnu::always_inline]] inline V3 damped(const V3& a, const V3& v, vd z, vd hdt) {
+  if constexpr (!Damping)
+    return a;
+  // a_k *= 1 - zeta sgn(a_k (v_k + dt a_k / 2)), written 0.5 * dt * a[k] = (0.5 dt) a_k
+  return {a.x * damp_factor(z, a.x * (v.x + hdt * a.x)),
+          a.y * damp_factor(z, a.y * (v.y + hdt * a.y)),
+          a.z * damp_factor(z, a.z * (v.z + hdt * a.z))};
+}
+/// the scalar loop's body for one particle (the tail of a block)
+template <bool Friction, bool Damping>
+inline void integrate_one(const erodem::dem::ParticleBatch& p, std::int64_t i, double& dmax2,
+                          bool& bad) {
+  const double dt = p.dt, z = p.zeta;
+  auto sgn = [](double x) { return static_cast<double>((x > 0.0) - (x < 0.0)); };
+  const std::ptrdiff_t o = 3 * std::ptrdiff_t(i);
+  double a[3], v[3], dx[3], x[3];
+  for (int k = 0; k < 3; ++k) {
+    a[k] = p.f[o + k] * p.inv_m[i];
+    v[k] = p.v[o + k];
+  }
+  if constexpr (Damping)
+    for (int k = 0; k < 3; ++k)
+      a[k] *= 1.0 - z * sgn(a[k] * (v[k] + 0.5 * dt * a[k]));
+  for (int k = 0; k < 3; ++k) {
+    v[k] += dt * a[k];
+    dx[k] = dt * v[k];
+    x[k] = p.x[o + k] + dx[k];
+    p.x[o + k] = x[k];
+    p.v[o + k] = v[k];
+  }
+  const double e0 = x[0] - p.x_build[o], e1 = x[1] - p.x_build[o + 1], e2 = x[2] - p.x_build[o + 2];
+  const double e2n = (e0 * e0 + e1 * e1) + e2 * e2;
+  dmax2 = dmax2 < e2n ? e2n : dmax2;
+  const double l = p.lim * p.r[i];
+  bad = bad || !((dx[0] * dx[0] + dx[1] * dx[1]) + dx[2] * dx[2] <= l * l);
+  if constexpr (Friction) {
+    double al[3], w[3];
+    for (int k = 0; k < 3; ++k) {
+      al[k] = p.t[o + k] * p.inv_i[i];
+      w[k] = p.w[o + k];
+    }
+    if constexpr (Damping)
+      for (int k = 0; k < 3; ++k)
+        al[k] *= 1.0 - z * sgn(al[k] * (w[k] + 0.5 * dt * al[k]));
+    for (int k = 0; k < 3; ++k)
+      p.w[o + k] = w[k] + dt * al[k];
+  }
+}
+template <bool Friction, bool Damping>
+void integrate(const erodem::dem::ParticleBatch& p, std::int64_t i0, std::int64_t i1, double& dmax2,
+               bool& bad) {
+  const vd dt = splat(p.dt), z = splat(p.zeta), hdt = splat(0.5 * p.dt), lim = splat(p.lim);
+  vd dm = splat(dmax2);
+  vm bd = (vm)splat(0.0);
+  std::int64_t i = i0;
+  for (; i + 4 <= i1; i += 4) {
+    const Idx j = consecutive(i);
+    const vd inv_m = load1(p.inv_m, j);
+    V3 v = load3(p.v, j);
+    const V3 a = damped<Damping>(inv_m * load3(p.f, j), v, z, hdt); // f * inv_m
+    v = v + dt * a;
+    const V3 dx = dt * v;
+    const V3 x = load3(p.x, j) + dx;
+    store3_full(p.x, j, x);
+    store3_full(p.v, j, v);
+    const V3 e = x - load3(p.x_build, j);
+    const vd e2n = dot(e, e);
+    dm = select((vm)(dm < e2n), e2n, dm); // std::max(dmax2, e2n)
+    const vd l = lim * load1(p.r, j);
+    bd = bd | ~(vm)(dot(dx, dx) <= l * l);
+    if constexpr (Friction) {
+      const V3 w = load3(p.w, j);
+      const V3 al = damped<Damping>(load1(p.inv_i, j) * load3(p.t, j), w, z, hdt);
+      store3_full(p.w, j, w + dt * al);
+    }
+  }
+  for (int l = 0; l < 4; ++l) {
+    dmax2 = dmax2 < dm[l] ? dm[l] : dmax2;
+    bad = bad || bd[l] != 0;
+  }
+  for (; i < i1; ++i)
+    integrate_one<Friction, Damping>(p, i, dmax2, bad);
+}
+
+// ---- gather (Simulation::gather_particles): a Vec3 in the lanes 0-2 of a register ----
+[[gnu::always_inline]] inline __m256d load_vec3(const double* p) {
+  return _mm256_maskload_pd(p, _mm256_set_epi64x(0, -1, -1, -1));
+}
+template <bool Friction>
+void gather(const erodem::dem::GatherBatch& g, std::int64_t i0, std::int64_t i1) {
+  for (std::int64_t i = i0; i < i1; ++i) {
+    __m256d f = _mm256_setzero_pd(), t = _mm256_setzero_pd();
+    for (std::int32_t c = g.own_start[i]; c < g.own_start[i + 1]; ++c) {
+      f = _mm256_add_pd(f, load_vec3(g.force + 3 * std::ptrdiff_t(c)));
+      if constexpr (Friction)
+        t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_broadcast_sd(g.la + c),
+                                           load_vec3(g.n_cross_ft + 3 * std::ptrdiff_t(c))));
+    }
+    for (std::int32_t q = g.in_start[i]; q < g.in_start[i + 1]; ++q) {
+      const std::int32_t c = g.in_list[q];
+      f = _mm256_sub_pd(f, load_vec3(g.force + 3 * std::ptrdiff_t(c)));
+      if constexpr (Friction)
+        t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_broadcast_sd(g.lb + c),
+                                           load_vec3(g.n_cross_ft + 3 * std::ptrdiff_t(c))));
+    }
+    alignas(32) double fs[4];
+    _mm256_store_pd(fs, f);
+    for (std::int32_t e = g.wstart[i]; e < g.wstart[i + 1]; ++e) {
+      const int w = g.ww[e];
+      fs[w / 2] += (w % 2 == 0) ? g.wfn[e] : -g.wfn[e];
+    }
+    double* fo = g.f + 3 * std::ptrdiff_t(i);
+    fo[0] = fs[0];
+    fo[1] = fs[1];
+    fo[2] = fs[2];
+    double* to = g.t + 3 * std::ptrdiff_t(i);
+    _mm_storeu_pd(to, _mm256_castpd256_pd128(t));
+    _mm_store_sd(to + 2, _mm256_extractf128_pd(t, 1));
+  }
+}
+
+} // namespace
+
+namespace erodem::dem {
+double contact_batch_avx2(bool friction, const PairBatch& p, const std::int32_t* idx, std::size_t m,
+                          double worst) {
+  return friction ? lanes<true>(p, idx, m, worst) : lanes<false>(p, idx, m, worst);
+}
+std::size_t touching_avx2(const PairBatch& p, std::int64_t c0, std::int64_t c1, std::int32_t* idx,
+                          std::int32_t* sep, std::size_t& nsep) {
+  return touching(p, c0, c1, idx, sep, nsep);
+}
+void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::int64_t i0,
+                    std::int64_t i1, double& dmax2, bool& bad) {
+  if (friction && damping)
+    integrate<true, true>(p, i0, i1, dmax2, bad);
+  else if (friction)
+    integrate<true, false>(p, i0, i1, dmax2, bad);
+  else if (damping)
+    integrate<false, true>(p, i0, i1, dmax2, bad);
+  else
+    integrate<false, false>(p, i0, i1, dmax2, bad);
+}
+void gather_avx2(bool friction, const GatherBatch& g, std::int64_t i0, std::int64_t i1) {
+  if (friction)
+    gather<true>(g, i0, i1);
+  else
+    gather<false>(g, i0, i1);
+}
+} // namespace erodem::dem
+#else // not an x86-64 build: never called (resolve_kernel gives scalar)
+namespace erodem::dem {
+double contact_batch_avx2(bool, const PairBatch&, const std::int32_t*, std::size_t, double worst) {
+  return worst;
+}
+std::size_t touching_avx2(const PairBatch&, std::int64_t, std::int64_t, std::int32_t*,
+                          std::int32_t*, std::size_t& nsep) {
+  nsep = 0;
+  return 0;
+}
+void integrate_avx2(bool, bool, const ParticleBatch&, std::int64_t, std::int64_t, double&, bool&) {}
+void gather_avx2(bool, const GatherBatch&, std::int64_t, std::int64_t) {}
+} // namespace erodem::dem
+#endif

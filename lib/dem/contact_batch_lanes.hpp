@@ -1,0 +1,129 @@
+// The body of contact_batch_<isa>.cpp (contact_batch.hpp): included once by each of them,
+// after it defines, in an anonymous namespace, W (lanes), vd (W doubles, GCC vector
+// extension), vm (W int64), V3 {vd x, y, z}, Idx (the lanes' indices: make_idx(i[W])), load1(p,
+// Idx) (p[i[l]] in lane l), load3(p, Idx) (the Vec3 p[3 i[l] .. 3 i[l] + 2] of each lane, as x, y,
+// z), their inverses store1_full and store3_full (every lane), and vsqrt(vd). Idx has i1[W] = i and
+// i3[W] = 3 i. No include guard and no inline
+// code with external linkage: everything here has internal linkage, so the -mavx2 / -mavx512f
+// code can never replace a portable copy of the same function at link time.
+// Every line mirrors one of contact_law<Friction> (contact_law.hpp) in its order of IEEE
+// operations, Eigen's included: a.dot(b) = (a0 b0 + a1 b1) + a2 b2, a.squaredNorm() the same
+// with b = a, a.cross(b) = (a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0), s * v per coefficient.
+
+namespace {
+
+[[gnu::always_inline]] inline V3 operator+(const V3& a, const V3& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+[[gnu::always_inline]] inline V3 operator-(const V3& a, const V3& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+[[gnu::always_inline]] inline V3 operator*(const vd& s, const V3& a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+[[gnu::always_inline]] inline vd dot(const V3& a, const V3& b) {
+  return (a.x * b.x + a.y * b.y) + a.z * b.z;
+}
+[[gnu::always_inline]] inline V3 cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+/// m ? a : b per lane (m: all bits set or none, as a comparison gives)
+[[gnu::always_inline]] inline vd select(vm m, vd a, vd b) {
+  return (vd)(((vm)a & m) | ((vm)b & ~m));
+}
+[[gnu::always_inline]] inline V3 select(vm m, const V3& a, const V3& b) {
+  return {select(m, a.x, b.x), select(m, a.y, b.y), select(m, a.z, b.z)};
+}
+[[gnu::always_inline]] inline vd splat(double s) {
+  vd r = {};
+  return r + s;
+}
+// the outputs of the lanes 0..nl-1 to the pairs of jc (a full block through the ISA's
+// store3_full and store1_full)
+[[gnu::always_inline]] inline void store3(double* p, const Idx& j, int nl, const V3& v) {
+  if (nl == W) {
+    store3_full(p, j, v);
+    return;
+  }
+  for (int l = 0; l < nl; ++l) {
+    double* q = p + j.i3[l];
+    q[0] = v.x[l];
+    q[1] = v.y[l];
+    q[2] = v.z[l];
+  }
+}
+[[gnu::always_inline]] inline void store1(double* p, const Idx& j, int nl, const vd& v) {
+  if (nl == W) {
+    store1_full(p, j, v);
+    return;
+  }
+  for (int l = 0; l < nl; ++l)
+    p[j.i1[l]] = v[l];
+}
+
+template <bool Friction>
+double lanes(const erodem::dem::PairBatch& p, const std::int32_t* idx, std::size_t m,
+             double worst) {
+  const vd hdt = splat(0.5 * p.dt), dt = splat(p.dt), tp = splat(p.tan_phi);
+  vd wv = splat(worst);
+  for (std::size_t k0 = 0; k0 < m; k0 += W) {
+    const int nl = m - k0 < std::size_t(W) ? int(m - k0) : W;
+    std::int32_t c[W], ia[W], ib[W];
+    for (int l = 0; l < W; ++l) { // lanes past the end repeat the last pair, not stored
+      c[l] = idx[k0 + std::size_t(l < nl ? l : nl - 1)];
+      ia[l] = p.a[c[l]];
+      ib[l] = p.b[c[l]];
+    }
+    const Idx ja = make_idx(ia), jb = make_idx(ib), jc = make_idx(c);
+    const V3 xa = load3(p.x, ja), xb = load3(p.x, jb);
+    const vd ra = load1(p.r, ja), rb = load1(p.r, jb);
+    const vd kna = load1(p.kn, ja), knb = load1(p.kn, jb);
+    // the pair pass's test held: every lane touches
+    const V3 d = xb - xa;
+    const vd dist2 = dot(d, d);
+    const vd rs = ra + rb;
+    const vd dist = vsqrt(dist2);
+    const V3 n = {d.x / dist, d.y / dist, d.z / dist};
+    const vd delta = rs - dist;
+    const vd fn = ((kna * knb) / (kna + knb)) * delta; // series_stiffness(kna, knb) * delta
+    store1(p.fn, jc, nl, fn);
+    if constexpr (Friction) {
+      const V3 va = load3(p.v, ja), vb = load3(p.v, jb);
+      const V3 wa = load3(p.w, ja), wb = load3(p.w, jb);
+      const vd kta = load1(p.kt, ja), ktb = load1(p.kt, jb);
+      const V3 ft = load3(p.ft, jc), n_prev = load3(p.nprev, jc);
+      const vd la = ra - 0.5 * delta;
+      const vd lb = rb - 0.5 * delta;
+      V3 f = ft;
+      const V3 axis = cross(n_prev, n);
+      f = f - cross(f, axis);
+      const vd twist = hdt * dot(n, wa + wb);
+      f = f - cross(f, twist * n);
+      const vd f2_before = dot(ft, ft);
+      f = f - dot(n, f) * n;
+      const vd f2_after = dot(f, f);
+      f = select((vm)(f2_after > 0.0), vsqrt(f2_before / f2_after) * f, f);
+      const V3 vrel = (vb + cross(wb, -lb * n)) - (va + cross(wa, la * n));
+      const V3 vt = vrel - dot(n, vrel) * n;
+      f = f + (((kta * ktb) / (kta + ktb)) * dt) * vt;
+      const vd fmax = fn * tp;
+      const vd ft2 = dot(f, f);
+      f = select((vm)(ft2 > fmax * fmax), (fmax / vsqrt(ft2)) * f, f);
+      store3(p.ft, jc, nl, f);
+      store3(p.nprev, jc, nl, n);
+      store3(p.force, jc, nl, f - fn * n);
+      store3(p.n_cross_ft, jc, nl, cross(n, f));
+      store1(p.la, jc, nl, la);
+      store1(p.lb, jc, nl, lb);
+    } else {
+      store3(p.force, jc, nl, -fn * n);
+    }
+    const vd rel = delta / select((vm)(rb < ra), rb, ra); // delta / std::min(ra, rb)
+    wv = select((vm)(wv < rel), rel, wv);                 // std::max(worst, rel)
+  }
+  for (int l = 0; l < W; ++l)
+    worst = worst < wv[l] ? wv[l] : worst;
+  return worst;
+}
+
+} // namespace

@@ -1,0 +1,367 @@
+// The pair pass in SIMD lanes (dem/contact_batch.hpp) against the scalar contact law: every
+// output bitwise equal, pair by pair (random pairs with every branch, a dense frictional
+// packing) and over whole runs (any kernel, 1 and 2 threads, resume).
+#include "dem/contact_batch.hpp"
+#include "dem/contact_law.hpp"
+#include "dem/simulation.hpp"
+#include "test_dem_util.hpp"
+#include <bit>
+#include <catch2/catch.hpp>
+#include <cstring>
+
+using namespace erodem;
+using namespace erodem::test;
+
+namespace {
+
+/// the SIMD kernels this CPU runs (may be none)
+std::vector<dem::Kernel> simd_kernels() {
+  std::vector<dem::Kernel> k;
+  for (dem::Kernel q : {dem::Kernel::avx2, dem::Kernel::avx512})
+    if (dem::resolve_kernel(q) == q)
+      k.push_back(q);
+  return k;
+}
+
+bool bits_equal(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
+bool bits_equal(const Vec3& a, const Vec3& b) {
+  return bits_equal(a[0], b[0]) && bits_equal(a[1], b[1]) && bits_equal(a[2], b[2]);
+}
+
+/// particles and pairs as the simulation holds them
+struct Scene {
+  std::vector<Vec3> x, v, w;
+  std::vector<double> r, kn, kt;
+  std::vector<std::int32_t> a, b;
+  std::vector<Vec3> ft, nprev;
+  double dt = 1e-6, tan_phi = std::tan(30.0 * pi / 180.0);
+};
+
+/// Evaluates every pair (all touching) with the scalar law and with kernel k on idx = the
+/// pairs in order, m of them at a time, and counts the pairs where any output differs in a bit.
+std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t m_chunk) {
+  const std::size_t np = s.a.size();
+  // scalar reference
+  std::vector<Vec3> ft0 = s.ft, np0 = s.nprev, f0(np), nc0(np, Vec3::Zero());
+  std::vector<double> fn0(np), la0(np, 0.0), lb0(np, 0.0);
+  double worst0 = 0.0;
+  for (std::size_t c = 0; c < np; ++c) {
+    const auto a = std::size_t(s.a[c]), b = std::size_t(s.b[c]);
+    const dem::PairForce pf =
+        friction ? dem::contact_law<true>(s.x[a], s.x[b], s.v[a], s.v[b], s.w[a], s.w[b], s.r[a],
+                                          s.r[b], s.kn[a], s.kn[b], s.kt[a], s.kt[b], s.dt,
+                                          s.tan_phi, ft0[c], np0[c])
+                 : dem::contact_law<false>(s.x[a], s.x[b], s.v[a], s.v[b], s.w[a], s.w[b], s.r[a],
+                                           s.r[b], s.kn[a], s.kn[b], s.kt[a], s.kt[b], s.dt,
+                                           s.tan_phi, ft0[c], np0[c]);
+    REQUIRE(pf.delta > 0.0); // the scene is of touching pairs
+    fn0[c] = pf.fn;
+    f0[c] = pf.force;
+    if (friction) {
+      nc0[c] = pf.n_cross_ft;
+      la0[c] = pf.la;
+      lb0[c] = pf.lb;
+    }
+    worst0 = std::max(worst0, pf.delta / std::min(s.r[a], s.r[b]));
+  }
+  // the lanes
+  std::vector<Vec3> ft1 = s.ft, np1 = s.nprev, f1(np, Vec3::Zero()), nc1(np, Vec3::Zero());
+  std::vector<double> fn1(np, 0.0), la1(np, 0.0), lb1(np, 0.0);
+  dem::PairBatch p;
+  p.a = s.a.data();
+  p.b = s.b.data();
+  p.x = s.x.data()->data();
+  p.v = s.v.data()->data();
+  p.w = s.w.data()->data();
+  p.r = s.r.data();
+  p.kn = s.kn.data();
+  p.kt = s.kt.data();
+  p.ft = ft1.data()->data();
+  p.nprev = np1.data()->data();
+  p.force = f1.data()->data();
+  p.n_cross_ft = nc1.data()->data();
+  p.fn = fn1.data();
+  p.la = la1.data();
+  p.lb = lb1.data();
+  p.dt = s.dt;
+  p.tan_phi = s.tan_phi;
+  std::vector<std::int32_t> idx(np);
+  for (std::size_t c = 0; c < np; ++c)
+    idx[c] = std::int32_t(np - 1 - c); // not in storage order
+  double worst1 = 0.0;
+  for (std::size_t k0 = 0; k0 < np; k0 += m_chunk)
+    worst1 =
+        dem::contact_batch(k, friction, p, idx.data() + k0, std::min(m_chunk, np - k0), worst1);
+  std::size_t bad = 0;
+  for (std::size_t c = 0; c < np; ++c) {
+    const bool same = bits_equal(fn0[c], fn1[c]) && bits_equal(f0[c], f1[c]) &&
+                      bits_equal(ft0[c], ft1[c]) && bits_equal(np0[c], np1[c]) &&
+                      bits_equal(nc0[c], nc1[c]) && bits_equal(la0[c], la1[c]) &&
+                      bits_equal(lb0[c], lb1[c]);
+    if (!same && bad++ < 3)
+      UNSCOPED_INFO("pair " << c << ": fn " << fn0[c] << " vs " << fn1[c] << ", force "
+                            << f0[c].transpose() << " vs " << f1[c].transpose() << ", ft "
+                            << ft0[c].transpose() << " vs " << ft1[c].transpose());
+  }
+  if (!bits_equal(worst0, worst1)) {
+    UNSCOPED_INFO("worst " << worst0 << " vs " << worst1);
+    ++bad;
+  }
+  return bad;
+}
+
+/// random touching pairs: overlaps up to 30 % of the smaller radius, random velocities and
+/// spins, histories below and above the Coulomb cone, zero histories, histories along the
+/// normal (f2_after == 0 with f2_before > 0), radii and stiffnesses of a gap-graded mixture
+Scene random_pairs(std::size_t np, std::uint64_t seed) {
+  Rng rng(seed);
+  Scene s;
+  for (std::size_t c = 0; c < np; ++c) {
+    const double ra = rng.uniform() < 0.5 ? rng.uniform(0.2e-3, 0.4e-3) : rng.uniform(1e-3, 2e-3);
+    const double rb = rng.uniform() < 0.5 ? rng.uniform(0.2e-3, 0.4e-3) : rng.uniform(1e-3, 2e-3);
+    const int kind = int(c % 6);
+    Vec3 n = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)).normalized();
+    if (kind == 4)
+      n = Vec3(0, 0, 1); // along an axis: a history along n projects to exactly 0
+    const double dist = (ra + rb) - rng.uniform(1e-6, 0.3) * std::min(ra, rb);
+    const Vec3 xa(rng.uniform(0, 0.01), rng.uniform(0, 0.01), rng.uniform(0, 0.01));
+    const Vec3 xb = xa + dist * n;
+    for (const auto& [x, r] : {std::pair{xa, ra}, std::pair{xb, rb}}) {
+      s.x.push_back(x);
+      s.r.push_back(r);
+      s.kn.push_back(2e5 * 2 * r);
+      s.kt.push_back(0.5 * 2e5 * 2 * r);
+      s.v.emplace_back(rng.uniform(-1e-3, 1e-3), rng.uniform(-1e-3, 1e-3),
+                       rng.uniform(-1e-3, 1e-3));
+      s.w.emplace_back(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    }
+    s.a.push_back(std::int32_t(2 * c));
+    s.b.push_back(std::int32_t(2 * c + 1));
+    const double fn_scale = 2e5 * std::min(ra, rb) * 0.05 * std::min(ra, rb);
+    const Vec3 t = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)).cross(n);
+    Vec3 ft = Vec3::Zero();
+    switch (kind) {
+    case 0: // well inside the cone
+      ft = 1e-3 * fn_scale * t;
+      break;
+    case 1: // far outside: the cap acts
+      ft = 1e3 * fn_scale * t;
+      break;
+    case 2: // near the cone
+      ft = rng.uniform(0.1, 2.0) * fn_scale * t;
+      break;
+    case 3: // no history (a new contact)
+      break;
+    case 4: // along the normal: rotated and projected to zero
+      ft = fn_scale * n;
+      s.v.back() = s.v[s.v.size() - 2];
+      s.w.back() = s.w[s.w.size() - 2] = Vec3::Zero();
+      break;
+    case 5: // random, not in the tangent plane
+      ft = fn_scale * Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+      break;
+    }
+    s.ft.push_back(ft);
+    // last step's normal, a little off
+    s.nprev.push_back(
+        kind == 3 || kind == 4
+            ? n
+            : Vec3(n + 1e-2 * Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)))
+                  .normalized());
+  }
+  return s;
+}
+
+} // namespace
+
+TEST_CASE("SIMD lanes: random touching pairs bitwise equal to the scalar contact law",
+          "[dem][simd]") {
+  const auto kernels = simd_kernels();
+  if (kernels.empty())
+    WARN("this CPU has no AVX2: only the scalar kernel runs");
+  const Scene s = random_pairs(6000, 7);
+  // the branches are exercised: the cap on some pairs and not others, f2_after == 0
+  {
+    Scene t = s;
+    std::size_t capped = 0, free = 0, zero_after = 0;
+    for (std::size_t c = 0; c < t.a.size(); ++c) {
+      const auto a = std::size_t(t.a[c]), b = std::size_t(t.b[c]);
+      const Vec3 before = t.ft[c];
+      const dem::PairForce pf = dem::contact_law<true>(
+          t.x[a], t.x[b], t.v[a], t.v[b], t.w[a], t.w[b], t.r[a], t.r[b], t.kn[a], t.kn[b], t.kt[a],
+          t.kt[b], t.dt, t.tan_phi, t.ft[c], t.nprev[c]);
+      const double cone = pf.fn * t.tan_phi;
+      if (std::abs(t.ft[c].norm() - cone) < 1e-12 * cone)
+        ++capped;
+      else
+        ++free;
+      if (c % 6 == 4 && before.squaredNorm() > 0.0)
+        ++zero_after;
+    }
+    CHECK(capped > 500);
+    CHECK(free > 500);
+    CHECK(zero_after > 500);
+  }
+  for (dem::Kernel k : kernels)
+    for (bool friction : {true, false})
+      for (std::size_t chunk : {std::size_t(1), std::size_t(3), std::size_t(7), std::size_t(8),
+                                std::size_t(13), std::size_t(256), std::size_t(6000)}) {
+        INFO(dem::kernel_name(k) << (friction ? ", friction" : ", frictionless") << ", " << chunk
+                                 << " pairs per call");
+        CHECK(mismatches(s, k, friction, chunk) == 0);
+      }
+}
+
+namespace {
+/// a dense frictional packing under shear: a cloud closed by servo walls while its radii grow
+/// (the preparation of test_dem_state.cpp's scene, 216 spheres), then sheared
+State dense_sheared() {
+  static const State base = [] {
+    State s = random_cloud(6, 0.8e-3, 1.2e-3, 2.6e-3, 5, 0.3, 0.4e-3);
+    s.material.friction_deg = 30;
+    s.material.damping = 0.3;
+    std::vector<double> rt = s.radius;
+    for (double& r : rt)
+      r *= 1.12;
+    dem::Options fast; // preparation only: close the cloud fast (no quasi-static cap)
+    fast.servo_max_inertia = 0;
+    fast.kernel = dem::Kernel::scalar;
+    dem::Simulation sim(s, fast);
+    for (int k = 0; k < 3; ++k)
+      sim.set_stress_target(k, 50e3);
+    for (int i = 1; i <= 2000; ++i) {
+      sim.set_radii(stage::expansion_radii(s.radius, rt, i, 2000));
+      sim.step(1);
+    }
+    sim.step(3000);
+    State st = sim.state();
+    st.box.control = {AxisControl::strain, AxisControl::stress, AxisControl::stress};
+    st.box.strain_rate = Vec3(0.5, 0, 0);
+    st.box.stress_target = Vec3(0, 50e3, 50e3);
+    return st;
+  }();
+  return base;
+}
+bool same_bits(const State& a, const State& b) {
+  if (a.size() != b.size() || a.contacts.size() != b.contacts.size())
+    return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (!bits_equal(a.pos[i], b.pos[i]) || !bits_equal(a.vel[i], b.vel[i]) ||
+        !bits_equal(a.angvel[i], b.angvel[i]))
+      return false;
+  for (std::size_t c = 0; c < a.contacts.size(); ++c)
+    if (a.contacts[c].a != b.contacts[c].a || a.contacts[c].b != b.contacts[c].b ||
+        !bits_equal(a.contacts[c].fn, b.contacts[c].fn) ||
+        !bits_equal(a.contacts[c].ft, b.contacts[c].ft))
+      return false;
+  return a.box.lo == b.box.lo && a.box.hi == b.box.hi && bits_equal(a.dt, b.dt) && a.step == b.step;
+}
+} // namespace
+
+TEST_CASE("SIMD lanes: the contacts of a dense frictional packing bitwise equal to the scalar "
+          "law",
+          "[dem][simd]") {
+  const State st = dense_sheared();
+  REQUIRE(st.contacts.size() > 250);
+  // every touching pair of the packing with its history; last normals a little off
+  Scene s;
+  s.x = st.pos;
+  s.v = st.vel;
+  s.w = st.angvel;
+  s.r = st.radius;
+  for (double r : st.radius) {
+    s.kn.push_back(st.material.kn_over_d * 2 * r);
+    s.kt.push_back(st.material.kt_over_kn * st.material.kn_over_d * 2 * r);
+  }
+  Rng rng(3);
+  std::size_t sliding = 0;
+  for (const Contact& c : st.contacts) {
+    if (c.b < 0)
+      continue;
+    s.a.push_back(std::int32_t(c.a));
+    s.b.push_back(std::int32_t(c.b));
+    s.ft.push_back(c.ft);
+    const Vec3 n = (st.pos[c.b] - st.pos[c.a]).normalized();
+    s.nprev.push_back(
+        (n + 1e-4 * Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))).normalized());
+    if (c.ft.norm() >= (1 - 1e-9) * c.fn * std::tan(30 * pi / 180))
+      ++sliding;
+  }
+  s.dt = st.dt;
+  s.tan_phi = std::tan(30 * pi / 180);
+  INFO(s.a.size() << " contacts, " << sliding << " on the Coulomb cone");
+  for (dem::Kernel k : simd_kernels())
+    for (bool friction : {true, false}) {
+      INFO(dem::kernel_name(k));
+      CHECK(mismatches(s, k, friction, 256) == 0);
+    }
+}
+
+TEST_CASE("SIMD lanes: a dense frictional run is bitwise the scalar kernel's, on 1 and 2 "
+          "threads and after resume",
+          "[dem][simd]") {
+  const State s = dense_sheared();
+  auto opts = [](dem::Kernel k, int threads) {
+    dem::Options o;
+    o.kernel = k;
+    o.threads = threads;
+    o.serial_below = 0; // really run the small scene on 2 threads
+    return o;
+  };
+  dem::Simulation ref(s, opts(dem::Kernel::scalar, 1));
+  ref.step(400);
+  const State r = ref.state();
+  REQUIRE(r.contacts.size() > 300);
+  REQUIRE(ref.rebuilds() > 0);
+  std::vector<dem::Kernel> ks = simd_kernels();
+  ks.push_back(dem::Kernel::automatic);
+  for (dem::Kernel k : ks)
+    for (int threads : {1, 2}) {
+      INFO(dem::kernel_name(k) << ", " << threads << " threads");
+      dem::Simulation sim(s, opts(k, threads));
+      sim.step(400);
+      CHECK(same_bits(sim.state(), r));
+      bool forces = true;
+      for (std::size_t i = 0; i < s.size(); ++i)
+        forces = forces && bits_equal(sim.forces()[i], ref.forces()[i]) &&
+                 bits_equal(sim.torques()[i], ref.torques()[i]);
+      CHECK(forces);
+      CHECK(sim.wall_force() == ref.wall_force());
+      // resume: 200 + 200 steps through a state
+      dem::Simulation half(s, opts(k, threads));
+      half.step(200);
+      dem::Simulation rest(half.state(), opts(k, threads));
+      rest.step(200);
+      dem::Simulation half0(s, opts(dem::Kernel::scalar, 1));
+      half0.step(200);
+      dem::Simulation rest0(half0.state(), opts(dem::Kernel::scalar, 1));
+      rest0.step(200);
+      CHECK(same_bits(rest.state(), rest0.state()));
+    }
+}
+
+TEST_CASE("SIMD lanes: with and without friction and damping, bitwise the scalar kernel",
+          "[dem][simd]") {
+  for (const auto& [friction, damping] :
+       {std::pair{30.0, 0.3}, std::pair{30.0, 0.0}, std::pair{0.0, 0.3}, std::pair{0.0, 0.0}}) {
+    State s = dense_sheared();
+    s.material.friction_deg = friction;
+    s.material.damping = damping;
+    auto run = [&](dem::Kernel k, int threads) {
+      dem::Options o;
+      o.kernel = k;
+      o.threads = threads;
+      o.serial_below = 0;
+      dem::Simulation sim(s, o);
+      sim.step(150);
+      return sim.state();
+    };
+    const State ref = run(dem::Kernel::scalar, 1);
+    for (int threads : {1, 2}) {
+      INFO("friction " << friction << " deg, damping " << damping << ", " << threads << " threads");
+      CHECK(same_bits(run(dem::Kernel::automatic, threads), ref));
+    }
+  }
+}
