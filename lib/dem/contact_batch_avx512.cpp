@@ -4,7 +4,9 @@
 
 #ifdef __AVX512F__
 // GCC 12 warns in its own avx512fintrin.h (_mm512_undefined_pd's self-initialisation)
+#if !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <immintrin.h>
 
 namespace {

@@ -61,66 +61,75 @@ namespace {
     p[j.i1[l]] = v[l];
 }
 
+/// the pairs idx[0..nl) (Full: nl = W), the lanes past nl repeating the last pair, not stored
+template <bool Friction, bool Full>
+[[gnu::always_inline]] inline void block(const erodem::dem::PairBatch& p, const std::int32_t* idx,
+                                         int nl_tail, vd hdt, vd dt, vd tp, vd& wv) {
+  const int nl = Full ? W : nl_tail;
+  std::int32_t c[W], ia[W], ib[W];
+  for (int l = 0; l < W; ++l) {
+    c[l] = Full ? idx[l] : idx[l < nl ? l : nl - 1];
+    ia[l] = p.a[c[l]];
+    ib[l] = p.b[c[l]];
+  }
+  const Idx ja = make_idx(ia), jb = make_idx(ib), jc = make_idx(c);
+  const V3 xa = load3(p.x, ja), xb = load3(p.x, jb);
+  const vd ra = load1(p.r, ja), rb = load1(p.r, jb);
+  const vd kna = load1(p.kn, ja), knb = load1(p.kn, jb);
+  // the pair pass's test held: every lane touches
+  const V3 d = xb - xa;
+  const vd dist2 = dot(d, d);
+  const vd rs = ra + rb;
+  const vd dist = vsqrt(dist2);
+  const V3 n = {d.x / dist, d.y / dist, d.z / dist};
+  const vd delta = rs - dist;
+  const vd fn = ((kna * knb) / (kna + knb)) * delta; // series_stiffness(kna, knb) * delta
+  store1(p.fn, jc, nl, fn);
+  if constexpr (Friction) {
+    const V3 va = load3(p.v, ja), vb = load3(p.v, jb);
+    const V3 wa = load3(p.w, ja), wb = load3(p.w, jb);
+    const vd kta = load1(p.kt, ja), ktb = load1(p.kt, jb);
+    const V3 ft = load3(p.ft, jc), n_prev = load3(p.nprev, jc);
+    const vd la = ra - 0.5 * delta;
+    const vd lb = rb - 0.5 * delta;
+    V3 f = ft;
+    const V3 axis = cross(n_prev, n);
+    f = f - cross(f, axis);
+    const vd twist = hdt * dot(n, wa + wb);
+    f = f - cross(f, twist * n);
+    const vd f2_before = dot(ft, ft);
+    f = f - dot(n, f) * n;
+    const vd f2_after = dot(f, f);
+    f = select((vm)(f2_after > 0.0), vsqrt(f2_before / f2_after) * f, f);
+    const V3 vrel = (vb + cross(wb, -lb * n)) - (va + cross(wa, la * n));
+    const V3 vt = vrel - dot(n, vrel) * n;
+    f = f + (((kta * ktb) / (kta + ktb)) * dt) * vt;
+    const vd fmax = fn * tp;
+    const vd ft2 = dot(f, f);
+    f = select((vm)(ft2 > fmax * fmax), (fmax / vsqrt(ft2)) * f, f);
+    store3(p.ft, jc, nl, f);
+    store3(p.nprev, jc, nl, n);
+    store3(p.force, jc, nl, f - fn * n);
+    store3(p.n_cross_ft, jc, nl, cross(n, f));
+    store1(p.la, jc, nl, la);
+    store1(p.lb, jc, nl, lb);
+  } else {
+    store3(p.force, jc, nl, -fn * n);
+  }
+  const vd rel = delta / select((vm)(rb < ra), rb, ra); // delta / std::min(ra, rb)
+  wv = select((vm)(wv < rel), rel, wv);                 // std::max(worst, rel)
+}
+
 template <bool Friction>
 double lanes(const erodem::dem::PairBatch& p, const std::int32_t* idx, std::size_t m,
              double worst) {
   const vd hdt = splat(0.5 * p.dt), dt = splat(p.dt), tp = splat(p.tan_phi);
   vd wv = splat(worst);
-  for (std::size_t k0 = 0; k0 < m; k0 += W) {
-    const int nl = m - k0 < std::size_t(W) ? int(m - k0) : W;
-    std::int32_t c[W], ia[W], ib[W];
-    for (int l = 0; l < W; ++l) { // lanes past the end repeat the last pair, not stored
-      c[l] = idx[k0 + std::size_t(l < nl ? l : nl - 1)];
-      ia[l] = p.a[c[l]];
-      ib[l] = p.b[c[l]];
-    }
-    const Idx ja = make_idx(ia), jb = make_idx(ib), jc = make_idx(c);
-    const V3 xa = load3(p.x, ja), xb = load3(p.x, jb);
-    const vd ra = load1(p.r, ja), rb = load1(p.r, jb);
-    const vd kna = load1(p.kn, ja), knb = load1(p.kn, jb);
-    // the pair pass's test held: every lane touches
-    const V3 d = xb - xa;
-    const vd dist2 = dot(d, d);
-    const vd rs = ra + rb;
-    const vd dist = vsqrt(dist2);
-    const V3 n = {d.x / dist, d.y / dist, d.z / dist};
-    const vd delta = rs - dist;
-    const vd fn = ((kna * knb) / (kna + knb)) * delta; // series_stiffness(kna, knb) * delta
-    store1(p.fn, jc, nl, fn);
-    if constexpr (Friction) {
-      const V3 va = load3(p.v, ja), vb = load3(p.v, jb);
-      const V3 wa = load3(p.w, ja), wb = load3(p.w, jb);
-      const vd kta = load1(p.kt, ja), ktb = load1(p.kt, jb);
-      const V3 ft = load3(p.ft, jc), n_prev = load3(p.nprev, jc);
-      const vd la = ra - 0.5 * delta;
-      const vd lb = rb - 0.5 * delta;
-      V3 f = ft;
-      const V3 axis = cross(n_prev, n);
-      f = f - cross(f, axis);
-      const vd twist = hdt * dot(n, wa + wb);
-      f = f - cross(f, twist * n);
-      const vd f2_before = dot(ft, ft);
-      f = f - dot(n, f) * n;
-      const vd f2_after = dot(f, f);
-      f = select((vm)(f2_after > 0.0), vsqrt(f2_before / f2_after) * f, f);
-      const V3 vrel = (vb + cross(wb, -lb * n)) - (va + cross(wa, la * n));
-      const V3 vt = vrel - dot(n, vrel) * n;
-      f = f + (((kta * ktb) / (kta + ktb)) * dt) * vt;
-      const vd fmax = fn * tp;
-      const vd ft2 = dot(f, f);
-      f = select((vm)(ft2 > fmax * fmax), (fmax / vsqrt(ft2)) * f, f);
-      store3(p.ft, jc, nl, f);
-      store3(p.nprev, jc, nl, n);
-      store3(p.force, jc, nl, f - fn * n);
-      store3(p.n_cross_ft, jc, nl, cross(n, f));
-      store1(p.la, jc, nl, la);
-      store1(p.lb, jc, nl, lb);
-    } else {
-      store3(p.force, jc, nl, -fn * n);
-    }
-    const vd rel = delta / select((vm)(rb < ra), rb, ra); // delta / std::min(ra, rb)
-    wv = select((vm)(wv < rel), rel, wv);                 // std::max(worst, rel)
-  }
+  std::size_t k0 = 0;
+  for (; k0 + W <= m; k0 += W)
+    block<Friction, true>(p, idx + k0, W, hdt, dt, tp, wv);
+  if (k0 < m)
+    block<Friction, false>(p, idx + k0, int(m - k0), hdt, dt, tp, wv);
   for (int l = 0; l < W; ++l)
     worst = worst < wv[l] ? wv[l] : worst;
   return worst;
