@@ -263,15 +263,6 @@ template <bool Friction> void Simulation::compute_forces() {
       pairs_.ft[c].setZero();
     }
   };
-  auto touching = [&](std::int64_t c) { // the distance test; true if the pair touches
-    const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
-    const double rs = r_[a] + r_[b];
-    if (!((x_[b] - x_[a]).squaredNorm() >= rs * rs)) // NaN: touching (the law gives NaN)
-      return true;
-    if (pairs_.fn[c] != 0.0)
-      separate(c);
-    return false;
-  };
   const Kernel kernel = kernel_;
   PairBatch pb;
   if (kernel != Kernel::scalar) {
@@ -299,9 +290,13 @@ template <bool Friction> void Simulation::compute_forces() {
       // the reference: contact_law pair by pair
 #pragma omp for schedule(static) reduction(max : worst)
       for (std::int64_t c = 0; c < np; ++c) {
-        if (!touching(c))
-          continue;
         const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
+        const double rs = r_[a] + r_[b];
+        if ((x_[b] - x_[a]).squaredNorm() >= rs * rs) { // NaN: on to the law (NaN forces)
+          if (pairs_.fn[c] != 0.0)
+            separate(c);
+          continue;
+        }
         const PairForce pf =
             contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
                                   kn_[b], kt_[a], kt_[b], dt, tp, pairs_.ft[c], pairs_.nprev[c]);
