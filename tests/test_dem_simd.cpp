@@ -23,13 +23,6 @@ std::vector<dem::Kernel> simd_kernels() {
   return k;
 }
 
-bool bits_equal(double a, double b) {
-  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
-}
-bool bits_equal(const Vec3& a, const Vec3& b) {
-  return bits_equal(a[0], b[0]) && bits_equal(a[1], b[1]) && bits_equal(a[2], b[2]);
-}
-
 /// particles and pairs as the simulation holds them
 struct Scene {
   std::vector<Vec3> x, v, w;
@@ -215,48 +208,10 @@ TEST_CASE("SIMD lanes: random touching pairs bitwise equal to the scalar contact
 }
 
 namespace {
-/// a dense frictional packing under shear: a cloud closed by servo walls while its radii grow
-/// (the preparation of test_dem_state.cpp's scene, 216 spheres), then sheared
+/// a dense frictional packing under shear (test_dem_util.hpp; 216 spheres)
 State dense_sheared() {
-  static const State base = [] {
-    State s = random_cloud(6, 0.8e-3, 1.2e-3, 2.6e-3, 5, 0.3, 0.4e-3);
-    s.material.friction_deg = 30;
-    s.material.damping = 0.3;
-    std::vector<double> rt = s.radius;
-    for (double& r : rt)
-      r *= 1.12;
-    dem::Options fast; // preparation only: close the cloud fast (no quasi-static cap)
-    fast.servo_max_inertia = 0;
-    fast.kernel = dem::Kernel::scalar;
-    dem::Simulation sim(s, fast);
-    for (int k = 0; k < 3; ++k)
-      sim.set_stress_target(k, 50e3);
-    for (int i = 1; i <= 2000; ++i) {
-      sim.set_radii(stage::expansion_radii(s.radius, rt, i, 2000));
-      sim.step(1);
-    }
-    sim.step(3000);
-    State st = sim.state();
-    st.box.control = {AxisControl::strain, AxisControl::stress, AxisControl::stress};
-    st.box.strain_rate = Vec3(0.5, 0, 0);
-    st.box.stress_target = Vec3(0, 50e3, 50e3);
-    return st;
-  }();
+  static const State base = test::dense_sheared_packing(6, 5);
   return base;
-}
-bool same_bits(const State& a, const State& b) {
-  if (a.size() != b.size() || a.contacts.size() != b.contacts.size())
-    return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (!bits_equal(a.pos[i], b.pos[i]) || !bits_equal(a.vel[i], b.vel[i]) ||
-        !bits_equal(a.angvel[i], b.angvel[i]))
-      return false;
-  for (std::size_t c = 0; c < a.contacts.size(); ++c)
-    if (a.contacts[c].a != b.contacts[c].a || a.contacts[c].b != b.contacts[c].b ||
-        !bits_equal(a.contacts[c].fn, b.contacts[c].fn) ||
-        !bits_equal(a.contacts[c].ft, b.contacts[c].ft))
-      return false;
-  return a.box.lo == b.box.lo && a.box.hi == b.box.hi && bits_equal(a.dt, b.dt) && a.step == b.step;
 }
 } // namespace
 

@@ -13,42 +13,8 @@ using namespace erodem::test;
 
 namespace {
 State sheared_scene() {
-  static const State base = [] {
-    State s = random_cloud(5, 0.8e-3, 1.2e-3, 2.6e-3, 21, 0.3, 0.4e-3);
-    s.material.friction_deg = 30;
-    s.material.damping = 0.3;
-    std::vector<double> rt = s.radius;
-    for (double& r : rt)
-      r *= 1.12;
-    dem::Options fast; // preparation only: close the cloud fast (no quasi-static cap)
-    fast.servo_max_inertia = 0;
-    dem::Simulation sim(s, fast);
-    for (int k = 0; k < 3; ++k)
-      sim.set_stress_target(k, 50e3);
-    for (int i = 1; i <= 2000; ++i) {
-      sim.set_radii(stage::expansion_radii(s.radius, rt, i, 2000));
-      sim.step(1);
-    }
-    sim.step(3000);
-    return sim.state();
-  }();
-  State s = base;
-  s.box.control = {AxisControl::strain, AxisControl::stress, AxisControl::stress};
-  s.box.strain_rate = Vec3(0.5, 0, 0);
-  s.box.stress_target = Vec3(0, 50e3, 50e3);
-  return s;
-}
-bool same_bits(const State& a, const State& b) {
-  if (a.size() != b.size() || a.contacts.size() != b.contacts.size())
-    return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (a.pos[i] != b.pos[i] || a.vel[i] != b.vel[i] || a.angvel[i] != b.angvel[i])
-      return false;
-  for (std::size_t c = 0; c < a.contacts.size(); ++c)
-    if (a.contacts[c].a != b.contacts[c].a || a.contacts[c].b != b.contacts[c].b ||
-        a.contacts[c].fn != b.contacts[c].fn || a.contacts[c].ft != b.contacts[c].ft)
-      return false;
-  return a.box.lo == b.box.lo && a.box.hi == b.box.hi && a.dt == b.dt && a.step == b.step;
+  static const State base = dense_sheared_packing(5, 21);
+  return base;
 }
 } // namespace
 
