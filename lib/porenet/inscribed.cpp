@@ -190,9 +190,9 @@ Ball max_ball(const BallProblem& p, const Ball& seed, Optimizer which, double to
       out = Ball{c0, r0}; // never worse than the (feasible) seed
     if (!(out.r > 0.0)) {
       // the climb is monotone: from a seed inside a solid it can end trapped against the
-      // bounds at a negative clearance (3 % of the solves of a 25k state, most of them where
-      // no ball fits: overlapping vertex spheres); SLSQP, which is not monotone, is run from
-      // the seed there (a failure of the exact solve; its call and evaluations are counted)
+      // bounds at a negative clearance (3 % of the solves of a 25k state); SLSQP, which is
+      // not monotone, is run from the seed there (a failure of the exact solve; its call and
+      // evaluations are counted too)
       ++st.failures;
       const Ball alt = max_ball(p, seed, Optimizer::slsqp, tol, st);
       if (alt.r > out.r)
