@@ -79,7 +79,7 @@ TEST_CASE("exact ball: the small LP equals vertex enumeration on random bounded 
     for (std::size_t j = 6; j < lp.h.size(); ++j)
       r0 = std::min(r0, -lp.h[j]);
     Eigen::Vector4d y(0, 0, 0, r0);
-    lp.solve(y, 200);
+    REQUIRE(lp.solve(y, 200)); // optimal within the pivot cap
     const double ref = lp_by_vertices(lp);
     for (std::size_t j = 0; j < lp.h.size(); ++j)
       REQUIRE(lp.G[j].dot(y) - lp.h[j] >= -1e-12); // feasible

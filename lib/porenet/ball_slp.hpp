@@ -20,7 +20,7 @@
 namespace erodem::porenet::detail {
 
 /// Maximise y[N-1] subject to rows G_j . y >= h_j, from a feasible y (N <= 4 unknowns).
-/// Exact for a bounded problem; returns the number of pivots (<= max_pivots).
+/// Exact for a bounded problem; false when it stopped at max_pivots (y is feasible then).
 template <int N> class SmallLp {
 public:
   using VecN = Eigen::Matrix<double, N, 1>;
@@ -38,7 +38,7 @@ public:
     gnorm.push_back(g.norm());
   }
 
-  int solve(VecN& y, int max_pivots = 64) const {
+  bool solve(VecN& y, int max_pivots = 64) const {
     const int m = static_cast<int>(G.size());
     int work[N];
     int nw = 0;
@@ -83,10 +83,10 @@ public:
           }
         }
         if (block < 0)
-          return pivots; // unbounded: cannot happen with bounds on x and one solid
+          return true; // unbounded: cannot happen with bounds on x and one solid
         y += step * p;
         if (nw == N) // cannot happen: p is 0 with N independent rows
-          return pivots;
+          return true;
         work[nw++] = block;
         continue;
       }
@@ -105,10 +105,10 @@ public:
         if (nu[k] > 1e-12 && (leave < 0 || work[k] < work[leave]))
           leave = k;
       if (leave < 0)
-        return pivots;
+        return true;
       work[leave] = work[--nw];
     }
-    return pivots;
+    return false;
   }
 };
 
@@ -137,7 +137,8 @@ template <int D> struct SlpProblem {
 };
 
 struct SlpResult {
-  int iterations = 0, pivots = 0;
+  int iterations = 0;  ///< linear programs solved
+  bool capped = false; ///< stopped at an iteration or pivot cap (the ball is feasible)
 };
 
 /// Climbs from the centre x (clamped into [lo, hi]) to the maximal ball's centre; x is
@@ -156,7 +157,12 @@ double slp_max_ball(const SlpProblem<D>& p, Eigen::Matrix<double, D, 1>& x, doub
   // programs all the same, and the climb leaves the solid
   double R = p.clearance(x);
   thread_local SmallLp<D + 1> lp;
-  for (res.iterations = 0; res.iterations < 100;) {
+  constexpr int kMaxIterations = 100;
+  for (res.iterations = 0;;) {
+    if (res.iterations == kMaxIterations) {
+      res.capped = true;
+      break;
+    }
     ++res.iterations;
     lp.clear();
     for (std::size_t i = 0; i < p.r.size(); ++i) {
@@ -181,7 +187,7 @@ double slp_max_ball(const SlpProblem<D>& p, Eigen::Matrix<double, D, 1>& x, doub
     VecN y;
     y.template head<D>() = x;
     y[D] = R;
-    res.pivots += lp.solve(y);
+    res.capped = !lp.solve(y) || res.capped;
     VecD xn = y.template head<D>().cwiseMax(p.lo).cwiseMin(p.hi);
     const double Rn = p.clearance(xn);
     if (!(Rn >= R))

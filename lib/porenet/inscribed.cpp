@@ -177,20 +177,19 @@ Ball max_ball(const BallProblem& p, const Ball& seed, Optimizer which, double to
     q.hi = p.hi;
     Vec3 x = c0;
     detail::SlpResult res;
-    Ball out{x, 0.0};
-    out.r = detail::slp_max_ball(q, x, tol, res);
-    out.c = x;
+    const double rx = detail::slp_max_ball(q, x, tol, res); // free_radius(p, x)
+    Ball out{x, rx};
     st.evaluations += res.iterations;
-    if (res.iterations >= 100)
+    if (res.capped)
       ++st.failures;
     st.max_constraints = std::max<long>(st.max_constraints, static_cast<long>(n));
     st.max_evaluations = std::max<long>(st.max_evaluations, res.iterations);
-    out.r = free_radius(p, out.c);
     if (out.r < r0)
       out = Ball{c0, r0}; // never worse than the (feasible) seed
     if (!(out.r > 0.0)) {
       // the climb is monotone: from a seed inside a solid it can end trapped against the
-      // bounds at a negative clearance (3 % of the solves of a 25k state); SLSQP, which is
+      // bounds at a negative clearance (3 % of the solves on a loose 25k state, 9 % on a
+      // dense 69k one); SLSQP, which is
       // not monotone, is run from the seed there (a failure of the exact solve; its call and
       // evaluations are counted too)
       ++st.failures;
@@ -354,13 +353,12 @@ Ball max_plane_ball(const PlaneProblem& p, const Ball& seed, double tol, SolveSt
     Eigen::Vector2d x(s0, t0);
     detail::SlpResult res;
     const double r0 = clear(s0, t0);
-    detail::slp_max_ball(q, x, tol, res);
+    double rr = detail::slp_max_ball(q, x, tol, res); // clear(x): the edges bound x only
     st.evaluations += res.iterations;
-    if (res.iterations >= 100)
+    if (res.capped)
       ++st.failures;
     st.max_constraints = std::max<long>(st.max_constraints, static_cast<long>(n));
     st.max_evaluations = std::max<long>(st.max_evaluations, res.iterations);
-    double rr = clear(x[0], x[1]);
     if (rr < r0) {
       x = Eigen::Vector2d(s0, t0);
       rr = r0;
