@@ -75,10 +75,12 @@ double FaceSizer::size(int t, int k) {
     return true;
   };
   const Ball seed = tb.found ? tb.ball : Ball{(c[0] + c[1] + c[2]) / 3.0, 0.0};
+  thread_local std::vector<int> cut; // the grid's answers (scratch)
   bool ok_s = tb.found && tb.inside, ok_d = ok_s;
   if (tb.found) {
     int ns = 0, nd = 0; // at most 12 of each are added here (more later if needed)
-    for (int j : grid.deepest(tb.ball, opt.tol * tb.ball.r, 1u << 30)) {
+    grid.deepest(tb.ball, opt.tol * tb.ball.r, 1u << 30, cut);
+    for (int j : cut) {
       ok_s = false;
       if (ns < 12 && add_s(j))
         ++ns;
@@ -95,7 +97,8 @@ double FaceSizer::size(int t, int k) {
     bs = max_plane_ball(ps, seed, opt.tol, sst, opt.optimizer);
     for (int it = 0; it < 40; ++it) {
       bool added = false;
-      for (int j : grid.deepest(bs, opt.tol * bs.r, 12))
+      grid.deepest(bs, opt.tol * bs.r, 12, cut);
+      for (int j : cut)
         added = add_s(j) || added;
       if (!added)
         break;
@@ -109,7 +112,8 @@ double FaceSizer::size(int t, int k) {
     for (int it = 0; it < 40; ++it) {
       bool added = false;
       int tries = 0;
-      for (int j : grid.deepest(bd, 0.0, 1u << 30)) {
+      grid.deepest(bd, 0.0, 1u << 30, cut);
+      for (int j : cut) {
         if (add_d(j, bd))
           added = true;
         if (added && ++tries >= 12)

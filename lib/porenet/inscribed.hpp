@@ -34,6 +34,16 @@ struct BallProblem {
     r.push_back(rad);
   }
   std::size_t size() const { return r.size(); }
+  /// empties the problem, keeping the arrays' capacity (scratch problems reused in loops)
+  void clear() {
+    x.clear();
+    y.clear();
+    z.clear();
+    r.clear();
+    n_own = 0;
+    lo = hi = wall_lo = wall_hi = Vec3::Zero();
+    walls = false;
+  }
 };
 
 /// min over constraints of (|x - c_i| - r_i - R) and the wall clearances (m):

@@ -16,8 +16,9 @@ Ball feasible_max_ball(BallProblem& p, const Ball& seed, const SphereGrid& g, co
   }
   // add the deepest cutters a few at a time (a first ball bounded by few spheres may
   // cut thousands that a handful of them would exclude)
+  thread_local std::vector<int> cut; // the grid's answer (scratch)
   for (int it = 0; it < 40; ++it) {
-    const std::vector<int> cut = g.deepest(b, opt.tol * b.r, 12);
+    g.deepest(b, opt.tol * b.r, 12, cut);
     if (cut.empty())
       return b;
     for (int q : cut)
@@ -59,9 +60,10 @@ Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos
       edge = std::max(edge, (c[i] - c[j]).norm());
   if (tb.found && tb.ball.r > edge)
     tb.found = false;
-  std::vector<int> cut;
+  thread_local std::vector<int> cut; // the grid's answer (scratch)
+  cut.clear();
   if (tb.found) {
-    cut = grid.deepest(tb.ball, opt.tol * tb.ball.r, 12);
+    grid.deepest(tb.ball, opt.tol * tb.ball.r, 12, cut);
     if (cut.empty() && inside_walls(tb.ball, opt)) {
       ++st.closed_form;
       return tb.ball;
@@ -70,7 +72,8 @@ Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos
   ++st.closed_form_rejected;
   // METHODS 6.2 fallback: maximal ball with the four spheres and every sphere the
   // tangent ball cuts as constraints (more are added while the result cuts any)
-  BallProblem p;
+  thread_local BallProblem p; // scratch (its arrays' capacity is kept)
+  p.clear();
   walls_into(p, opt);
   p.n_own = 4;
   p.lo = p.hi = c[0];

@@ -176,15 +176,10 @@ private:
     return merges;
   }
 
-  // the sub-domain's spheres (first) and its neighbours' (METHODS 6.2)
-  BallProblem problem(const Dom& d) const {
-    BallProblem p;
+  // the sub-domain's spheres (first) and its neighbours' (METHODS 6.2), into p
+  void problem(const Dom& d, BallProblem& p) const {
+    p.clear();
     walls_into(p, opt_);
-    const std::size_t m = d.verts.size() + d.extra.size();
-    p.x.reserve(m);
-    p.y.reserve(m);
-    p.z.reserve(m);
-    p.r.reserve(m);
     p.lo = p.hi = pos_[d.verts[0]];
     for (int v : d.verts) {
       p.add(pos_[v], rad_[v]);
@@ -194,15 +189,14 @@ private:
     p.n_own = static_cast<int>(d.verts.size());
     for (int v : d.extra)
       p.add(pos_[v], rad_[v]);
-    return p;
   }
 
   static constexpr std::size_t kNearAbove = 48; ///< above: solve near the seeds (constraints)
 
   // the constraints of p whose gap to a seed ball is below twice the larger seed radius
   // (in p's order)
-  static BallProblem near_seeds(const BallProblem& p, const Ball (&seeds)[2]) {
-    BallProblem q;
+  static void near_seeds(const BallProblem& p, const Ball (&seeds)[2], BallProblem& q) {
+    q.clear();
     q.lo = p.lo;
     q.hi = p.hi;
     q.walls = p.walls;
@@ -220,7 +214,14 @@ private:
           ++q.n_own;
       }
     }
-    return q;
+  }
+
+  // out = a u b (sorted), then swapped into a: out keeps a's old buffer, so the merges
+  // reuse capacity instead of allocating
+  static void union_into(std::vector<int>& a, const std::vector<int>& b, std::vector<int>& out) {
+    out.clear();
+    std::set_union(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+    a.swap(out);
   }
 
   int merge(int a, int b) {
@@ -233,22 +234,15 @@ private:
     for (int t : O.tets)
       dom_of_[t] = a;
     S.tets.insert(S.tets.end(), O.tets.begin(), O.tets.end());
-    std::vector<int> verts;
-    std::set_union(S.verts.begin(), S.verts.end(), O.verts.begin(), O.verts.end(),
-                   std::back_inserter(verts));
-    S.verts.swap(verts);
+    union_into(S.verts, O.verts, tmp_);
     // the vertices of the tetrahedra adjacent to S u O, not its own: (extra(S) u extra(O))
     // minus the merged vertices (the tetrahedra between S and O have only those)
-    std::vector<int> ex, ex2;
-    std::set_union(S.extra.begin(), S.extra.end(), O.extra.begin(), O.extra.end(),
-                   std::back_inserter(ex));
-    std::set_difference(ex.begin(), ex.end(), S.verts.begin(), S.verts.end(),
-                        std::back_inserter(ex2));
-    S.extra.swap(ex2);
-    std::vector<int> nb;
-    std::set_union(S.nbrs.begin(), S.nbrs.end(), O.nbrs.begin(), O.nbrs.end(),
-                   std::back_inserter(nb));
-    S.nbrs.swap(nb);
+    union_into(S.extra, O.extra, tmp_);
+    tmp_.clear();
+    std::set_difference(S.extra.begin(), S.extra.end(), S.verts.begin(), S.verts.end(),
+                        std::back_inserter(tmp_));
+    S.extra.swap(tmp_);
+    union_into(S.nbrs, O.nbrs, tmp_);
     S.nbrs.erase(
         std::remove_if(S.nbrs.begin(), S.nbrs.end(), [&](int x) { return x == a || x == b; }),
         S.nbrs.end());
@@ -271,7 +265,8 @@ private:
     O.cut = {};
     ++S.ver;
     // METHODS 6.2: recompute the merged sub-domain's inscribed sphere, seeded by the parts'
-    BallProblem p = problem(S);
+    BallProblem& p = prob_;
+    problem(S, p);
     Ball best;
     bool done = false;
     if (is_constrained(opt_.optimizer)) {
@@ -289,8 +284,10 @@ private:
       // a large sub-domain: the constrained solve starts from the spheres near the seeds
       // only (the others cannot bind near them, and any the result cuts is added by
       // feasible_max_ball from the grid), so its cost does not grow with the sub-domain
-      if (is_constrained(opt_.optimizer) && p.size() > kNearAbove)
-        p = near_seeds(p, seeds);
+      if (is_constrained(opt_.optimizer) && p.size() > kNearAbove) {
+        near_seeds(p, seeds, near_);
+        std::swap(p, near_);
+      }
       best = feasible_max_ball(p, seeds[0], grid_, opt_, net_.stats.solver);
       if (is_constrained(opt_.optimizer) && seeds[1].r > 0 &&
           (seeds[1].c - seeds[0].c).norm() > opt_.tol * seeds[0].r) {
@@ -314,6 +311,8 @@ private:
   std::vector<Dom> d_;
   std::vector<int> dom_of_;
   int nth_ = 1;
+  std::vector<int> tmp_;    // scratch of merge's set operations
+  BallProblem prob_, near_; // scratch problems of merge (the queue is serial)
 };
 
 } // namespace

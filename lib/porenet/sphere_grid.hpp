@@ -63,6 +63,21 @@ public:
         Level& L = levels_[lev[i]];
         L.items[L.fill[cell[i]]++] = static_cast<int>(i);
       }
+    // the spheres' data in cell order next to their indices (the queries read cells
+    // contiguously instead of gathering pos_/rad_ through the index)
+    for (Level& L : levels_) {
+      L.sx.resize(L.items.size());
+      L.sy.resize(L.items.size());
+      L.sz.resize(L.items.size());
+      L.sr.resize(L.items.size());
+      for (std::size_t e = 0; e < L.items.size(); ++e) {
+        const int p = L.items[e];
+        L.sx[e] = pos[p].x();
+        L.sy[e] = pos[p].y();
+        L.sz[e] = pos[p].z();
+        L.sr[e] = rad[p];
+      }
+    }
   }
   /// appends the spheres that the ball b cuts by more than tol (grid order, unsorted)
   void cutting_into(const Ball& b, double tol, std::vector<int>& out) const {
@@ -80,6 +95,12 @@ public:
           for (long k = c0[2]; k <= c1[2]; ++k) {
             const long c = (i * L.dim[1] + j) * L.dim[2] + k;
             for (long e = L.start[c]; e < L.start[c + 1]; ++e) {
+              // a sphere farther than r_p + R - tol plus a margin far above the rounding
+              // of the exact test cannot pass it: skipped without the square root
+              const double dx = b.c.x() - L.sx[e], dy = b.c.y() - L.sy[e], dz = b.c.z() - L.sz[e];
+              const double lim = L.sr[e] + b.r - tol + 1e-9 * (L.sr[e] + b.r);
+              if (lim <= 0 || dx * dx + dy * dy + dz * dz > lim * lim)
+                continue;
               const int p = L.items[e];
               if ((b.c - pos_[p]).norm() - rad_[p] - b.r < -tol)
                 out.push_back(p);
@@ -96,8 +117,8 @@ public:
   }
   const Vec3& centre(int i) const { return pos_[i]; }
   double radius(int i) const { return rad_[i]; }
-  /// the (at most) k spheres b cuts deepest, deepest first (ties by index)
-  std::vector<int> deepest(const Ball& b, double tol, std::size_t k) const {
+  /// the (at most) k spheres b cuts deepest, deepest first (ties by index), into out
+  void deepest(const Ball& b, double tol, std::size_t k, std::vector<int>& out) const {
     thread_local std::vector<int> c;
     thread_local std::vector<std::pair<double, int>> d;
     c.clear();
@@ -112,10 +133,9 @@ public:
     } else {
       std::sort(d.begin(), d.end());
     }
-    std::vector<int> out(d.size());
+    out.resize(d.size());
     for (std::size_t i = 0; i < d.size(); ++i)
       out[i] = d[i].second;
-    return out;
   }
   /// the ball shrunk (centre kept) until it cuts no sphere
   Ball shrink(Ball b) const {
@@ -135,6 +155,7 @@ private:
     long dim[3]{};
     std::vector<long> start, fill;
     std::vector<int> items;
+    std::vector<double> sx, sy, sz, sr; // items' centres and radii, in items' order
     long index(const Vec3& x) const {
       long c[3];
       for (int a = 0; a < 3; ++a)
