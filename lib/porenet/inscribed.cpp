@@ -26,7 +26,8 @@ double clearance(const BallProblem& p, const Ball& b) {
 }
 
 bool locked(const BallProblem& p, const Ball& b, double act_tol) {
-  std::vector<Vec3> nrm;
+  thread_local std::vector<Vec3> nrm; // scratch
+  nrm.clear();
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3 d = b.c - Vec3(p.x[i], p.y[i], p.z[i]);
     const double dn = d.norm();

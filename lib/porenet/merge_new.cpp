@@ -1,6 +1,7 @@
 // METHODS 6.3, criterion "new": rules 1-3 on sub-domains of tetrahedra, with the void
 // sphere of every merged sub-domain recomputed (the study's technique).
 #include "porenet/network_detail.hpp"
+#include <boost/container/small_vector.hpp>
 #include <omp.h>
 #include <queue>
 
@@ -8,10 +9,14 @@ namespace erodem::porenet::detail {
 
 namespace {
 
+// index lists with room for a tetrahedron's own (4 vertices, 4 neighbours, 4 extra
+// vertices) inline: building the 10^5-10^6 single-tetrahedron sub-domains allocates nothing
+using IdxVec = boost::container::small_vector<int, 4>;
+
 struct Dom {
-  std::vector<int> tets, verts, nbrs;
-  std::vector<int> extra; // sorted: vertices of the adjacent tetrahedra that are not in verts
-  std::vector<int> cut;   // spheres the ball may cut (grid superset for rule 1)
+  IdxVec tets, verts, nbrs;
+  IdxVec extra;         // sorted: vertices of the adjacent tetrahedra that are not in verts
+  std::vector<int> cut; // spheres the ball may cut (grid superset for rule 1)
   Ball ball;
   int ctet = -1;         // tetrahedron containing the ball centre (nearest hull one if outside)
   bool c_inside = false; // the centre is inside the convex hull (in a tetrahedron)
@@ -218,10 +223,38 @@ private:
 
   // out = a u b (sorted), then swapped into a: out keeps a's old buffer, so the merges
   // reuse capacity instead of allocating
-  static void union_into(std::vector<int>& a, const std::vector<int>& b, std::vector<int>& out) {
+  static void union_into(IdxVec& a, const IdxVec& b, IdxVec& out) {
     out.clear();
     std::set_union(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
     a.swap(out);
+  }
+
+  // the fast path of merge: a seed ball that cuts no sphere and no wall and is locked by
+  // the sub-domain's spheres (its verts and extra: the problem() of S) is the merged
+  // sub-domain's maximal ball. Only the spheres within 20 tol R of the ball can take part
+  // in the tests (cut: gap < -tol R, locked: gap <= 10 tol R), so they come from the grid
+  // and the problem of S is not built; they keep the problem's order (verts, then extra,
+  // each ascending), so the tests see exactly the rows they would see in problem(S)
+  bool keeps_seed(const Dom& S, const Ball& s) {
+    const double cut_tol = opt_.tol * s.r, act_tol = 10 * opt_.tol * s.r;
+    near_idx_.clear();
+    grid_.cutting_into(s, -(2 * act_tol + 1e-12 * s.r), near_idx_);
+    near_key_.clear();
+    for (int q : near_idx_) {
+      if ((s.c - pos_[q]).norm() - rad_[q] - s.r < -cut_tol)
+        return false; // the grid's cut test (SphereGrid::cuts_any)
+      if (std::binary_search(S.verts.begin(), S.verts.end(), q))
+        near_key_.emplace_back(0, q);
+      else if (std::binary_search(S.extra.begin(), S.extra.end(), q))
+        near_key_.emplace_back(1, q);
+    }
+    std::sort(near_key_.begin(), near_key_.end());
+    BallProblem& p = prob_;
+    p.clear();
+    walls_into(p, opt_);
+    for (const auto& [k, q] : near_key_)
+      p.add(pos_[q], rad_[q]);
+    return clearance(p, s) >= -cut_tol && locked(p, s, act_tol);
   }
 
   int merge(int a, int b) {
@@ -265,14 +298,11 @@ private:
     O.cut = {};
     ++S.ver;
     // METHODS 6.2: recompute the merged sub-domain's inscribed sphere, seeded by the parts'
-    BallProblem& p = prob_;
-    problem(S, p);
     Ball best;
     bool done = false;
     if (is_constrained(opt_.optimizer)) {
       for (const Ball& s : seeds) {
-        if (clearance(p, s) >= -opt_.tol * s.r && !grid_.cuts_any(s, opt_.tol * s.r) &&
-            locked(p, s, 10 * opt_.tol * s.r)) {
+        if (keeps_seed(S, s)) {
           best = s;
           done = true;
           ++net_.stats.fast_path;
@@ -281,6 +311,8 @@ private:
       }
     }
     if (!done) {
+      BallProblem& p = prob_;
+      problem(S, p);
       // a large sub-domain: the constrained solve starts from the spheres near the seeds
       // only (the others cannot bind near them, and any the result cuts is added by
       // feasible_max_ball from the grid), so its cost does not grow with the sub-domain
@@ -311,8 +343,10 @@ private:
   std::vector<Dom> d_;
   std::vector<int> dom_of_;
   int nth_ = 1;
-  std::vector<int> tmp_;    // scratch of merge's set operations
+  IdxVec tmp_;              // scratch of merge's set operations
   BallProblem prob_, near_; // scratch problems of merge (the queue is serial)
+  std::vector<int> near_idx_;
+  std::vector<std::pair<int, int>> near_key_;
 };
 
 } // namespace

@@ -49,7 +49,7 @@ inline void walls_into(BallProblem& p, const Options& opt) {
   p.wall_hi = opt.wall_hi;
 }
 
-inline void sort_unique(std::vector<int>& v) {
+template <class IntVec> void sort_unique(IntVec& v) {
   std::sort(v.begin(), v.end());
   v.erase(std::unique(v.begin(), v.end()), v.end());
 }
