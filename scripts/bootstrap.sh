@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Idempotent set-up: installs the Debian packages erodem needs, only if missing.
 set -euo pipefail
-pkgs=(g++ cmake make libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libhdf5-dev hdf5-tools libgsl-dev
+pkgs=(g++ cmake make libeigen3-dev libcgal-dev libboost-dev libgmp-dev libmpfr-dev libhdf5-dev hdf5-tools libgsl-dev
       libnlopt-cxx-dev libssl-dev catch2 libcli11-dev nlohmann-json3-dev
       python3 python3-h5py python3-numpy python3-matplotlib)
 missing=()
