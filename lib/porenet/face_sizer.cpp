@@ -27,7 +27,11 @@ double FaceSizer::size(int t, int k) {
   const double edge = std::max({(c[0] - c[1]).norm(), (c[1] - c[2]).norm(), (c[2] - c[0]).norm()});
   if (tb.found && tb.ball.r > edge)
     tb.found = false;
-  PlaneProblem ps, pd;
+  thread_local PlaneProblem ps, pd; // scratch (their arrays' capacity is kept)
+  ps.s.clear();
+  ps.t.clear();
+  ps.h.clear();
+  ps.r.clear();
   ps.origin = c[0];
   ps.e1 = (c[1] - c[0]).normalized();
   const Vec3 n = (c[1] - c[0]).cross(c[2] - c[0]).normalized();
@@ -42,7 +46,9 @@ double FaceSizer::size(int t, int k) {
   }
   pd = ps;
   // constraint spheres are added as they are found to cut a candidate ball (grid query)
-  std::vector<int> have_s, have_d;
+  thread_local std::vector<int> have_s, have_d;
+  have_s.clear();
+  have_d.clear();
   auto add_s = [&](int j) {
     if (j == v[0] || j == v[1] || j == v[2] ||
         std::find(have_s.begin(), have_s.end(), j) != have_s.end())

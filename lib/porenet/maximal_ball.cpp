@@ -43,7 +43,8 @@ bool inside_walls(const Ball& b, const Options& opt) {
 
 Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos,
                    const std::vector<double>& radius, const Options& opt, Stats& st,
-                   const SphereGrid& grid) {
+                   const SphereGrid& grid, bool& half_free) {
+  half_free = false;
   const auto& v = tri.vert[t];
   std::array<Vec3, 4> c;
   std::array<double, 4> r;
@@ -63,9 +64,14 @@ Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos
   thread_local std::vector<int> cut; // the grid's answer (scratch)
   cut.clear();
   if (tb.found) {
-    grid.deepest(tb.ball, opt.tol * tb.ball.r, 12, cut);
+    // one grid query at half the tolerance: the spheres cut by more than tol R are those
+    // of its answer that pass the test at tol R (SphereGrid::deepest's set)
+    grid.cutting_into(tb.ball, 0.5 * opt.tol * tb.ball.r, cut);
+    const bool none_half = cut.empty();
+    grid.deepest_of(tb.ball, opt.tol * tb.ball.r, 12, cut);
     if (cut.empty() && inside_walls(tb.ball, opt)) {
       ++st.closed_form;
+      half_free = none_half;
       return tb.ball;
     }
   }

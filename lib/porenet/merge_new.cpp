@@ -27,7 +27,7 @@ struct Dom {
 class NewMerger {
 public:
   NewMerger(Network& net, const std::vector<Vec3>& pos, const std::vector<double>& rad,
-            const Options& opt, const SphereGrid& grid)
+            const Options& opt, const SphereGrid& grid, const std::vector<std::uint8_t>& half_free)
       : net_(net), tri_(net.tri), pos_(pos), rad_(rad), opt_(opt), grid_(grid) {
     const int nt = static_cast<int>(tri_.n_tets());
     nth_ = opt.threads > 0 ? opt.threads : omp_get_max_threads();
@@ -49,7 +49,8 @@ public:
             d.extra.push_back(v);
       sort_unique(d.extra);
       d.ball = net.tet_ball[t];
-      find_cutters(d);
+      if (half_free.empty() || !half_free[t]) // else no sphere cuts it by tol R / 2
+        find_cutters(d);
       d.ctet = tri_.locate(d.ball.c, t, &d.c_inside);
       dom_of_[t] = t;
     }
@@ -352,8 +353,9 @@ private:
 } // namespace
 
 void merge_new(Network& net, const std::vector<Vec3>& pos, const std::vector<double>& radius,
-               const Options& opt, const SphereGrid& grid) {
-  NewMerger m(net, pos, radius, opt, grid);
+               const Options& opt, const SphereGrid& grid,
+               const std::vector<std::uint8_t>& half_free) {
+  NewMerger m(net, pos, radius, opt, grid, half_free);
   m.run();
 }
 

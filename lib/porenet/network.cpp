@@ -88,9 +88,13 @@ Network build_network(const std::vector<Vec3>& pos, const std::vector<double>& r
   // independent per tetrahedron: any thread count gives the same balls; the counters are
   // summed (and maxima taken) per thread
   std::vector<Stats> tst(nth);
+  std::vector<std::uint8_t> half_free(nt);
 #pragma omp parallel for num_threads(nth) schedule(dynamic, 256)
-  for (int t = 0; t < nt; ++t)
-    net.tet_ball[t] = tet_inscribed(tri, t, pos, radius, opt, tst[omp_get_thread_num()], grid);
+  for (int t = 0; t < nt; ++t) {
+    bool hf = false;
+    net.tet_ball[t] = tet_inscribed(tri, t, pos, radius, opt, tst[omp_get_thread_num()], grid, hf);
+    half_free[t] = hf;
+  }
   for (const Stats& s : tst) {
     st.closed_form += s.closed_form;
     st.closed_form_rejected += s.closed_form_rejected;
@@ -101,7 +105,7 @@ Network build_network(const std::vector<Vec3>& pos, const std::vector<double>& r
   t0 = Clock::now();
   FaceSizer fs(tri, pos, radius, opt, grid, nth);
   if (opt.criterion == Criterion::new_technique)
-    merge_new(net, pos, radius, opt, grid);
+    merge_new(net, pos, radius, opt, grid, half_free);
   else if (opt.criterion == Criterion::shire)
     merge_shire(net, opt);
   else

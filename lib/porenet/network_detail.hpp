@@ -67,14 +67,18 @@ inline void add_solve_stats(SolveStats& a, const SolveStats& b) {
 Ball feasible_max_ball(BallProblem& p, const Ball& seed, const SphereGrid& g, const Options& opt,
                        SolveStats& st);
 
-/// METHODS 6.2: the inscribed void sphere of tetrahedron t.
+/// METHODS 6.2: the inscribed void sphere of tetrahedron t. half_free: set true when the
+/// sphere cuts no other sphere by more than half the tolerance (tol R / 2: merge_new's
+/// cutter list is then empty), false when that was not checked.
 Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos,
                    const std::vector<double>& radius, const Options& opt, Stats& st,
-                   const SphereGrid& grid);
+                   const SphereGrid& grid, bool& half_free);
 
-/// METHODS 6.3 with the "new" criterion: fills net.pores and net.tet_pore.
+/// METHODS 6.3 with the "new" criterion: fills net.pores and net.tet_pore. half_free: per
+/// tetrahedron, tet_inscribed's flag (or empty).
 void merge_new(Network& net, const std::vector<Vec3>& pos, const std::vector<double>& radius,
-               const Options& opt, const SphereGrid& grid);
+               const Options& opt, const SphereGrid& grid,
+               const std::vector<std::uint8_t>& half_free);
 /// Shire et al. 2016: union-find on gamma > gamma_th; fills net.pores and net.tet_pore.
 void merge_shire(Network& net, const Options& opt);
 

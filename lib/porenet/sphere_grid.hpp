@@ -82,6 +82,8 @@ public:
   /// appends the spheres that the ball b cuts by more than tol (grid order, unsorted)
   void cutting_into(const Ball& b, double tol, std::vector<int>& out) const {
     for (const Level& L : levels_) {
+      if (L.items.empty())
+        continue; // a radius level without spheres (the gap of a gap-graded soil)
       const double reach = b.r + L.rmax;
       long c0[3], c1[3];
       for (int a = 0; a < 3; ++a) {
@@ -119,13 +121,18 @@ public:
   double radius(int i) const { return rad_[i]; }
   /// the (at most) k spheres b cuts deepest, deepest first (ties by index), into out
   void deepest(const Ball& b, double tol, std::size_t k, std::vector<int>& out) const {
-    thread_local std::vector<int> c;
+    out.clear();
+    cutting_into(b, tol, out);
+    deepest_of(b, tol, k, out);
+  }
+  /// deepest() from a superset: `in_out` holds (in any order) every sphere that b cuts by
+  /// more than tol, and perhaps others; replaced by deepest(b, tol, k)'s answer
+  void deepest_of(const Ball& b, double tol, std::size_t k, std::vector<int>& in_out) const {
     thread_local std::vector<std::pair<double, int>> d;
-    c.clear();
     d.clear();
-    cutting_into(b, tol, c);
-    for (int i : c)
-      d.emplace_back((b.c - pos_[i]).norm() - rad_[i], i);
+    for (int i : in_out)
+      if ((b.c - pos_[i]).norm() - rad_[i] - b.r < -tol) // cutting_into's test
+        d.emplace_back((b.c - pos_[i]).norm() - rad_[i], i);
     // (depth, index) order: a stable sort by depth of the index-sorted list
     if (d.size() > k) {
       std::partial_sort(d.begin(), d.begin() + static_cast<long>(k), d.end());
@@ -133,9 +140,9 @@ public:
     } else {
       std::sort(d.begin(), d.end());
     }
-    out.resize(d.size());
+    in_out.resize(d.size());
     for (std::size_t i = 0; i < d.size(); ++i)
-      out[i] = d[i].second;
+      in_out[i] = d[i].second;
   }
   /// the ball shrunk (centre kept) until it cuts no sphere
   Ball shrink(Ball b) const {
