@@ -2,6 +2,7 @@
 // sphere of every merged sub-domain recomputed (the study's technique).
 #include "porenet/network_detail.hpp"
 #include <boost/container/small_vector.hpp>
+#include <limits>
 #include <omp.h>
 #include <queue>
 
@@ -239,7 +240,9 @@ private:
   bool keeps_seed(const Dom& S, const Ball& s) {
     const double cut_tol = opt_.tol * s.r, act_tol = 10 * opt_.tol * s.r;
     near_idx_.clear();
-    grid_.cutting_into(s, -(2 * act_tol + 1e-12 * s.r), near_idx_);
+    // (the smallest normal double keeps a gap of exactly 0 in when R = 0)
+    grid_.cutting_into(s, -(2 * act_tol + 1e-12 * s.r + std::numeric_limits<double>::min()),
+                       near_idx_);
     near_key_.clear();
     for (int q : near_idx_) {
       if ((s.c - pos_[q]).norm() - rad_[q] - s.r < -cut_tol)
