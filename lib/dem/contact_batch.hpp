@@ -65,19 +65,25 @@ struct ParticleBatch {
 void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::int64_t i0,
                     std::int64_t i1, double& dmax2, bool& bad);
 
-/// The gather's arrays (Simulation::gather_particles): the CSR lists of pairs per particle,
-/// the pairs' last forces, the wall contacts; out f, t per particle.
+/// The gather's arrays (Simulation::gather_particles): per particle its Verlet pairs in one
+/// list, the pairs with a == i then those with b == i, each part by ascending pair (entry:
+/// the pair, bit 31 set for b == i); the particles visited in `order` (by their number of
+/// entries, so that the loop's trip count repeats and its exit is predicted), particle
+/// order[p] owning the entries [start[p], start[p + 1]); the pairs' last forces, the wall
+/// contacts; out f, t per particle.
 struct GatherBatch {
-  const std::int32_t *own_start = nullptr, *in_start = nullptr, *in_list = nullptr;
+  const std::int32_t *order = nullptr, *start = nullptr;
+  const std::uint32_t* entry = nullptr;
   const std::int32_t* wstart = nullptr;
   const std::int8_t* ww = nullptr;
   const double* wfn = nullptr;
   const double *force = nullptr, *n_cross_ft = nullptr, *la = nullptr, *lb = nullptr;
   double *f = nullptr, *t = nullptr;
 };
-/// Simulation::gather_particles<friction> on the particles [i0, i1), a Vec3 per AVX2 register
-/// (the same additions in the same order), bitwise the scalar loop's.
-void gather_avx2(bool friction, const GatherBatch& g, std::int64_t i0, std::int64_t i1);
+/// Simulation::gather_particles<friction> on the particles order[p0, p1), a Vec3 per AVX2
+/// register (the same additions in the same order: x - y as x + (-y), the same IEEE
+/// operation), bitwise the scalar loop's.
+void gather_avx2(bool friction, const GatherBatch& g, std::int64_t p0, std::int64_t p1);
 
 // the per-ISA entry points (contact_batch_avx2.cpp, contact_batch_avx512.cpp)
 double contact_batch_avx2(bool friction, const PairBatch& p, const std::int32_t* idx, std::size_t m,

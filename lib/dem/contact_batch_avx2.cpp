@@ -233,21 +233,20 @@ void integrate(const erodem::dem::ParticleBatch& p, std::int64_t i0, std::int64_
   return _mm256_maskload_pd(p, _mm256_set_epi64x(0, -1, -1, -1));
 }
 template <bool Friction>
-void gather(const erodem::dem::GatherBatch& g, std::int64_t i0, std::int64_t i1) {
-  for (std::int64_t i = i0; i < i1; ++i) {
+void gather(const erodem::dem::GatherBatch& g, std::int64_t p0, std::int64_t p1) {
+  for (std::int64_t p = p0; p < p1; ++p) {
+    const std::ptrdiff_t i = g.order[p];
     __m256d f = _mm256_setzero_pd(), t = _mm256_setzero_pd();
-    for (std::int32_t c = g.own_start[i]; c < g.own_start[i + 1]; ++c) {
-      f = _mm256_add_pd(f, load_vec3(g.force + 3 * std::ptrdiff_t(c)));
+    // one loop over both parts: f - force as f + (-force), the lever la or lb
+    const double* lever[2] = {g.la, g.lb};
+    for (std::int32_t e = g.start[p]; e < g.start[p + 1]; ++e) {
+      const std::uint32_t q = g.entry[e];
+      const std::ptrdiff_t c = std::ptrdiff_t(q & 0x7fffffffu);
+      const __m256d sign = _mm256_castsi256_pd(_mm256_set1_epi64x(std::int64_t(q >> 31) << 63));
+      f = _mm256_add_pd(f, _mm256_xor_pd(sign, load_vec3(g.force + 3 * c)));
       if constexpr (Friction)
-        t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_broadcast_sd(g.la + c),
-                                           load_vec3(g.n_cross_ft + 3 * std::ptrdiff_t(c))));
-    }
-    for (std::int32_t q = g.in_start[i]; q < g.in_start[i + 1]; ++q) {
-      const std::int32_t c = g.in_list[q];
-      f = _mm256_sub_pd(f, load_vec3(g.force + 3 * std::ptrdiff_t(c)));
-      if constexpr (Friction)
-        t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_broadcast_sd(g.lb + c),
-                                           load_vec3(g.n_cross_ft + 3 * std::ptrdiff_t(c))));
+        t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_broadcast_sd(lever[q >> 31] + c),
+                                           load_vec3(g.n_cross_ft + 3 * c)));
     }
     alignas(32) double fs[4];
     _mm256_store_pd(fs, f);
@@ -255,11 +254,11 @@ void gather(const erodem::dem::GatherBatch& g, std::int64_t i0, std::int64_t i1)
       const int w = g.ww[e];
       fs[w / 2] += (w % 2 == 0) ? g.wfn[e] : -g.wfn[e];
     }
-    double* fo = g.f + 3 * std::ptrdiff_t(i);
+    double* fo = g.f + 3 * i;
     fo[0] = fs[0];
     fo[1] = fs[1];
     fo[2] = fs[2];
-    double* to = g.t + 3 * std::ptrdiff_t(i);
+    double* to = g.t + 3 * i;
     _mm_storeu_pd(to, _mm256_castpd256_pd128(t));
     _mm_store_sd(to + 2, _mm256_extractf128_pd(t, 1));
   }
@@ -287,11 +286,11 @@ void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::in
   else
     integrate<false, false>(p, i0, i1, dmax2, bad);
 }
-void gather_avx2(bool friction, const GatherBatch& g, std::int64_t i0, std::int64_t i1) {
+void gather_avx2(bool friction, const GatherBatch& g, std::int64_t p0, std::int64_t p1) {
   if (friction)
-    gather<true>(g, i0, i1);
+    gather<true>(g, p0, p1);
   else
-    gather<false>(g, i0, i1);
+    gather<false>(g, p0, p1);
 }
 } // namespace erodem::dem
 #else // not an x86-64 build: never called (resolve_kernel gives scalar)

@@ -19,6 +19,7 @@
 namespace erodem::dem {
 
 namespace {
+constexpr std::size_t kGatherBlock = 256; // particles per unit of the SIMD gather
 inline double sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));
 }
@@ -204,6 +205,8 @@ void Simulation::rebuild() {
     for (std::size_t k = 0; k < np; ++k)
       in_list_[fill[pairs_.b[k]]++] = static_cast<std::int32_t>(k);
   }
+  if (kernel_ != Kernel::scalar)
+    build_gather_lists();
   // wall candidates
   wp_.clear();
   ww_.clear();
@@ -224,6 +227,37 @@ void Simulation::rebuild() {
   dr_max_ = 0.0;
   box_build_ = box_;
   ++rebuilds_;
+}
+
+void Simulation::build_gather_lists() {
+  // a particle's sum loops over its own pairs and then its in-pairs. Within each block of
+  // kGatherBlock particles (the gather's unit of work) the particles are visited by
+  // ascending count, ties by index: consecutive particles loop the same number of times,
+  // so the loop's exit is predicted, and the pairs read stay those of nearby particles. The
+  // order of the particles changes no sum (each is one particle's, in the scalar order).
+  const std::size_t n = r_.size();
+  std::vector<std::int32_t> count(n);
+  for (std::size_t i = 0; i < n; ++i)
+    count[i] = (own_start_[i + 1] - own_start_[i]) + (in_start_[i + 1] - in_start_[i]);
+  gorder_.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    gorder_[i] = static_cast<std::int32_t>(i);
+  for (std::size_t b0 = 0; b0 < n; b0 += kGatherBlock)
+    std::stable_sort(gorder_.begin() + std::ptrdiff_t(b0),
+                     gorder_.begin() + std::ptrdiff_t(std::min(n, b0 + kGatherBlock)),
+                     [&](std::int32_t i, std::int32_t j) { return count[i] < count[j]; });
+  gstart_.resize(n + 1);
+  gentry_.resize(2 * pairs_.size());
+  std::size_t e = 0;
+  gstart_[0] = 0;
+  for (std::size_t p = 0; p < n; ++p) {
+    const std::size_t i = std::size_t(gorder_[p]);
+    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
+      gentry_[e++] = static_cast<std::uint32_t>(c);
+    for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
+      gentry_[e++] = static_cast<std::uint32_t>(in_list_[q]) | 0x80000000u;
+    gstart_[p + 1] = static_cast<std::int32_t>(e);
+  }
 }
 
 double Simulation::max_displacement2() const {
@@ -383,9 +417,9 @@ template <bool Friction> void Simulation::gather_particles() {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
   if (kernel_ != Kernel::scalar) { // the same sums, a Vec3 per SIMD register
     GatherBatch g;
-    g.own_start = own_start_.data();
-    g.in_start = in_start_.data();
-    g.in_list = in_list_.data();
+    g.order = gorder_.data();
+    g.start = gstart_.data();
+    g.entry = gentry_.data();
     g.wstart = wstart_.data();
     g.ww = ww_.data();
     g.wfn = wfn_.data();
@@ -395,7 +429,7 @@ template <bool Friction> void Simulation::gather_particles() {
     g.lb = pairs_.lb.data();
     g.f = f_.data()->data();
     g.t = t_.data()->data();
-    constexpr std::int64_t block = 256;
+    constexpr std::int64_t block = kGatherBlock;
     const std::int64_t nb = (n + block - 1) / block;
 #pragma omp parallel for schedule(static) num_threads(nt_)
     for (std::int64_t k = 0; k < nb; ++k)
@@ -853,7 +887,7 @@ std::size_t Simulation::memory_bytes() const {
   add(id_), add(fraction_), add(r_), add(m_), add(inv_m_), add(inv_i_), add(kn_), add(kt_);
   add(x_), add(v_), add(w_), add(f_), add(t_);
   b += pairs_.bytes();
-  add(own_start_), add(in_start_), add(in_list_);
+  add(own_start_), add(in_start_), add(in_list_), add(gorder_), add(gstart_), add(gentry_);
   add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
   return b;
 }

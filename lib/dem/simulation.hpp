@@ -194,6 +194,7 @@ private:
   double max_displacement2() const;
   template <bool Friction> void gather_particles();
   void rebuild();
+  void build_gather_lists();
   void update_particle_properties(bool rescale_radius = true);
   void update_dt();
   struct Overlap {
@@ -218,6 +219,10 @@ private:
   PairArrays pairs_;
   std::vector<std::int32_t> own_start_;          // CSR: pairs with a == i
   std::vector<std::int32_t> in_start_, in_list_; // CSR: pairs with b == i
+  // the SIMD gather's lists (GatherBatch): the particles by their pair count, and per
+  // particle its pairs with a == i then those with b == i (bit 31)
+  std::vector<std::int32_t> gorder_, gstart_;
+  std::vector<std::uint32_t> gentry_;
   // wall candidates (sorted by particle then wall)
   std::vector<std::int32_t> wp_;
   std::vector<std::int8_t> ww_;
