@@ -634,17 +634,14 @@ TEST_CASE("PairArrays gathered carries every field of the source entry and zeroe
   dem::PairArrays p;
   std::size_t fields = 0;
   dem::PairArrays::each_member([&](auto) { ++fields; });
-  CHECK(fields == 9); // a b ft nprev force n_cross_ft fn la lb
+  CHECK(fields == 6); // a b ft nprev out (force la n_cross_ft lb) fn
   for (int k = 0; k < 3; ++k) {
     p.a.push_back(k);
     p.b.push_back(10 + k);
     p.ft.push_back(Vec3(k, 1, 2));
     p.nprev.push_back(Vec3(0, k, 1));
-    p.force.push_back(Vec3(1, 0, k));
-    p.n_cross_ft.push_back(Vec3(k, k, k));
+    p.out.push_back(dem::PairOut{Vec3(1, 0, k), 2.5 * k, Vec3(k, k, k), 3.5 * k});
     p.fn.push_back(1.5 * k);
-    p.la.push_back(2.5 * k);
-    p.lb.push_back(3.5 * k);
   }
   const dem::PairArrays q = p.gathered({2, -1, 0});
   REQUIRE(q.size() == 3);
@@ -654,10 +651,13 @@ TEST_CASE("PairArrays gathered carries every field of the source entry and zeroe
   CHECK(q.ft[0] == Vec3(2, 1, 2));
   CHECK(q.ft[1] == Vec3::Zero());
   CHECK(q.nprev[2] == Vec3(0, 0, 1));
-  CHECK(q.force[0] == Vec3(1, 0, 2));
-  CHECK(q.n_cross_ft[1] == Vec3::Zero());
+  CHECK(q.out[0].force == Vec3(1, 0, 2));
+  CHECK(q.out[1].n_cross_ft == Vec3::Zero());
+  CHECK(q.out[1].force == Vec3::Zero());
   CHECK(q.fn == std::vector<double>{3.0, 0.0, 0.0});
-  CHECK(q.la == std::vector<double>{5.0, 0.0, 0.0});
-  CHECK(q.lb == std::vector<double>{7.0, 0.0, 0.0});
+  for (int k = 0; k < 3; ++k) {
+    CHECK(q.out[k].la == std::vector<double>{5.0, 0.0, 0.0}[k]);
+    CHECK(q.out[k].lb == std::vector<double>{7.0, 0.0, 0.0}[k]);
+  }
   CHECK(p.gathered({}).size() == 0);
 }

@@ -60,8 +60,9 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
     worst0 = std::max(worst0, pf.delta / std::min(s.r[a], s.r[b]));
   }
   // the lanes
-  std::vector<Vec3> ft1 = s.ft, np1 = s.nprev, f1(np, Vec3::Zero()), nc1(np, Vec3::Zero());
-  std::vector<double> fn1(np, 0.0), la1(np, 0.0), lb1(np, 0.0);
+  std::vector<Vec3> ft1 = s.ft, np1 = s.nprev;
+  std::vector<dem::PairOut> out1(np);
+  std::vector<double> fn1(np, 0.0);
   dem::PairBatch p;
   p.a = s.a.data();
   p.b = s.b.data();
@@ -73,11 +74,8 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
   p.kt = s.kt.data();
   p.ft = ft1.data()->data();
   p.nprev = np1.data()->data();
-  p.force = f1.data()->data();
-  p.n_cross_ft = nc1.data()->data();
+  p.out = out1.data()->force.data();
   p.fn = fn1.data();
-  p.la = la1.data();
-  p.lb = lb1.data();
   p.dt = s.dt;
   p.tan_phi = s.tan_phi;
   std::vector<std::int32_t> idx(np);
@@ -89,13 +87,13 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
         dem::contact_batch(k, friction, p, idx.data() + k0, std::min(m_chunk, np - k0), worst1);
   std::size_t bad = 0;
   for (std::size_t c = 0; c < np; ++c) {
-    const bool same = bits_equal(fn0[c], fn1[c]) && bits_equal(f0[c], f1[c]) &&
+    const bool same = bits_equal(fn0[c], fn1[c]) && bits_equal(f0[c], out1[c].force) &&
                       bits_equal(ft0[c], ft1[c]) && bits_equal(np0[c], np1[c]) &&
-                      bits_equal(nc0[c], nc1[c]) && bits_equal(la0[c], la1[c]) &&
-                      bits_equal(lb0[c], lb1[c]);
+                      bits_equal(nc0[c], out1[c].n_cross_ft) && bits_equal(la0[c], out1[c].la) &&
+                      bits_equal(lb0[c], out1[c].lb);
     if (!same && bad++ < 3)
       UNSCOPED_INFO("pair " << c << ": fn " << fn0[c] << " vs " << fn1[c] << ", force "
-                            << f0[c].transpose() << " vs " << f1[c].transpose() << ", ft "
+                            << f0[c].transpose() << " vs " << out1[c].force.transpose() << ", ft "
                             << ft0[c].transpose() << " vs " << ft1[c].transpose());
   }
   if (!bits_equal(worst0, worst1)) {

@@ -31,8 +31,8 @@ struct PairBatch {
   const double *x = nullptr, *v = nullptr, *w = nullptr;   ///< particles: position, velocity, spin
   const double *r = nullptr, *kn = nullptr, *kt = nullptr; ///< particles: radius, k_n, k_t
   double *ft = nullptr, *nprev = nullptr;                  ///< pairs: history (in/out)
-  double *force = nullptr, *n_cross_ft = nullptr;          ///< pairs: out
-  double *fn = nullptr, *la = nullptr, *lb = nullptr;      ///< pairs: out
+  double* out = nullptr; ///< pairs: PairOut, 8 doubles each (force, la, n x ft, lb)
+  double* fn = nullptr;  ///< pairs: out
   double dt = 0.0, tan_phi = 0.0;
 };
 
@@ -77,7 +77,7 @@ struct GatherBatch {
   const std::int32_t* wstart = nullptr;
   const std::int8_t* ww = nullptr;
   const double* wfn = nullptr;
-  const double *force = nullptr, *n_cross_ft = nullptr, *la = nullptr, *lb = nullptr;
+  const double* out = nullptr; ///< pairs: PairOut, 8 doubles each (force, la, n x ft, lb)
   double *f = nullptr, *t = nullptr;
 };
 /// Simulation::gather_particles<friction> on the particles order[p0, p1), a Vec3 per AVX2

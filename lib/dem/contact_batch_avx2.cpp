@@ -38,6 +38,17 @@ struct Idx {
 [[gnu::always_inline]] inline vd vsqrt(vd a) {
   return vd(_mm256_sqrt_pd(__m256d(a)));
 }
+/// (a[l], b[l], c[l], d[l]) to p + i1[l]: a 4 x 4 transpose, one store per lane
+[[gnu::always_inline]] inline void store4_rows(double* p, const Idx& j, vd a, vd b, vd c, vd d) {
+  const __m256d t0 = _mm256_unpacklo_pd(__m256d(a), __m256d(b)); // a0 b0 a2 b2
+  const __m256d t1 = _mm256_unpackhi_pd(__m256d(a), __m256d(b)); // a1 b1 a3 b3
+  const __m256d t2 = _mm256_unpacklo_pd(__m256d(c), __m256d(d)); // c0 d0 c2 d2
+  const __m256d t3 = _mm256_unpackhi_pd(__m256d(c), __m256d(d)); // c1 d1 c3 d3
+  _mm256_storeu_pd(p + j.i1[0], _mm256_permute2f128_pd(t0, t2, 0x20));
+  _mm256_storeu_pd(p + j.i1[1], _mm256_permute2f128_pd(t1, t3, 0x20));
+  _mm256_storeu_pd(p + j.i1[2], _mm256_permute2f128_pd(t0, t2, 0x31));
+  _mm256_storeu_pd(p + j.i1[3], _mm256_permute2f128_pd(t1, t3, 0x31));
+}
 } // namespace
 
 namespace {
@@ -237,16 +248,16 @@ void gather(const erodem::dem::GatherBatch& g, std::int64_t p0, std::int64_t p1)
   for (std::int64_t p = p0; p < p1; ++p) {
     const std::ptrdiff_t i = g.order[p];
     __m256d f = _mm256_setzero_pd(), t = _mm256_setzero_pd();
-    // one loop over both parts: f - force as f + (-force), the lever la or lb
-    const double* lever[2] = {g.la, g.lb};
+    // one loop over both parts: f - force as f + (-force), the lever la or lb (PairOut:
+    // force at 0, la at 3, n x ft at 4, lb at 7)
     for (std::int32_t e = g.start[p]; e < g.start[p + 1]; ++e) {
       const std::uint32_t q = g.entry[e];
-      const std::ptrdiff_t c = std::ptrdiff_t(q & 0x7fffffffu);
+      const double* o = g.out + 8 * std::ptrdiff_t(q & 0x7fffffffu);
       const __m256d sign = _mm256_castsi256_pd(_mm256_set1_epi64x(std::int64_t(q >> 31) << 63));
-      f = _mm256_add_pd(f, _mm256_xor_pd(sign, load_vec3(g.force + 3 * c)));
+      f = _mm256_add_pd(f, _mm256_xor_pd(sign, load_vec3(o)));
       if constexpr (Friction)
-        t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_broadcast_sd(lever[q >> 31] + c),
-                                           load_vec3(g.n_cross_ft + 3 * c)));
+        t = _mm256_add_pd(
+            t, _mm256_mul_pd(_mm256_broadcast_sd(o + 3 + 4 * (q >> 31)), load_vec3(o + 4)));
     }
     alignas(32) double fs[4];
     _mm256_store_pd(fs, f);

@@ -52,6 +52,12 @@ struct Idx {
 [[gnu::always_inline]] inline vd vsqrt(vd a) {
   return vd(_mm512_sqrt_pd(__m512d(a)));
 }
+[[gnu::always_inline]] inline void store4_rows(double* p, const Idx& j, vd a, vd b, vd c, vd d) {
+  put(p, j.i1, a);
+  put(p + 1, j.i1, b);
+  put(p + 2, j.i1, c);
+  put(p + 3, j.i1, d);
+}
 } // namespace
 
 #include "dem/contact_batch_lanes.hpp"

@@ -2,7 +2,8 @@
 // after it defines, in an anonymous namespace, W (lanes), vd (W doubles, GCC vector
 // extension), vm (W int64), V3 {vd x, y, z}, Idx (the lanes' indices: make_idx(i[W])), load1(p,
 // Idx) (p[i[l]] in lane l), load3(p, Idx) (the Vec3 p[3 i[l] .. 3 i[l] + 2] of each lane, as x, y,
-// z), their inverses store1_full and store3_full (every lane), and vsqrt(vd). Idx has i1[W] = i and
+// z), their inverses store1_full and store3_full (every lane), store4_rows(p, Idx, a, b, c, d)
+// ((a, b, c, d)[l] to p[i1[l] .. i1[l] + 3], every lane), and vsqrt(vd). Idx has i1[W] = i and
 // i3[W] = 3 i. No include guard and no inline
 // code with external linkage: everything here has internal linkage, so the -mavx2 / -mavx512f
 // code can never replace a portable copy of the same function at link time.
@@ -73,6 +74,9 @@ template <bool Friction, bool Full>
     ib[l] = p.b[c[l]];
   }
   const Idx ja = make_idx(ia), jb = make_idx(ib), jc = make_idx(c);
+  Idx jo; // the pairs' PairOut records, 8 doubles each
+  for (int l = 0; l < W; ++l)
+    jo.i1[l] = jo.i3[l] = 8 * std::ptrdiff_t(c[l]);
   const V3 xa = load3(p.x, ja), xb = load3(p.x, jb);
   const vd ra = load1(p.r, ja), rb = load1(p.r, jb);
   const vd kna = load1(p.kn, ja), knb = load1(p.kn, jb);
@@ -109,12 +113,18 @@ template <bool Friction, bool Full>
     f = select((vm)(ft2 > fmax * fmax), (fmax / vsqrt(ft2)) * f, f);
     store3(p.ft, jc, nl, f);
     store3(p.nprev, jc, nl, n);
-    store3(p.force, jc, nl, f - fn * n);
-    store3(p.n_cross_ft, jc, nl, cross(n, f));
-    store1(p.la, jc, nl, la);
-    store1(p.lb, jc, nl, lb);
+    const V3 force = f - fn * n, ncf = cross(n, f);
+    if (nl == W) { // each lane's PairOut whole: (force, la), (n x ft, lb)
+      store4_rows(p.out, jo, force.x, force.y, force.z, la);
+      store4_rows(p.out + 4, jo, ncf.x, ncf.y, ncf.z, lb);
+    } else {
+      store3(p.out, jo, nl, force);
+      store1(p.out + 3, jo, nl, la);
+      store3(p.out + 4, jo, nl, ncf);
+      store1(p.out + 7, jo, nl, lb);
+    }
   } else {
-    store3(p.force, jc, nl, -fn * n);
+    store3(p.out, jo, nl, -fn * n);
   }
   const vd rel = delta / select((vm)(rb < ra), rb, ra); // delta / std::min(ra, rb)
   wv = select((vm)(wv < rel), rel, wv);                 // std::max(worst, rel)

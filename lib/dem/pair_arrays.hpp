@@ -10,14 +10,22 @@
 
 namespace erodem::dem {
 
+/// A pair's last force and lever arms in one cache line: the gather reads a pair's entry whole
+/// (the force and the torques of both particles), the pair pass writes it whole.
+struct alignas(64) PairOut {
+  Vec3 force = Vec3::Zero();      ///< last contact force on a (N)
+  double la = 0.0;                ///< last lever arm of a (m)
+  Vec3 n_cross_ft = Vec3::Zero(); ///< last n x ft (the torques' direction, lever arms la, lb)
+  double lb = 0.0;                ///< last lever arm of b (m)
+};
+static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(PairOut) == 8 * sizeof(double));
+
 struct PairArrays {
   std::vector<std::int32_t> a, b; ///< the particles, a < b; the list is sorted by (a, b)
   std::vector<Vec3> ft;           ///< tangential force on a: the spring's history (METHODS 2.1)
   std::vector<Vec3> nprev;        ///< contact normal a -> b of the last step (rotates ft)
-  std::vector<Vec3> force;        ///< last contact force on a (N)
-  std::vector<Vec3> n_cross_ft;   ///< last n x ft (the torques' direction, lever arms below)
+  std::vector<PairOut> out;       ///< last force, n x ft and lever arms
   std::vector<double> fn;         ///< last normal force (N): > 0 while touching
-  std::vector<double> la, lb;     ///< last lever arms of a and b (m)
 
   /// f(&PairArrays::field) for every per-pair array: the one list of the fields
   template <class F> static void each_member(F&& f) {
@@ -25,11 +33,8 @@ struct PairArrays {
     f(&PairArrays::b);
     f(&PairArrays::ft);
     f(&PairArrays::nprev);
-    f(&PairArrays::force);
-    f(&PairArrays::n_cross_ft);
+    f(&PairArrays::out);
     f(&PairArrays::fn);
-    f(&PairArrays::la);
-    f(&PairArrays::lb);
   }
 
   std::size_t size() const { return a.size(); }
@@ -45,11 +50,9 @@ struct PairArrays {
       const auto& from = this->*m;
       auto& to = out.*m;
       using T = typename std::decay_t<decltype(to)>::value_type;
-      T zero;
+      T zero{}; // PairOut{}: zeros
       if constexpr (std::is_same_v<T, Vec3>)
         zero = Vec3::Zero();
-      else
-        zero = T(0);
       to.assign(n, zero);
       for (std::size_t k = 0; k < n; ++k)
         if (src[k] >= 0)

@@ -290,10 +290,9 @@ template <bool Friction> void Simulation::compute_forces() {
   // history (METHODS 2.1)
   auto separate = [&](std::int64_t c) {
     pairs_.fn[c] = 0.0;
-    pairs_.force[c].setZero();
+    pairs_.out[c].force.setZero();
     if constexpr (Friction) {
-      pairs_.n_cross_ft[c].setZero();
-      pairs_.la[c] = pairs_.lb[c] = 0.0;
+      pairs_.out[c] = PairOut{};
       pairs_.ft[c].setZero();
     }
   };
@@ -310,11 +309,8 @@ template <bool Friction> void Simulation::compute_forces() {
     pb.kt = kt_.data();
     pb.ft = pairs_.ft.data()->data();
     pb.nprev = pairs_.nprev.data()->data();
-    pb.force = pairs_.force.data()->data();
-    pb.n_cross_ft = pairs_.n_cross_ft.data()->data();
+    pb.out = pairs_.out.data()->force.data();
     pb.fn = pairs_.fn.data();
-    pb.la = pairs_.la.data();
-    pb.lb = pairs_.lb.data();
     pb.dt = dt;
     pb.tan_phi = tp;
   }
@@ -335,11 +331,11 @@ template <bool Friction> void Simulation::compute_forces() {
             contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
                                   kn_[b], kt_[a], kt_[b], dt, tp, pairs_.ft[c], pairs_.nprev[c]);
         pairs_.fn[c] = pf.fn;
-        pairs_.force[c] = pf.force;
+        pairs_.out[c].force = pf.force;
         if constexpr (Friction) {
-          pairs_.n_cross_ft[c] = pf.n_cross_ft;
-          pairs_.la[c] = pf.la;
-          pairs_.lb[c] = pf.lb;
+          pairs_.out[c].n_cross_ft = pf.n_cross_ft;
+          pairs_.out[c].la = pf.la;
+          pairs_.out[c].lb = pf.lb;
         }
         worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
       }
@@ -382,10 +378,7 @@ void Simulation::compute_forces_static() {
     const PairForce pf =
         contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], pairs_.ft[c]);
     pairs_.fn[c] = pf.fn;
-    pairs_.force[c] = pf.force;
-    pairs_.n_cross_ft[c] = pf.n_cross_ft;
-    pairs_.la[c] = pf.la;
-    pairs_.lb[c] = pf.lb;
+    pairs_.out[c] = PairOut{pf.force, pf.la, pf.n_cross_ft, pf.lb};
     if (pf.fn == 0.0)
       pairs_.ft[c].setZero();
   }
@@ -423,10 +416,7 @@ template <bool Friction> void Simulation::gather_particles() {
     g.wstart = wstart_.data();
     g.ww = ww_.data();
     g.wfn = wfn_.data();
-    g.force = pairs_.force.data()->data();
-    g.n_cross_ft = pairs_.n_cross_ft.data()->data();
-    g.la = pairs_.la.data();
-    g.lb = pairs_.lb.data();
+    g.out = pairs_.out.data()->force.data();
     g.f = f_.data()->data();
     g.t = t_.data()->data();
     constexpr std::int64_t block = kGatherBlock;
@@ -440,15 +430,15 @@ template <bool Friction> void Simulation::gather_particles() {
   for (std::int64_t i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c) {
-      f += pairs_.force[c];
+      f += pairs_.out[c].force;
       if constexpr (Friction)
-        t += pairs_.la[c] * pairs_.n_cross_ft[c];
+        t += pairs_.out[c].la * pairs_.out[c].n_cross_ft;
     }
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q) {
       const std::int32_t c = in_list_[q];
-      f -= pairs_.force[c];
+      f -= pairs_.out[c].force;
       if constexpr (Friction)
-        t += pairs_.lb[c] * pairs_.n_cross_ft[c];
+        t += pairs_.out[c].lb * pairs_.out[c].n_cross_ft;
     }
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
       const int w = ww_[e];
@@ -651,9 +641,9 @@ double Simulation::critical_dt() const {
       }
     };
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      add_pair(c, pairs_.la[c]);
+      add_pair(c, pairs_.out[c].la);
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
-      add_pair(in_list_[q], pairs_.lb[in_list_[q]]);
+      add_pair(in_list_[q], pairs_.out[in_list_[q]].lb);
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
       if (wfn_[e] > 0.0) {
         any = true;
@@ -804,7 +794,7 @@ double Simulation::unbalanced_ratio(int min_contacts) const {
   std::size_t n_c = 0, n_p = 0;
   for (std::size_t c = 0; c < pairs_.size(); ++c)
     if (pairs_.fn[c] > 0.0) {
-      sum_c += pairs_.force[c].norm();
+      sum_c += pairs_.out[c].force.norm();
       ++n_c;
       ++nc[pairs_.a[c]];
       ++nc[pairs_.b[c]];
