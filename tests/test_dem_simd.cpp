@@ -70,8 +70,13 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
   p.v = s.v.data()->data();
   p.w = s.w.data()->data();
   p.r = s.r.data();
-  p.kn = s.kn.data();
-  p.kt = s.kt.data();
+  std::vector<double> kn_pair(np), kt_pair(np); // as the simulation keeps them
+  for (std::size_t c = 0; c < np; ++c) {
+    kn_pair[c] = dem::series_stiffness(s.kn[std::size_t(s.a[c])], s.kn[std::size_t(s.b[c])]);
+    kt_pair[c] = dem::series_stiffness(s.kt[std::size_t(s.a[c])], s.kt[std::size_t(s.b[c])]);
+  }
+  p.kn_pair = kn_pair.data();
+  p.kt_pair = kt_pair.data();
   p.ft = ft1.data()->data();
   p.nprev = np1.data()->data();
   p.out = out1.data()->force.data();

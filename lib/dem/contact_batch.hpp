@@ -27,10 +27,13 @@ Kernel resolve_kernel(Kernel requested);
 /// The pair and particle arrays the lanes read and write: Vec3 arrays as 3 doubles each
 /// (Eigen::Vector3d is an array of 3 doubles; std::vector<Vec3> is contiguous).
 struct PairBatch {
-  const std::int32_t *a = nullptr, *b = nullptr;           ///< the pairs' particles
-  const double *x = nullptr, *v = nullptr, *w = nullptr;   ///< particles: position, velocity, spin
-  const double *r = nullptr, *kn = nullptr, *kt = nullptr; ///< particles: radius, k_n, k_t
-  double *ft = nullptr, *nprev = nullptr;                  ///< pairs: history (in/out)
+  const std::int32_t *a = nullptr, *b = nullptr;         ///< the pairs' particles
+  const double *x = nullptr, *v = nullptr, *w = nullptr; ///< particles: position, velocity, spin
+  const double* r = nullptr;                             ///< particles: radius
+  /// pairs: K_n and K_t, series_stiffness of the particles' k_n, k_t (METHODS 2.1; the same
+  /// IEEE operations as in the law, done once per Verlet build)
+  const double *kn_pair = nullptr, *kt_pair = nullptr;
+  double *ft = nullptr, *nprev = nullptr; ///< pairs: history (in/out)
   double* out = nullptr; ///< pairs: PairOut, 8 doubles each (force, la, n x ft, lb)
   double* fn = nullptr;  ///< pairs: out
   double dt = 0.0, tan_phi = 0.0;

@@ -79,7 +79,6 @@ template <bool Friction, bool Full>
     jo.i1[l] = jo.i3[l] = 8 * std::ptrdiff_t(c[l]);
   const V3 xa = load3(p.x, ja), xb = load3(p.x, jb);
   const vd ra = load1(p.r, ja), rb = load1(p.r, jb);
-  const vd kna = load1(p.kn, ja), knb = load1(p.kn, jb);
   // the pair pass's test held: every lane touches
   const V3 d = xb - xa;
   const vd dist2 = dot(d, d);
@@ -87,12 +86,11 @@ template <bool Friction, bool Full>
   const vd dist = vsqrt(dist2);
   const V3 n = {d.x / dist, d.y / dist, d.z / dist};
   const vd delta = rs - dist;
-  const vd fn = ((kna * knb) / (kna + knb)) * delta; // series_stiffness(kna, knb) * delta
+  const vd fn = load1(p.kn_pair, jc) * delta; // series_stiffness(kna, knb) * delta
   store1(p.fn, jc, nl, fn);
   if constexpr (Friction) {
     const V3 va = load3(p.v, ja), vb = load3(p.v, jb);
     const V3 wa = load3(p.w, ja), wb = load3(p.w, jb);
-    const vd kta = load1(p.kt, ja), ktb = load1(p.kt, jb);
     const V3 ft = load3(p.ft, jc), n_prev = load3(p.nprev, jc);
     const vd la = ra - 0.5 * delta;
     const vd lb = rb - 0.5 * delta;
@@ -107,7 +105,7 @@ template <bool Friction, bool Full>
     f = select((vm)(f2_after > 0.0), vsqrt(f2_before / f2_after) * f, f);
     const V3 vrel = (vb + cross(wb, -lb * n)) - (va + cross(wa, la * n));
     const V3 vt = vrel - dot(n, vrel) * n;
-    f = f + (((kta * ktb) / (kta + ktb)) * dt) * vt;
+    f = f + (load1(p.kt_pair, jc) * dt) * vt; // series_stiffness(kta, ktb) * dt
     const vd fmax = fn * tp;
     const vd ft2 = dot(f, f);
     f = select((vm)(ft2 > fmax * fmax), (fmax / vsqrt(ft2)) * f, f);

@@ -205,8 +205,10 @@ void Simulation::rebuild() {
     for (std::size_t k = 0; k < np; ++k)
       in_list_[fill[pairs_.b[k]]++] = static_cast<std::int32_t>(k);
   }
-  if (kernel_ != Kernel::scalar)
+  if (kernel_ != Kernel::scalar) {
     build_gather_lists();
+    update_pair_stiffness();
+  }
   // wall candidates
   wp_.clear();
   ww_.clear();
@@ -227,6 +229,18 @@ void Simulation::rebuild() {
   dr_max_ = 0.0;
   box_build_ = box_;
   ++rebuilds_;
+}
+
+void Simulation::update_pair_stiffness() {
+  // METHODS 2.1: K = k_a k_b / (k_a + k_b), as contact_law computes it
+  const std::size_t np = pairs_.size();
+  kn_pair_.resize(np);
+  kt_pair_.resize(np);
+  for (std::size_t c = 0; c < np; ++c) {
+    const auto a = std::size_t(pairs_.a[c]), b = std::size_t(pairs_.b[c]);
+    kn_pair_[c] = series_stiffness(kn_[a], kn_[b]);
+    kt_pair_[c] = series_stiffness(kt_[a], kt_[b]);
+  }
 }
 
 void Simulation::build_gather_lists() {
@@ -305,8 +319,8 @@ template <bool Friction> void Simulation::compute_forces() {
     pb.v = v_.data()->data();
     pb.w = w_.data()->data();
     pb.r = r_.data();
-    pb.kn = kn_.data();
-    pb.kt = kt_.data();
+    pb.kn_pair = kn_pair_.data();
+    pb.kt_pair = kt_pair_.data();
     pb.ft = pairs_.ft.data()->data();
     pb.nprev = pairs_.nprev.data()->data();
     pb.out = pairs_.out.data()->force.data();
@@ -878,6 +892,7 @@ std::size_t Simulation::memory_bytes() const {
   add(x_), add(v_), add(w_), add(f_), add(t_);
   b += pairs_.bytes();
   add(own_start_), add(in_start_), add(in_list_), add(gorder_), add(gstart_), add(gentry_);
+  add(kn_pair_), add(kt_pair_);
   add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
   return b;
 }
@@ -948,6 +963,8 @@ void Simulation::set_radii(const std::vector<double>& r) {
       throw UsageError("dem: set_radii: radius must be > 0");
   r_ = r;
   update_particle_properties();
+  if (kernel_ != Kernel::scalar)
+    update_pair_stiffness(); // k_n, k_t follow the radii
   dr_max_ = 0.0;
   for (std::size_t i = 0; i < r_.size(); ++i)
     dr_max_ = std::max(dr_max_, r_[i] - r_build_[i]);

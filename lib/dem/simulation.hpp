@@ -195,6 +195,7 @@ private:
   template <bool Friction> void gather_particles();
   void rebuild();
   void build_gather_lists();
+  void update_pair_stiffness();
   void update_particle_properties(bool rescale_radius = true);
   void update_dt();
   struct Overlap {
@@ -223,6 +224,7 @@ private:
   // particle its pairs with a == i then those with b == i (bit 31)
   std::vector<std::int32_t> gorder_, gstart_;
   std::vector<std::uint32_t> gentry_;
+  std::vector<double> kn_pair_, kt_pair_; // the SIMD pair pass's K_n, K_t per Verlet pair
   // wall candidates (sorted by particle then wall)
   std::vector<std::int32_t> wp_;
   std::vector<std::int8_t> ww_;
