@@ -251,6 +251,12 @@ void gather(const erodem::dem::GatherBatch& g, std::int64_t p0, std::int64_t p1)
     // one loop over both parts: f - force as f + (-force), the lever la or lb (PairOut:
     // force at 0, la at 3, n x ft at 4, lb at 7)
     for (std::int32_t e = g.start[p]; e < g.start[p + 1]; ++e) {
+      // the records are read in the entries' order, mostly not in the cache: ask for the one
+      // kGatherAhead entries on (the list has that many more, the padding)
+      _mm_prefetch(
+          reinterpret_cast<const char*>(
+              g.out + 8 * std::ptrdiff_t(g.entry[e + erodem::dem::kGatherAhead] & 0x7fffffffu)),
+          _MM_HINT_T0);
       const std::uint32_t q = g.entry[e];
       const double* o = g.out + 8 * std::ptrdiff_t(q & 0x7fffffffu);
       const __m256d sign = _mm256_castsi256_pd(_mm256_set1_epi64x(std::int64_t(q >> 31) << 63));

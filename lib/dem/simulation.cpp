@@ -261,7 +261,7 @@ void Simulation::build_gather_lists() {
                      gorder_.begin() + std::ptrdiff_t(std::min(n, b0 + kGatherBlock)),
                      [&](std::int32_t i, std::int32_t j) { return count[i] < count[j]; });
   gstart_.resize(n + 1);
-  gentry_.resize(2 * pairs_.size());
+  gentry_.assign(2 * pairs_.size() + kGatherAhead, 0); // the padding: pair 0 (a prefetch)
   std::size_t e = 0;
   gstart_[0] = 0;
   for (std::size_t p = 0; p < n; ++p) {
