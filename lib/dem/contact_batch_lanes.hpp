@@ -134,8 +134,23 @@ double lanes(const erodem::dem::PairBatch& p, const std::int32_t* idx, std::size
   const vd hdt = splat(0.5 * p.dt), dt = splat(p.dt), tp = splat(p.tan_phi);
   vd wv = splat(worst);
   std::size_t k0 = 0;
-  for (; k0 + W <= m; k0 += W)
+  for (; k0 + W <= m; k0 += W) {
+    if constexpr (Friction) {
+      // the particles' velocities and spins of the lanes two sets on, mostly not in the
+      // cache (the distance test read their positions only)
+      constexpr std::size_t ahead = 2 * W;
+      if (k0 + ahead + W <= m)
+        for (int l = 0; l < W; ++l) {
+          const std::int32_t c = idx[k0 + ahead + std::size_t(l)];
+          const std::ptrdiff_t a = 3 * std::ptrdiff_t(p.a[c]), b = 3 * std::ptrdiff_t(p.b[c]);
+          __builtin_prefetch(p.v + a);
+          __builtin_prefetch(p.w + a);
+          __builtin_prefetch(p.v + b);
+          __builtin_prefetch(p.w + b);
+        }
+    }
     block<Friction, true>(p, idx + k0, W, hdt, dt, tp, wv);
+  }
   if (k0 < m)
     block<Friction, false>(p, idx + k0, int(m - k0), hdt, dt, tp, wv);
   for (int l = 0; l < W; ++l)
