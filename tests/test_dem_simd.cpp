@@ -8,6 +8,7 @@
 #include <bit>
 #include <catch2/catch.hpp>
 #include <cstring>
+#include <memory>
 
 using namespace erodem;
 using namespace erodem::test;
@@ -321,5 +322,43 @@ TEST_CASE("SIMD lanes: with and without friction and damping, bitwise the scalar
       INFO("friction " << friction << " deg, damping " << damping << ", " << threads << " threads");
       CHECK(same_bits(run(dem::Kernel::automatic, threads), ref));
     }
+  }
+}
+
+TEST_CASE("SIMD lanes: several gather blocks, radius changes and removals keep the scalar "
+          "kernel's bits on 1 and 2 threads",
+          "[dem][simd]") {
+  // 343 spheres: two blocks of the SIMD gather (each sorted by pair count), one per thread;
+  // set_radii changes every k_n, k_t (the pairs' K_n, K_t follow), remove_particles rebuilds
+  const State s = test::dense_sheared_packing(7, 5);
+  REQUIRE(s.size() > 256);
+  auto run = [&](dem::Kernel k, int threads) {
+    dem::Options o;
+    o.kernel = k;
+    o.threads = threads;
+    o.serial_below = 0;
+    auto sim = std::make_unique<dem::Simulation>(s, o);
+    sim->step(100);
+    std::vector<double> r = sim->radii();
+    for (double& v : r)
+      v *= 1.002;
+    sim->set_radii(r);
+    sim->step(100);
+    sim->remove_particles({3, 17, 40, 200});
+    sim->step(100);
+    return sim;
+  };
+  const auto ref = run(dem::Kernel::scalar, 1);
+  REQUIRE(ref->contact_count() > 200);
+  for (int threads : {1, 2}) {
+    INFO(threads << " threads");
+    const auto sim = run(dem::Kernel::automatic, threads);
+    CHECK(same_bits(sim->state(), ref->state()));
+    bool forces = true;
+    for (std::size_t i = 0; i < sim->size(); ++i)
+      forces = forces && bits_equal(sim->forces()[i], ref->forces()[i]) &&
+               bits_equal(sim->torques()[i], ref->torques()[i]);
+    CHECK(forces);
+    CHECK(sim->wall_force() == ref->wall_force());
   }
 }
