@@ -8,6 +8,7 @@
 #include <bit>
 #include <catch2/catch.hpp>
 #include <cstring>
+#include <memory>
 
 using namespace erodem;
 using namespace erodem::test;
@@ -60,8 +61,9 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
     worst0 = std::max(worst0, pf.delta / std::min(s.r[a], s.r[b]));
   }
   // the lanes
-  std::vector<Vec3> ft1 = s.ft, np1 = s.nprev, f1(np, Vec3::Zero()), nc1(np, Vec3::Zero());
-  std::vector<double> fn1(np, 0.0), la1(np, 0.0), lb1(np, 0.0);
+  std::vector<Vec3> ft1 = s.ft, np1 = s.nprev;
+  std::vector<dem::PairOut> out1(np);
+  std::vector<double> fn1(np, 0.0);
   dem::PairBatch p;
   p.a = s.a.data();
   p.b = s.b.data();
@@ -69,15 +71,17 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
   p.v = s.v.data()->data();
   p.w = s.w.data()->data();
   p.r = s.r.data();
-  p.kn = s.kn.data();
-  p.kt = s.kt.data();
+  std::vector<double> kn_pair(np), kt_pair(np); // as the simulation keeps them
+  for (std::size_t c = 0; c < np; ++c) {
+    kn_pair[c] = dem::series_stiffness(s.kn[std::size_t(s.a[c])], s.kn[std::size_t(s.b[c])]);
+    kt_pair[c] = dem::series_stiffness(s.kt[std::size_t(s.a[c])], s.kt[std::size_t(s.b[c])]);
+  }
+  p.kn_pair = kn_pair.data();
+  p.kt_pair = kt_pair.data();
   p.ft = ft1.data()->data();
   p.nprev = np1.data()->data();
-  p.force = f1.data()->data();
-  p.n_cross_ft = nc1.data()->data();
+  p.out = out1.data()->force.data();
   p.fn = fn1.data();
-  p.la = la1.data();
-  p.lb = lb1.data();
   p.dt = s.dt;
   p.tan_phi = s.tan_phi;
   std::vector<std::int32_t> idx(np);
@@ -89,13 +93,13 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
         dem::contact_batch(k, friction, p, idx.data() + k0, std::min(m_chunk, np - k0), worst1);
   std::size_t bad = 0;
   for (std::size_t c = 0; c < np; ++c) {
-    const bool same = bits_equal(fn0[c], fn1[c]) && bits_equal(f0[c], f1[c]) &&
+    const bool same = bits_equal(fn0[c], fn1[c]) && bits_equal(f0[c], out1[c].force) &&
                       bits_equal(ft0[c], ft1[c]) && bits_equal(np0[c], np1[c]) &&
-                      bits_equal(nc0[c], nc1[c]) && bits_equal(la0[c], la1[c]) &&
-                      bits_equal(lb0[c], lb1[c]);
+                      bits_equal(nc0[c], out1[c].n_cross_ft) && bits_equal(la0[c], out1[c].la) &&
+                      bits_equal(lb0[c], out1[c].lb);
     if (!same && bad++ < 3)
       UNSCOPED_INFO("pair " << c << ": fn " << fn0[c] << " vs " << fn1[c] << ", force "
-                            << f0[c].transpose() << " vs " << f1[c].transpose() << ", ft "
+                            << f0[c].transpose() << " vs " << out1[c].force.transpose() << ", ft "
                             << ft0[c].transpose() << " vs " << ft1[c].transpose());
   }
   if (!bits_equal(worst0, worst1)) {
@@ -318,5 +322,43 @@ TEST_CASE("SIMD lanes: with and without friction and damping, bitwise the scalar
       INFO("friction " << friction << " deg, damping " << damping << ", " << threads << " threads");
       CHECK(same_bits(run(dem::Kernel::automatic, threads), ref));
     }
+  }
+}
+
+TEST_CASE("SIMD lanes: several gather blocks, radius changes and removals keep the scalar "
+          "kernel's bits on 1 and 2 threads",
+          "[dem][simd]") {
+  // 343 spheres: two blocks of the SIMD gather (each sorted by pair count), one per thread;
+  // set_radii changes every k_n, k_t (the pairs' K_n, K_t follow), remove_particles rebuilds
+  const State s = test::dense_sheared_packing(7, 5);
+  REQUIRE(s.size() > 256);
+  auto run = [&](dem::Kernel k, int threads) {
+    dem::Options o;
+    o.kernel = k;
+    o.threads = threads;
+    o.serial_below = 0;
+    auto sim = std::make_unique<dem::Simulation>(s, o);
+    sim->step(100);
+    std::vector<double> r = sim->radii();
+    for (double& v : r)
+      v *= 1.002;
+    sim->set_radii(r);
+    sim->step(100);
+    sim->remove_particles({3, 17, 40, 200});
+    sim->step(100);
+    return sim;
+  };
+  const auto ref = run(dem::Kernel::scalar, 1);
+  REQUIRE(ref->contact_count() > 200);
+  for (int threads : {1, 2}) {
+    INFO(threads << " threads");
+    const auto sim = run(dem::Kernel::automatic, threads);
+    CHECK(same_bits(sim->state(), ref->state()));
+    bool forces = true;
+    for (std::size_t i = 0; i < sim->size(); ++i)
+      forces = forces && bits_equal(sim->forces()[i], ref->forces()[i]) &&
+               bits_equal(sim->torques()[i], ref->torques()[i]);
+    CHECK(forces);
+    CHECK(sim->wall_force() == ref->wall_force());
   }
 }

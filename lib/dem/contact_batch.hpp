@@ -27,12 +27,15 @@ Kernel resolve_kernel(Kernel requested);
 /// The pair and particle arrays the lanes read and write: Vec3 arrays as 3 doubles each
 /// (Eigen::Vector3d is an array of 3 doubles; std::vector<Vec3> is contiguous).
 struct PairBatch {
-  const std::int32_t *a = nullptr, *b = nullptr;           ///< the pairs' particles
-  const double *x = nullptr, *v = nullptr, *w = nullptr;   ///< particles: position, velocity, spin
-  const double *r = nullptr, *kn = nullptr, *kt = nullptr; ///< particles: radius, k_n, k_t
-  double *ft = nullptr, *nprev = nullptr;                  ///< pairs: history (in/out)
-  double *force = nullptr, *n_cross_ft = nullptr;          ///< pairs: out
-  double *fn = nullptr, *la = nullptr, *lb = nullptr;      ///< pairs: out
+  const std::int32_t *a = nullptr, *b = nullptr;         ///< the pairs' particles
+  const double *x = nullptr, *v = nullptr, *w = nullptr; ///< particles: position, velocity, spin
+  const double* r = nullptr;                             ///< particles: radius
+  /// pairs: K_n and K_t, series_stiffness of the particles' k_n, k_t (METHODS 2.1; the same
+  /// IEEE operations as in the law, done once per Verlet build)
+  const double *kn_pair = nullptr, *kt_pair = nullptr;
+  double *ft = nullptr, *nprev = nullptr; ///< pairs: history (in/out)
+  double* out = nullptr; ///< pairs: PairOut, 8 doubles each (force, la, n x ft, lb)
+  double* fn = nullptr;  ///< pairs: out
   double dt = 0.0, tan_phi = 0.0;
 };
 
@@ -65,19 +68,27 @@ struct ParticleBatch {
 void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::int64_t i0,
                     std::int64_t i1, double& dmax2, bool& bad);
 
-/// The gather's arrays (Simulation::gather_particles): the CSR lists of pairs per particle,
-/// the pairs' last forces, the wall contacts; out f, t per particle.
+/// entries past the end of GatherBatch::entry (pair 0), the distance of the gather's prefetch
+inline constexpr std::int32_t kGatherAhead = 16;
+/// The gather's arrays (Simulation::gather_particles): per particle its Verlet pairs in one
+/// list, the pairs with a == i then those with b == i, each part by ascending pair (entry:
+/// the pair, bit 31 set for b == i); the particles visited in `order` (by their number of
+/// entries, so that the loop's trip count repeats and its exit is predicted), particle
+/// order[p] owning the entries [start[p], start[p + 1]); the pairs' last forces, the wall
+/// contacts; out f, t per particle.
 struct GatherBatch {
-  const std::int32_t *own_start = nullptr, *in_start = nullptr, *in_list = nullptr;
+  const std::int32_t *order = nullptr, *start = nullptr;
+  const std::uint32_t* entry = nullptr;
   const std::int32_t* wstart = nullptr;
   const std::int8_t* ww = nullptr;
   const double* wfn = nullptr;
-  const double *force = nullptr, *n_cross_ft = nullptr, *la = nullptr, *lb = nullptr;
+  const double* out = nullptr; ///< pairs: PairOut, 8 doubles each (force, la, n x ft, lb)
   double *f = nullptr, *t = nullptr;
 };
-/// Simulation::gather_particles<friction> on the particles [i0, i1), a Vec3 per AVX2 register
-/// (the same additions in the same order), bitwise the scalar loop's.
-void gather_avx2(bool friction, const GatherBatch& g, std::int64_t i0, std::int64_t i1);
+/// Simulation::gather_particles<friction> on the particles order[p0, p1), a Vec3 per AVX2
+/// register (the same additions in the same order: x - y as x + (-y), the same IEEE
+/// operation), bitwise the scalar loop's.
+void gather_avx2(bool friction, const GatherBatch& g, std::int64_t p0, std::int64_t p1);
 
 // the per-ISA entry points (contact_batch_avx2.cpp, contact_batch_avx512.cpp)
 double contact_batch_avx2(bool friction, const PairBatch& p, const std::int32_t* idx, std::size_t m,

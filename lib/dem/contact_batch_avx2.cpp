@@ -38,6 +38,17 @@ struct Idx {
 [[gnu::always_inline]] inline vd vsqrt(vd a) {
   return vd(_mm256_sqrt_pd(__m256d(a)));
 }
+/// (a[l], b[l], c[l], d[l]) to p + i1[l]: a 4 x 4 transpose, one store per lane
+[[gnu::always_inline]] inline void store4_rows(double* p, const Idx& j, vd a, vd b, vd c, vd d) {
+  const __m256d t0 = _mm256_unpacklo_pd(__m256d(a), __m256d(b)); // a0 b0 a2 b2
+  const __m256d t1 = _mm256_unpackhi_pd(__m256d(a), __m256d(b)); // a1 b1 a3 b3
+  const __m256d t2 = _mm256_unpacklo_pd(__m256d(c), __m256d(d)); // c0 d0 c2 d2
+  const __m256d t3 = _mm256_unpackhi_pd(__m256d(c), __m256d(d)); // c1 d1 c3 d3
+  _mm256_storeu_pd(p + j.i1[0], _mm256_permute2f128_pd(t0, t2, 0x20));
+  _mm256_storeu_pd(p + j.i1[1], _mm256_permute2f128_pd(t1, t3, 0x20));
+  _mm256_storeu_pd(p + j.i1[2], _mm256_permute2f128_pd(t0, t2, 0x31));
+  _mm256_storeu_pd(p + j.i1[3], _mm256_permute2f128_pd(t1, t3, 0x31));
+}
 } // namespace
 
 namespace {
@@ -233,21 +244,26 @@ void integrate(const erodem::dem::ParticleBatch& p, std::int64_t i0, std::int64_
   return _mm256_maskload_pd(p, _mm256_set_epi64x(0, -1, -1, -1));
 }
 template <bool Friction>
-void gather(const erodem::dem::GatherBatch& g, std::int64_t i0, std::int64_t i1) {
-  for (std::int64_t i = i0; i < i1; ++i) {
+void gather(const erodem::dem::GatherBatch& g, std::int64_t p0, std::int64_t p1) {
+  for (std::int64_t p = p0; p < p1; ++p) {
+    const std::ptrdiff_t i = g.order[p];
     __m256d f = _mm256_setzero_pd(), t = _mm256_setzero_pd();
-    for (std::int32_t c = g.own_start[i]; c < g.own_start[i + 1]; ++c) {
-      f = _mm256_add_pd(f, load_vec3(g.force + 3 * std::ptrdiff_t(c)));
+    // one loop over both parts: f - force as f + (-force), the lever la or lb (PairOut:
+    // force at 0, la at 3, n x ft at 4, lb at 7)
+    for (std::int32_t e = g.start[p]; e < g.start[p + 1]; ++e) {
+      // the records are read in the entries' order, mostly not in the cache: ask for the one
+      // kGatherAhead entries on (the list has that many more, the padding)
+      _mm_prefetch(
+          reinterpret_cast<const char*>(
+              g.out + 8 * std::ptrdiff_t(g.entry[e + erodem::dem::kGatherAhead] & 0x7fffffffu)),
+          _MM_HINT_T0);
+      const std::uint32_t q = g.entry[e];
+      const double* o = g.out + 8 * std::ptrdiff_t(q & 0x7fffffffu);
+      const __m256d sign = _mm256_castsi256_pd(_mm256_set1_epi64x(std::int64_t(q >> 31) << 63));
+      f = _mm256_add_pd(f, _mm256_xor_pd(sign, load_vec3(o)));
       if constexpr (Friction)
-        t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_broadcast_sd(g.la + c),
-                                           load_vec3(g.n_cross_ft + 3 * std::ptrdiff_t(c))));
-    }
-    for (std::int32_t q = g.in_start[i]; q < g.in_start[i + 1]; ++q) {
-      const std::int32_t c = g.in_list[q];
-      f = _mm256_sub_pd(f, load_vec3(g.force + 3 * std::ptrdiff_t(c)));
-      if constexpr (Friction)
-        t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_broadcast_sd(g.lb + c),
-                                           load_vec3(g.n_cross_ft + 3 * std::ptrdiff_t(c))));
+        t = _mm256_add_pd(
+            t, _mm256_mul_pd(_mm256_broadcast_sd(o + 3 + 4 * (q >> 31)), load_vec3(o + 4)));
     }
     alignas(32) double fs[4];
     _mm256_store_pd(fs, f);
@@ -255,11 +271,11 @@ void gather(const erodem::dem::GatherBatch& g, std::int64_t i0, std::int64_t i1)
       const int w = g.ww[e];
       fs[w / 2] += (w % 2 == 0) ? g.wfn[e] : -g.wfn[e];
     }
-    double* fo = g.f + 3 * std::ptrdiff_t(i);
+    double* fo = g.f + 3 * i;
     fo[0] = fs[0];
     fo[1] = fs[1];
     fo[2] = fs[2];
-    double* to = g.t + 3 * std::ptrdiff_t(i);
+    double* to = g.t + 3 * i;
     _mm_storeu_pd(to, _mm256_castpd256_pd128(t));
     _mm_store_sd(to + 2, _mm256_extractf128_pd(t, 1));
   }
@@ -287,11 +303,11 @@ void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::in
   else
     integrate<false, false>(p, i0, i1, dmax2, bad);
 }
-void gather_avx2(bool friction, const GatherBatch& g, std::int64_t i0, std::int64_t i1) {
+void gather_avx2(bool friction, const GatherBatch& g, std::int64_t p0, std::int64_t p1) {
   if (friction)
-    gather<true>(g, i0, i1);
+    gather<true>(g, p0, p1);
   else
-    gather<false>(g, i0, i1);
+    gather<false>(g, p0, p1);
 }
 } // namespace erodem::dem
 #else // not an x86-64 build: never called (resolve_kernel gives scalar)

@@ -2,7 +2,8 @@
 // after it defines, in an anonymous namespace, W (lanes), vd (W doubles, GCC vector
 // extension), vm (W int64), V3 {vd x, y, z}, Idx (the lanes' indices: make_idx(i[W])), load1(p,
 // Idx) (p[i[l]] in lane l), load3(p, Idx) (the Vec3 p[3 i[l] .. 3 i[l] + 2] of each lane, as x, y,
-// z), their inverses store1_full and store3_full (every lane), and vsqrt(vd). Idx has i1[W] = i and
+// z), their inverses store1_full and store3_full (every lane), store4_rows(p, Idx, a, b, c, d)
+// ((a, b, c, d)[l] to p[i1[l] .. i1[l] + 3], every lane), and vsqrt(vd). Idx has i1[W] = i and
 // i3[W] = 3 i. No include guard and no inline
 // code with external linkage: everything here has internal linkage, so the -mavx2 / -mavx512f
 // code can never replace a portable copy of the same function at link time.
@@ -73,9 +74,11 @@ template <bool Friction, bool Full>
     ib[l] = p.b[c[l]];
   }
   const Idx ja = make_idx(ia), jb = make_idx(ib), jc = make_idx(c);
+  Idx jo; // the pairs' PairOut records, 8 doubles each
+  for (int l = 0; l < W; ++l)
+    jo.i1[l] = jo.i3[l] = 8 * std::ptrdiff_t(c[l]);
   const V3 xa = load3(p.x, ja), xb = load3(p.x, jb);
   const vd ra = load1(p.r, ja), rb = load1(p.r, jb);
-  const vd kna = load1(p.kn, ja), knb = load1(p.kn, jb);
   // the pair pass's test held: every lane touches
   const V3 d = xb - xa;
   const vd dist2 = dot(d, d);
@@ -83,12 +86,11 @@ template <bool Friction, bool Full>
   const vd dist = vsqrt(dist2);
   const V3 n = {d.x / dist, d.y / dist, d.z / dist};
   const vd delta = rs - dist;
-  const vd fn = ((kna * knb) / (kna + knb)) * delta; // series_stiffness(kna, knb) * delta
+  const vd fn = load1(p.kn_pair, jc) * delta; // series_stiffness(kna, knb) * delta
   store1(p.fn, jc, nl, fn);
   if constexpr (Friction) {
     const V3 va = load3(p.v, ja), vb = load3(p.v, jb);
     const V3 wa = load3(p.w, ja), wb = load3(p.w, jb);
-    const vd kta = load1(p.kt, ja), ktb = load1(p.kt, jb);
     const V3 ft = load3(p.ft, jc), n_prev = load3(p.nprev, jc);
     const vd la = ra - 0.5 * delta;
     const vd lb = rb - 0.5 * delta;
@@ -103,18 +105,24 @@ template <bool Friction, bool Full>
     f = select((vm)(f2_after > 0.0), vsqrt(f2_before / f2_after) * f, f);
     const V3 vrel = (vb + cross(wb, -lb * n)) - (va + cross(wa, la * n));
     const V3 vt = vrel - dot(n, vrel) * n;
-    f = f + (((kta * ktb) / (kta + ktb)) * dt) * vt;
+    f = f + (load1(p.kt_pair, jc) * dt) * vt; // series_stiffness(kta, ktb) * dt
     const vd fmax = fn * tp;
     const vd ft2 = dot(f, f);
     f = select((vm)(ft2 > fmax * fmax), (fmax / vsqrt(ft2)) * f, f);
     store3(p.ft, jc, nl, f);
     store3(p.nprev, jc, nl, n);
-    store3(p.force, jc, nl, f - fn * n);
-    store3(p.n_cross_ft, jc, nl, cross(n, f));
-    store1(p.la, jc, nl, la);
-    store1(p.lb, jc, nl, lb);
+    const V3 force = f - fn * n, ncf = cross(n, f);
+    if (nl == W) { // each lane's PairOut whole: (force, la), (n x ft, lb)
+      store4_rows(p.out, jo, force.x, force.y, force.z, la);
+      store4_rows(p.out + 4, jo, ncf.x, ncf.y, ncf.z, lb);
+    } else {
+      store3(p.out, jo, nl, force);
+      store1(p.out + 3, jo, nl, la);
+      store3(p.out + 4, jo, nl, ncf);
+      store1(p.out + 7, jo, nl, lb);
+    }
   } else {
-    store3(p.force, jc, nl, -fn * n);
+    store3(p.out, jo, nl, -fn * n);
   }
   const vd rel = delta / select((vm)(rb < ra), rb, ra); // delta / std::min(ra, rb)
   wv = select((vm)(wv < rel), rel, wv);                 // std::max(worst, rel)
@@ -126,8 +134,23 @@ double lanes(const erodem::dem::PairBatch& p, const std::int32_t* idx, std::size
   const vd hdt = splat(0.5 * p.dt), dt = splat(p.dt), tp = splat(p.tan_phi);
   vd wv = splat(worst);
   std::size_t k0 = 0;
-  for (; k0 + W <= m; k0 += W)
+  for (; k0 + W <= m; k0 += W) {
+    if constexpr (Friction) {
+      // the particles' velocities and spins of the lanes two sets on, mostly not in the
+      // cache (the distance test read their positions only)
+      constexpr std::size_t ahead = 2 * W;
+      if (k0 + ahead + W <= m)
+        for (int l = 0; l < W; ++l) {
+          const std::int32_t c = idx[k0 + ahead + std::size_t(l)];
+          const std::ptrdiff_t a = 3 * std::ptrdiff_t(p.a[c]), b = 3 * std::ptrdiff_t(p.b[c]);
+          __builtin_prefetch(p.v + a);
+          __builtin_prefetch(p.w + a);
+          __builtin_prefetch(p.v + b);
+          __builtin_prefetch(p.w + b);
+        }
+    }
     block<Friction, true>(p, idx + k0, W, hdt, dt, tp, wv);
+  }
   if (k0 < m)
     block<Friction, false>(p, idx + k0, int(m - k0), hdt, dt, tp, wv);
   for (int l = 0; l < W; ++l)

@@ -19,6 +19,7 @@
 namespace erodem::dem {
 
 namespace {
+constexpr std::size_t kGatherBlock = 256; // particles per unit of the SIMD gather
 inline double sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));
 }
@@ -204,6 +205,10 @@ void Simulation::rebuild() {
     for (std::size_t k = 0; k < np; ++k)
       in_list_[fill[pairs_.b[k]]++] = static_cast<std::int32_t>(k);
   }
+  if (kernel_ != Kernel::scalar) {
+    build_gather_lists();
+    update_pair_stiffness();
+  }
   // wall candidates
   wp_.clear();
   ww_.clear();
@@ -224,6 +229,49 @@ void Simulation::rebuild() {
   dr_max_ = 0.0;
   box_build_ = box_;
   ++rebuilds_;
+}
+
+void Simulation::update_pair_stiffness() {
+  // METHODS 2.1: K = k_a k_b / (k_a + k_b), as contact_law computes it
+  const std::size_t np = pairs_.size();
+  kn_pair_.resize(np);
+  kt_pair_.resize(np);
+  for (std::size_t c = 0; c < np; ++c) {
+    const auto a = std::size_t(pairs_.a[c]), b = std::size_t(pairs_.b[c]);
+    kn_pair_[c] = series_stiffness(kn_[a], kn_[b]);
+    kt_pair_[c] = series_stiffness(kt_[a], kt_[b]);
+  }
+}
+
+void Simulation::build_gather_lists() {
+  // a particle's sum loops over its own pairs and then its in-pairs. Within each block of
+  // kGatherBlock particles (the gather's unit of work) the particles are visited by
+  // ascending count, ties by index: consecutive particles loop the same number of times,
+  // so the loop's exit is predicted, and the pairs read stay those of nearby particles. The
+  // order of the particles changes no sum (each is one particle's, in the scalar order).
+  const std::size_t n = r_.size();
+  std::vector<std::int32_t> count(n);
+  for (std::size_t i = 0; i < n; ++i)
+    count[i] = (own_start_[i + 1] - own_start_[i]) + (in_start_[i + 1] - in_start_[i]);
+  gorder_.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    gorder_[i] = static_cast<std::int32_t>(i);
+  for (std::size_t b0 = 0; b0 < n; b0 += kGatherBlock)
+    std::stable_sort(gorder_.begin() + std::ptrdiff_t(b0),
+                     gorder_.begin() + std::ptrdiff_t(std::min(n, b0 + kGatherBlock)),
+                     [&](std::int32_t i, std::int32_t j) { return count[i] < count[j]; });
+  gstart_.resize(n + 1);
+  gentry_.assign(2 * pairs_.size() + kGatherAhead, 0); // the padding: pair 0 (a prefetch)
+  std::size_t e = 0;
+  gstart_[0] = 0;
+  for (std::size_t p = 0; p < n; ++p) {
+    const std::size_t i = std::size_t(gorder_[p]);
+    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
+      gentry_[e++] = static_cast<std::uint32_t>(c);
+    for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
+      gentry_[e++] = static_cast<std::uint32_t>(in_list_[q]) | 0x80000000u;
+    gstart_[p + 1] = static_cast<std::int32_t>(e);
+  }
 }
 
 double Simulation::max_displacement2() const {
@@ -256,10 +304,9 @@ template <bool Friction> void Simulation::compute_forces() {
   // history (METHODS 2.1)
   auto separate = [&](std::int64_t c) {
     pairs_.fn[c] = 0.0;
-    pairs_.force[c].setZero();
+    pairs_.out[c].force.setZero();
     if constexpr (Friction) {
-      pairs_.n_cross_ft[c].setZero();
-      pairs_.la[c] = pairs_.lb[c] = 0.0;
+      pairs_.out[c] = PairOut{};
       pairs_.ft[c].setZero();
     }
   };
@@ -272,15 +319,12 @@ template <bool Friction> void Simulation::compute_forces() {
     pb.v = v_.data()->data();
     pb.w = w_.data()->data();
     pb.r = r_.data();
-    pb.kn = kn_.data();
-    pb.kt = kt_.data();
+    pb.kn_pair = kn_pair_.data();
+    pb.kt_pair = kt_pair_.data();
     pb.ft = pairs_.ft.data()->data();
     pb.nprev = pairs_.nprev.data()->data();
-    pb.force = pairs_.force.data()->data();
-    pb.n_cross_ft = pairs_.n_cross_ft.data()->data();
+    pb.out = pairs_.out.data()->force.data();
     pb.fn = pairs_.fn.data();
-    pb.la = pairs_.la.data();
-    pb.lb = pairs_.lb.data();
     pb.dt = dt;
     pb.tan_phi = tp;
   }
@@ -301,11 +345,11 @@ template <bool Friction> void Simulation::compute_forces() {
             contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
                                   kn_[b], kt_[a], kt_[b], dt, tp, pairs_.ft[c], pairs_.nprev[c]);
         pairs_.fn[c] = pf.fn;
-        pairs_.force[c] = pf.force;
+        pairs_.out[c].force = pf.force;
         if constexpr (Friction) {
-          pairs_.n_cross_ft[c] = pf.n_cross_ft;
-          pairs_.la[c] = pf.la;
-          pairs_.lb[c] = pf.lb;
+          pairs_.out[c].n_cross_ft = pf.n_cross_ft;
+          pairs_.out[c].la = pf.la;
+          pairs_.out[c].lb = pf.lb;
         }
         worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
       }
@@ -348,10 +392,7 @@ void Simulation::compute_forces_static() {
     const PairForce pf =
         contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], pairs_.ft[c]);
     pairs_.fn[c] = pf.fn;
-    pairs_.force[c] = pf.force;
-    pairs_.n_cross_ft[c] = pf.n_cross_ft;
-    pairs_.la[c] = pf.la;
-    pairs_.lb[c] = pf.lb;
+    pairs_.out[c] = PairOut{pf.force, pf.la, pf.n_cross_ft, pf.lb};
     if (pf.fn == 0.0)
       pairs_.ft[c].setZero();
   }
@@ -383,19 +424,16 @@ template <bool Friction> void Simulation::gather_particles() {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
   if (kernel_ != Kernel::scalar) { // the same sums, a Vec3 per SIMD register
     GatherBatch g;
-    g.own_start = own_start_.data();
-    g.in_start = in_start_.data();
-    g.in_list = in_list_.data();
+    g.order = gorder_.data();
+    g.start = gstart_.data();
+    g.entry = gentry_.data();
     g.wstart = wstart_.data();
     g.ww = ww_.data();
     g.wfn = wfn_.data();
-    g.force = pairs_.force.data()->data();
-    g.n_cross_ft = pairs_.n_cross_ft.data()->data();
-    g.la = pairs_.la.data();
-    g.lb = pairs_.lb.data();
+    g.out = pairs_.out.data()->force.data();
     g.f = f_.data()->data();
     g.t = t_.data()->data();
-    constexpr std::int64_t block = 256;
+    constexpr std::int64_t block = kGatherBlock;
     const std::int64_t nb = (n + block - 1) / block;
 #pragma omp parallel for schedule(static) num_threads(nt_)
     for (std::int64_t k = 0; k < nb; ++k)
@@ -406,15 +444,15 @@ template <bool Friction> void Simulation::gather_particles() {
   for (std::int64_t i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c) {
-      f += pairs_.force[c];
+      f += pairs_.out[c].force;
       if constexpr (Friction)
-        t += pairs_.la[c] * pairs_.n_cross_ft[c];
+        t += pairs_.out[c].la * pairs_.out[c].n_cross_ft;
     }
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q) {
       const std::int32_t c = in_list_[q];
-      f -= pairs_.force[c];
+      f -= pairs_.out[c].force;
       if constexpr (Friction)
-        t += pairs_.lb[c] * pairs_.n_cross_ft[c];
+        t += pairs_.out[c].lb * pairs_.out[c].n_cross_ft;
     }
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
       const int w = ww_[e];
@@ -617,9 +655,9 @@ double Simulation::critical_dt() const {
       }
     };
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      add_pair(c, pairs_.la[c]);
+      add_pair(c, pairs_.out[c].la);
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
-      add_pair(in_list_[q], pairs_.lb[in_list_[q]]);
+      add_pair(in_list_[q], pairs_.out[in_list_[q]].lb);
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
       if (wfn_[e] > 0.0) {
         any = true;
@@ -770,7 +808,7 @@ double Simulation::unbalanced_ratio(int min_contacts) const {
   std::size_t n_c = 0, n_p = 0;
   for (std::size_t c = 0; c < pairs_.size(); ++c)
     if (pairs_.fn[c] > 0.0) {
-      sum_c += pairs_.force[c].norm();
+      sum_c += pairs_.out[c].force.norm();
       ++n_c;
       ++nc[pairs_.a[c]];
       ++nc[pairs_.b[c]];
@@ -853,7 +891,8 @@ std::size_t Simulation::memory_bytes() const {
   add(id_), add(fraction_), add(r_), add(m_), add(inv_m_), add(inv_i_), add(kn_), add(kt_);
   add(x_), add(v_), add(w_), add(f_), add(t_);
   b += pairs_.bytes();
-  add(own_start_), add(in_start_), add(in_list_);
+  add(own_start_), add(in_start_), add(in_list_), add(gorder_), add(gstart_), add(gentry_);
+  add(kn_pair_), add(kt_pair_);
   add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
   return b;
 }
@@ -924,6 +963,8 @@ void Simulation::set_radii(const std::vector<double>& r) {
       throw UsageError("dem: set_radii: radius must be > 0");
   r_ = r;
   update_particle_properties();
+  if (kernel_ != Kernel::scalar)
+    update_pair_stiffness(); // k_n, k_t follow the radii
   dr_max_ = 0.0;
   for (std::size_t i = 0; i < r_.size(); ++i)
     dr_max_ = std::max(dr_max_, r_[i] - r_build_[i]);
