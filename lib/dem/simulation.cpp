@@ -20,6 +20,14 @@ namespace erodem::dem {
 
 namespace {
 constexpr std::size_t kGatherBlock = 256; // particles per unit of the SIMD gather
+// the first coordinate of an array of Vec3 (or of pair records) for the SIMD kernels, null
+// for an empty array (v.data()->... on an empty vector dereferences a null pointer)
+template <class V> auto flat(V& v) -> decltype(v.data()->data()) {
+  return v.empty() ? nullptr : v.data()->data();
+}
+template <class V> auto flat_out(V& v) -> decltype(v.data()->force.data()) {
+  return v.empty() ? nullptr : v.data()->force.data();
+}
 inline double sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));
 }
@@ -315,15 +323,15 @@ template <bool Friction> void Simulation::compute_forces() {
   if (kernel != Kernel::scalar) {
     pb.a = pairs_.a.data();
     pb.b = pairs_.b.data();
-    pb.x = x_.data()->data();
-    pb.v = v_.data()->data();
-    pb.w = w_.data()->data();
+    pb.x = flat(x_);
+    pb.v = flat(v_);
+    pb.w = flat(w_);
     pb.r = r_.data();
     pb.kn_pair = kn_pair_.data();
     pb.kt_pair = kt_pair_.data();
-    pb.ft = pairs_.ft.data()->data();
-    pb.nprev = pairs_.nprev.data()->data();
-    pb.out = pairs_.out.data()->force.data();
+    pb.ft = flat(pairs_.ft);
+    pb.nprev = flat(pairs_.nprev);
+    pb.out = flat_out(pairs_.out);
     pb.fn = pairs_.fn.data();
     pb.dt = dt;
     pb.tan_phi = tp;
@@ -430,9 +438,9 @@ template <bool Friction> void Simulation::gather_particles() {
     g.wstart = wstart_.data();
     g.ww = ww_.data();
     g.wfn = wfn_.data();
-    g.out = pairs_.out.data()->force.data();
-    g.f = f_.data()->data();
-    g.t = t_.data()->data();
+    g.out = flat_out(pairs_.out);
+    g.f = flat(f_);
+    g.t = flat(t_);
     constexpr std::int64_t block = kGatherBlock;
     const std::int64_t nb = (n + block - 1) / block;
 #pragma omp parallel for schedule(static) num_threads(nt_)
@@ -550,15 +558,15 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
     double dmax2 = 0.0;              // largest squared displacement since the last Verlet build
     if (kernel_ != Kernel::scalar) { // the same leapfrog, 4 particles per SIMD lane set
       ParticleBatch pb;
-      pb.f = f_.data()->data();
-      pb.t = t_.data()->data();
-      pb.x_build = x_build_.data()->data();
+      pb.f = flat(f_);
+      pb.t = flat(t_);
+      pb.x_build = flat(x_build_);
       pb.inv_m = inv_m_.data();
       pb.inv_i = inv_i_.data();
       pb.r = r_.data();
-      pb.x = x_.data()->data();
-      pb.v = v_.data()->data();
-      pb.w = w_.data()->data();
+      pb.x = flat(x_);
+      pb.v = flat(v_);
+      pb.w = flat(w_);
       pb.dt = dt;
       pb.zeta = z;
       pb.lim = lim;
