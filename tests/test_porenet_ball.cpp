@@ -47,13 +47,8 @@ double lp_by_vertices(const detail::SmallLp<4>& lp) {
 
 BallProblem four_sphere_problem(const std::array<Vec3, 4>& c, const std::array<double, 4>& r) {
   BallProblem p;
-  p.n_own = 4;
-  p.lo = p.hi = c[0];
-  for (int k = 0; k < 4; ++k) {
-    p.add(c[k], r[k]);
-    p.lo = p.lo.cwiseMin(c[k]);
-    p.hi = p.hi.cwiseMax(c[k]);
-  }
+  for (int k = 0; k < 4; ++k)
+    p.add_own(c[k], r[k]);
   return p;
 }
 } // namespace

@@ -33,6 +33,14 @@ struct BallProblem {
     z.push_back(c.z());
     r.push_back(rad);
   }
+  /// a sphere of the sub-domain itself: counted in n_own, the centre's bounds [lo, hi] grown to
+  /// its centre (set to it for the first); add all of them before any add()
+  void add_own(const Vec3& c, double rad) {
+    lo = n_own == 0 ? c : Vec3(lo.cwiseMin(c));
+    hi = n_own == 0 ? c : Vec3(hi.cwiseMax(c));
+    add(c, rad);
+    ++n_own;
+  }
   std::size_t size() const { return r.size(); }
   /// empties the problem, keeping the arrays' capacity (scratch problems reused in loops)
   void clear() {

@@ -81,13 +81,8 @@ Ball tet_inscribed(const Triangulation& tri, int t, const std::vector<Vec3>& pos
   thread_local BallProblem p; // scratch (its arrays' capacity is kept)
   p.clear();
   walls_into(p, opt);
-  p.n_own = 4;
-  p.lo = p.hi = c[0];
-  for (int k = 0; k < 4; ++k) {
-    p.add(c[k], r[k]);
-    p.lo = p.lo.cwiseMin(c[k]);
-    p.hi = p.hi.cwiseMax(c[k]);
-  }
+  for (int k = 0; k < 4; ++k)
+    p.add_own(c[k], r[k]);
   for (int j : cut)
     if (std::find(v.begin(), v.end(), j) == v.end())
       p.add(pos[j], radius[j]);

@@ -187,13 +187,8 @@ private:
   void problem(const Dom& d, BallProblem& p) const {
     p.clear();
     walls_into(p, opt_);
-    p.lo = p.hi = pos_[d.verts[0]];
-    for (int v : d.verts) {
-      p.add(pos_[v], rad_[v]);
-      p.lo = p.lo.cwiseMin(pos_[v]);
-      p.hi = p.hi.cwiseMax(pos_[v]);
-    }
-    p.n_own = static_cast<int>(d.verts.size());
+    for (int v : d.verts)
+      p.add_own(pos_[v], rad_[v]);
     for (int v : d.extra)
       p.add(pos_[v], rad_[v]);
   }
