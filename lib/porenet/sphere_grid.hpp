@@ -130,9 +130,11 @@ public:
   void deepest_of(const Ball& b, double tol, std::size_t k, std::vector<int>& in_out) const {
     thread_local std::vector<std::pair<double, int>> d;
     d.clear();
-    for (int i : in_out)
-      if ((b.c - pos_[i]).norm() - rad_[i] - b.r < -tol) // cutting_into's test
-        d.emplace_back((b.c - pos_[i]).norm() - rad_[i], i);
+    for (int i : in_out) {
+      const double depth = (b.c - pos_[i]).norm() - rad_[i];
+      if (depth - b.r < -tol) // cutting_into's test (the same operations)
+        d.emplace_back(depth, i);
+    }
     // (depth, index) order: a stable sort by depth of the index-sorted list
     if (d.size() > k) {
       std::partial_sort(d.begin(), d.begin() + static_cast<long>(k), d.end());
