@@ -12,6 +12,7 @@
 #include <sstream>
 #include <sys/prctl.h>
 #include <sys/wait.h>
+#include <type_traits>
 #include <unistd.h>
 
 namespace erodem::h5 {
@@ -75,8 +76,11 @@ void write_impl(File& f, const std::string& path, const std::vector<T>& v,
   f.group(parent_of(path));
   Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   Id dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
-  // Chunk + deflate large datasets; keep small ones contiguous.
-  if (n >= 4096) {
+  // Chunk + shuffle + deflate large integer datasets; keep floating-point and small ones
+  // contiguous: shuffle + deflate gains only 1.1-1.3x on doubles (mantissas are noise: a 25k
+  // pore network's 15 MB of doubles became 12 MB) at most of the write's cost, while indices and
+  // counts shrink 4-30x (data-schema/README.md "Storage")
+  if (n >= 4096 && !std::is_floating_point_v<T>) {
     std::vector<hsize_t> chunk = dims;
     hsize_t row = 1;
     for (std::size_t i = 1; i < dims.size(); ++i)
