@@ -9,9 +9,13 @@
 # Usage: run_bench.sh BUILD_DIR   (`make bench` passes build)
 # Env:
 #   BENCH_SCENES   scenes, "fc<F>-<dense|loose>-<N>[k]" each (default: fc 0.3 and 0.2, dense
-#                  and loose, 10k). dense: compact --phi 0, loose: --phi 35; N: the
+#                  and loose, 10k; "" for none, e.g. with BENCH_STATES). dense: compact --phi 0,
+#                  loose: --phi 35; N: the
 #                  generate --total budget; Gr = 3 and seed 1. The full set of issue 12
 #                  (10k, 50k, 200k): BENCH_SCENES="$(pipeline/bench/run_bench.sh --all-scenes)".
+#   BENCH_STATES   extra scenes from states made elsewhere, "name=path/state.h5" each (e.g. a
+#                  study-size sample of `make rate`: "fc0.2-dense-69k=runs/rate/dense.h5");
+#                  timed like the cached scenes, never remade.
 #   BENCH_STEPS (400), BENCH_WARMUP (200), BENCH_REPEATS (5): per timed repeat, medians.
 #   BENCH_PEERS    "lammps yade" (default): the peers to run; "" for erodem alone.
 #   BENCH_COMPACT_THREADS (2): compact's threads when a scene is made.
@@ -30,7 +34,16 @@ if [ "${1:-}" = "--all-scenes" ]; then
 fi
 build=${1:-build}
 here=$(cd "$(dirname "$0")" && pwd)
-scenes=${BENCH_SCENES:-"fc0.3-dense-10k fc0.2-dense-10k fc0.3-loose-10k fc0.2-loose-10k"}
+scenes=${BENCH_SCENES-"fc0.3-dense-10k fc0.2-dense-10k fc0.3-loose-10k fc0.2-loose-10k"}
+declare -A given=()
+for kv in ${BENCH_STATES:-}; do
+  if [[ $kv != *=* || ! -f ${kv#*=} ]]; then
+    echo "BENCH_STATES: '$kv' is not name=path to an existing state file" >&2
+    exit 2
+  fi
+  given[${kv%%=*}]=${kv#*=}
+  scenes="$scenes ${kv%%=*}"
+done
 steps=${BENCH_STEPS:-400}
 warmup=${BENCH_WARMUP:-200}
 repeats=${BENCH_REPEATS:-5}
@@ -112,12 +125,16 @@ for name in $scenes; do
   rm -f "$dir/erodem.txt" "$dir/lammps.txt" "$dir/yade.txt"
   args=(--dir "$dir" --steps "$steps" --warmup "$warmup" --repeats "$repeats" --threads 1 2)
   if [ "$state_ok" = yes ]; then
-    cache="$build/bench/scenes/$name"
-    if [ ! -f "$cache/ok" ] && ! make_scene "$name" "$cache"; then
-      echo "scene $name: could not be made (see $cache/*.log), skipped"
-      continue
+    if [ -n "${given[$name]:-}" ]; then
+      args+=(--state "${given[$name]}")
+    else
+      cache="$build/bench/scenes/$name"
+      if [ ! -f "$cache/ok" ] && ! make_scene "$name" "$cache"; then
+        echo "scene $name: could not be made (see $cache/*.log), skipped"
+        continue
+      fi
+      args+=(--state "$cache/state.h5")
     fi
-    args+=(--state "$cache/state.h5")
   else
     args+=(--particles 10000)
   fi
