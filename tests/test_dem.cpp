@@ -634,7 +634,7 @@ TEST_CASE("PairArrays gathered carries every field of the source entry and zeroe
   dem::PairArrays p;
   std::size_t fields = 0;
   dem::PairArrays::each_member([&](auto) { ++fields; });
-  CHECK(fields == 6); // a b ft nprev out (force la n_cross_ft lb) fn
+  CHECK(fields == 7); // a b ft nprev out (force la n_cross_ft lb) fn live
   for (int k = 0; k < 3; ++k) {
     p.a.push_back(k);
     p.b.push_back(10 + k);
@@ -642,6 +642,7 @@ TEST_CASE("PairArrays gathered carries every field of the source entry and zeroe
     p.nprev.push_back(Vec3(0, k, 1));
     p.out.push_back(dem::PairOut{Vec3(1, 0, k), 2.5 * k, Vec3(k, k, k), 3.5 * k});
     p.fn.push_back(1.5 * k);
+    p.live.push_back(1);
   }
   const dem::PairArrays q = p.gathered({2, -1, 0});
   REQUIRE(q.size() == 3);
@@ -655,6 +656,7 @@ TEST_CASE("PairArrays gathered carries every field of the source entry and zeroe
   CHECK(q.out[1].n_cross_ft == Vec3::Zero());
   CHECK(q.out[1].force == Vec3::Zero());
   CHECK(q.fn == std::vector<double>{3.0, 0.0, 0.0});
+  CHECK(q.live == std::vector<std::uint8_t>{1, 0, 1});
   for (int k = 0; k < 3; ++k) {
     CHECK(q.out[k].la == std::vector<double>{5.0, 0.0, 0.0}[k]);
     CHECK(q.out[k].lb == std::vector<double>{7.0, 0.0, 0.0}[k]);

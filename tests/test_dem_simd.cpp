@@ -362,3 +362,54 @@ TEST_CASE("SIMD lanes: several gather blocks, radius changes and removals keep t
     CHECK(sim->wall_force() == ref->wall_force());
   }
 }
+
+TEST_CASE("SIMD lanes: pairs that separate and touch again (the gather's live slots) keep the "
+          "scalar kernel's bits on 1 and 2 threads",
+          "[dem][simd]") {
+  // the SIMD gather sums a particle's live pairs only (GatherBatch): shrinking every radius
+  // opens most contacts in the pair pass (their records cleared, their slots out of the live
+  // part), growing them back closes them again (new contacts: slots back in, in order)
+  const State s = test::dense_sheared_packing(7, 5);
+  struct Run {
+    std::unique_ptr<dem::Simulation> sim;
+    std::size_t before = 0, shrunk = 0, after = 0; // touching contacts
+  };
+  auto run = [&](dem::Kernel k, int threads) {
+    dem::Options o;
+    o.kernel = k;
+    o.threads = threads;
+    o.serial_below = 0;
+    Run q;
+    q.sim = std::make_unique<dem::Simulation>(s, o);
+    q.sim->step(50);
+    q.before = q.sim->contact_count();
+    std::vector<double> r = q.sim->radii();
+    for (double& v : r)
+      v *= 0.98;
+    q.sim->set_radii(r);
+    q.sim->step(60);
+    q.shrunk = q.sim->contact_count();
+    for (double& v : r)
+      v /= 0.98;
+    q.sim->set_radii(r);
+    q.sim->step(150);
+    q.after = q.sim->contact_count();
+    return q;
+  };
+  const Run ref = run(dem::Kernel::scalar, 1);
+  INFO(ref.before << " contacts, " << ref.shrunk << " after the shrink, " << ref.after
+                  << " after the growth");
+  CHECK(ref.shrunk < ref.before / 2);
+  CHECK(ref.after > 2 * ref.shrunk);
+  for (int threads : {1, 2}) {
+    INFO(threads << " threads");
+    const Run q = run(dem::Kernel::automatic, threads);
+    CHECK(same_bits(q.sim->state(), ref.sim->state()));
+    bool forces = true;
+    for (std::size_t i = 0; i < q.sim->size(); ++i)
+      forces = forces && bits_equal(q.sim->forces()[i], ref.sim->forces()[i]) &&
+               bits_equal(q.sim->torques()[i], ref.sim->torques()[i]);
+    CHECK(forces);
+    CHECK(q.sim->wall_force() == ref.sim->wall_force());
+  }
+}

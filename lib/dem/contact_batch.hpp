@@ -34,8 +34,9 @@ struct PairBatch {
   /// IEEE operations as in the law, done once per Verlet build)
   const double *kn_pair = nullptr, *kt_pair = nullptr;
   double *ft = nullptr, *nprev = nullptr; ///< pairs: history (in/out)
-  double* out = nullptr; ///< pairs: PairOut, 8 doubles each (force, la, n x ft, lb)
-  double* fn = nullptr;  ///< pairs: out
+  double* out = nullptr;        ///< pairs: PairOut, 8 doubles each (force, la, n x ft, lb)
+  double* fn = nullptr;         ///< pairs: out
+  std::uint8_t* live = nullptr; ///< pairs: PairArrays::live (in/out, the distance test's)
   double dt = 0.0, tan_phi = 0.0;
 };
 
@@ -50,9 +51,14 @@ double contact_batch(Kernel k, bool friction, const PairBatch& p, const std::int
 /// The pair pass's distance test on the pairs [c0, c1) (at most 256), bitwise the scalar one
 /// (not |x_b - x_a|^2 >= (r_a + r_b)^2, in Eigen's order: NaN touches): the touching pairs'
 /// indices to idx (room for c1 - c0 + 4), their count returned; the pairs that do not touch and
-/// have fn != 0 (they just separated) to sep (room for c1 - c0), their count to nsep.
+/// have fn != 0 (they just separated) to sep (room for c1 - c0), their count to nsep. It also
+/// keeps p.live (PairArrays::live): a touching pair is live, one that does not touch and has
+/// fn != 0 (its record is cleared: `sep`) is not, one that does not touch with fn == 0 keeps its
+/// flag (its record is kept); the pairs whose flag changed to chg (room for c1 - c0), their count
+/// to nchg.
 std::size_t touching_avx2(const PairBatch& p, std::int64_t c0, std::int64_t c1, std::int32_t* idx,
-                          std::int32_t* sep, std::size_t& nsep);
+                          std::int32_t* sep, std::size_t& nsep, std::int32_t* chg,
+                          std::size_t& nchg);
 
 /// The integration's arrays (Simulation::run): per particle f, t (in), x, v, w (in/out), x at
 /// the last Verlet build, 1/m, 1/I, radius.
@@ -77,7 +83,7 @@ inline constexpr std::int32_t kGatherAhead = 16;
 /// order[p] owning the entries [start[p], start[p + 1]); the pairs' last forces, the wall
 /// contacts; out f, t per particle.
 struct GatherBatch {
-  const std::int32_t *order = nullptr, *start = nullptr;
+  const std::int32_t *order = nullptr, *start = nullptr, *nlive = nullptr;
   const std::uint32_t* entry = nullptr;
   const std::int32_t* wstart = nullptr;
   const std::int8_t* ww = nullptr;
@@ -87,7 +93,13 @@ struct GatherBatch {
 };
 /// Simulation::gather_particles<friction> on the particles order[p0, p1), a Vec3 per AVX2
 /// register (the same additions in the same order: x - y as x + (-y), the same IEEE
-/// operation), bitwise the scalar loop's.
+/// operation), bitwise the scalar loop's. Only a particle's live entries are summed: particle
+/// order[p] owns the slots [start[p], start[p + 1]), its live pairs (PairArrays::live) first,
+/// nlive[p] of them, in the order above. A pair that is not live has a record of zeros, and
+/// leaving it out changes no bit: the sums start at +0, a sum of doubles that starts at +0 is
+/// never -0 (round to nearest: x + y = -0 only for x = y = -0), and s + (+-0) = s for every
+/// s != -0 (NaN and infinities included), as is s + la * (+-0) with the lever arm la finite.
+
 void gather_avx2(bool friction, const GatherBatch& g, std::int64_t p0, std::int64_t p1);
 
 // the per-ISA entry points (contact_batch_avx2.cpp, contact_batch_avx512.cpp)

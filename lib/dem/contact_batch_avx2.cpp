@@ -97,10 +97,13 @@ struct PackTable {
 };
 constexpr PackTable pack_table;
 
-std::size_t touching(const erodem::dem::PairBatch& p, std::int64_t c0, std::int64_t c1,
-                     std::int32_t* idx, std::int32_t* sep, std::size_t& nsep) {
-  std::size_t m = 0;
-  nsep = 0;
+std::size_t touching(const erodem::dem::PairBatch& pin, std::int64_t c0, std::int64_t c1,
+                     std::int32_t* idx, std::int32_t* sep, std::size_t& nsep_out, std::int32_t* chg,
+                     std::size_t& nchg_out) {
+  // local copies: the byte stores to p.live could alias the struct and the counters, which
+  // would then be reloaded in every iteration
+  const erodem::dem::PairBatch p = pin;
+  std::size_t m = 0, nsep = 0, nchg = 0;
   std::int64_t c = c0;
   auto one = [&](std::int64_t q) { // the scalar test (the tail)
     const std::ptrdiff_t a = p.a[q], b = p.b[q];
@@ -110,8 +113,14 @@ std::size_t touching(const erodem::dem::PairBatch& p, std::int64_t c0, std::int6
     const bool touch = !((d0 * d0 + d1 * d1) + d2 * d2 >= rs * rs); // NaN: touching
     idx[m] = std::int32_t(q);
     m += touch;
+    const bool fnz = p.fn[q] != 0.0;
     sep[nsep] = std::int32_t(q);
-    nsep += !touch & (p.fn[q] != 0.0);
+    nsep += !touch & fnz;
+    const std::uint8_t live = std::uint8_t(touch | (p.live[q] & !fnz));
+    if (live != p.live[q]) {
+      p.live[q] = live;
+      chg[nchg++] = std::int32_t(q);
+    }
   };
   for (; c + 4 <= c1; c += 4) {
     const Idx ja = make_idx(p.a + c), jb = make_idx(p.b + c);
@@ -128,14 +137,29 @@ std::size_t touching(const erodem::dem::PairBatch& p, std::int64_t c0, std::int6
     m += std::size_t(__builtin_popcount(unsigned(mask)));
     // not touching and fn != 0: just separated (rare)
     const vd fn = vd(_mm256_loadu_pd(p.fn + c));
-    const int gone = _mm256_movemask_pd(__m256d(~touch & (vm)(fn != 0.0)));
+    const int fnz = _mm256_movemask_pd(__m256d((vm)(fn != 0.0)));
+    const int gone = ~mask & fnz;
     if (gone != 0) [[unlikely]]
       for (int l = 0; l < 4; ++l)
         if (gone >> l & 1)
           sep[nsep++] = std::int32_t(c + l);
+    // the live flags (bytes 0 or 1): touching, or kept while fn == 0 (rare changes)
+    // bytes 0..3 (0 or 1, bits 0, 8, 16, 24) to bits 28..31: one product, no carries
+    std::uint32_t lv;
+    __builtin_memcpy(&lv, p.live + c, 4);
+    const int old = int((lv * 0x10204080u) >> 28);
+    const int live = mask | (old & ~fnz);
+    if (live != old) [[unlikely]]
+      for (int l = 0; l < 4; ++l)
+        if ((live ^ old) >> l & 1) {
+          p.live[c + l] = std::uint8_t(live >> l & 1);
+          chg[nchg++] = std::int32_t(c + l);
+        }
   }
   for (; c < c1; ++c)
     one(c);
+  nsep_out = nsep;
+  nchg_out = nchg;
   return m;
 }
 
@@ -250,7 +274,8 @@ void gather(const erodem::dem::GatherBatch& g, std::int64_t p0, std::int64_t p1)
     __m256d f = _mm256_setzero_pd(), t = _mm256_setzero_pd();
     // one loop over both parts: f - force as f + (-force), the lever la or lb (PairOut:
     // force at 0, la at 3, n x ft at 4, lb at 7)
-    for (std::int32_t e = g.start[p]; e < g.start[p + 1]; ++e) {
+    const std::int32_t e1 = g.start[p] + g.nlive[p];
+    for (std::int32_t e = g.start[p]; e < e1; ++e) {
       // the records are read in the entries' order, mostly not in the cache: ask for the one
       // kGatherAhead entries on (the list has that many more, the padding)
       _mm_prefetch(
@@ -289,8 +314,9 @@ double contact_batch_avx2(bool friction, const PairBatch& p, const std::int32_t*
   return friction ? lanes<true>(p, idx, m, worst) : lanes<false>(p, idx, m, worst);
 }
 std::size_t touching_avx2(const PairBatch& p, std::int64_t c0, std::int64_t c1, std::int32_t* idx,
-                          std::int32_t* sep, std::size_t& nsep) {
-  return touching(p, c0, c1, idx, sep, nsep);
+                          std::int32_t* sep, std::size_t& nsep, std::int32_t* chg,
+                          std::size_t& nchg) {
+  return touching(p, c0, c1, idx, sep, nsep, chg, nchg);
 }
 void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::int64_t i0,
                     std::int64_t i1, double& dmax2, bool& bad) {
@@ -316,8 +342,8 @@ double contact_batch_avx2(bool, const PairBatch&, const std::int32_t*, std::size
   return worst;
 }
 std::size_t touching_avx2(const PairBatch&, std::int64_t, std::int64_t, std::int32_t*,
-                          std::int32_t*, std::size_t& nsep) {
-  nsep = 0;
+                          std::int32_t*, std::size_t& nsep, std::int32_t*, std::size_t& nchg) {
+  nsep = nchg = 0;
   return 0;
 }
 void integrate_avx2(bool, bool, const ParticleBatch&, std::int64_t, std::int64_t, double&, bool&) {}

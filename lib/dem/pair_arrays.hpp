@@ -26,6 +26,10 @@ struct PairArrays {
   std::vector<Vec3> nprev;        ///< contact normal a -> b of the last step (rotates ft)
   std::vector<PairOut> out;       ///< last force, n x ft and lever arms
   std::vector<double> fn;         ///< last normal force (N): > 0 while touching
+  /// 1 where the pair's `out` record may be nonzero: it touched at its last evaluation, or it
+  /// stopped touching with fn == 0 (the record is kept then). 0: the record is all zeros, so the
+  /// SIMD gather may leave the pair out (adding +-0 to a sum that starts at +0 is exact)
+  std::vector<std::uint8_t> live;
 
   /// f(&PairArrays::field) for every per-pair array: the one list of the fields
   template <class F> static void each_member(F&& f) {
@@ -35,6 +39,7 @@ struct PairArrays {
     f(&PairArrays::nprev);
     f(&PairArrays::out);
     f(&PairArrays::fn);
+    f(&PairArrays::live);
   }
 
   std::size_t size() const { return a.size(); }

@@ -252,15 +252,19 @@ void Simulation::update_pair_stiffness() {
 }
 
 void Simulation::build_gather_lists() {
-  // a particle's sum loops over its own pairs and then its in-pairs. Within each block of
-  // kGatherBlock particles (the gather's unit of work) the particles are visited by
-  // ascending count, ties by index: consecutive particles loop the same number of times,
-  // so the loop's exit is predicted, and the pairs read stay those of nearby particles. The
-  // order of the particles changes no sum (each is one particle's, in the scalar order).
+  // a particle's sum loops over its own pairs and then its in-pairs, the live ones only
+  // (GatherBatch). Within each block of kGatherBlock particles (the gather's unit of work)
+  // the particles are visited by ascending live count, ties by index: consecutive particles
+  // loop the same number of times, so the loop's exit is predicted, and the pairs read stay
+  // those of nearby particles. The order of the particles changes no sum (each is one
+  // particle's, in the scalar order).
   const std::size_t n = r_.size();
-  std::vector<std::int32_t> count(n);
-  for (std::size_t i = 0; i < n; ++i)
-    count[i] = (own_start_[i + 1] - own_start_[i]) + (in_start_[i + 1] - in_start_[i]);
+  std::vector<std::int32_t> count(n, 0);
+  for (std::size_t c = 0; c < pairs_.size(); ++c)
+    if (pairs_.live[c] != 0) {
+      ++count[std::size_t(pairs_.a[c])];
+      ++count[std::size_t(pairs_.b[c])];
+    }
   gorder_.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     gorder_[i] = static_cast<std::int32_t>(i);
@@ -269,17 +273,57 @@ void Simulation::build_gather_lists() {
                      gorder_.begin() + std::ptrdiff_t(std::min(n, b0 + kGatherBlock)),
                      [&](std::int32_t i, std::int32_t j) { return count[i] < count[j]; });
   gstart_.resize(n + 1);
+  glive_.resize(n);
+  gpos_.resize(n);
   gentry_.assign(2 * pairs_.size() + kGatherAhead, 0); // the padding: pair 0 (a prefetch)
   std::size_t e = 0;
   gstart_[0] = 0;
   for (std::size_t p = 0; p < n; ++p) {
     const std::size_t i = std::size_t(gorder_[p]);
-    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      gentry_[e++] = static_cast<std::uint32_t>(c);
-    for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
-      gentry_[e++] = static_cast<std::uint32_t>(in_list_[q]) | 0x80000000u;
+    gpos_[i] = static_cast<std::int32_t>(p);
+    for (int live = 1; live >= 0; --live) { // the live slots, then the others
+      for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
+        if (pairs_.live[c] == live)
+          gentry_[e++] = static_cast<std::uint32_t>(c);
+      for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
+        if (pairs_.live[in_list_[q]] == live)
+          gentry_[e++] = static_cast<std::uint32_t>(in_list_[q]) | 0x80000000u;
+      if (live == 1)
+        glive_[p] = static_cast<std::int32_t>(e) - gstart_[p];
+    }
     gstart_[p + 1] = static_cast<std::int32_t>(e);
   }
+}
+
+void Simulation::apply_live_changes() {
+  // the pairs whose live flag the pair pass changed: each one's entry moves into or out of
+  // the live slots of both its particles. The live slots stay in the scalar order (own pairs
+  // by ascending pair, then in-pairs by ascending pair: ascending entry values), so the result
+  // does not depend on the order of the changes; the other slots' order matters to nothing.
+  for (const auto& list : live_changes_)
+    for (const std::int32_t c : list) {
+      const bool live = pairs_.live[c] != 0;
+      const std::int32_t ends[2] = {pairs_.a[c], pairs_.b[c]};
+      for (int side = 0; side < 2; ++side) {
+        const std::uint32_t v = static_cast<std::uint32_t>(c) | (side == 0 ? 0u : 0x80000000u);
+        const std::size_t p = std::size_t(gpos_[std::size_t(ends[side])]);
+        const auto s = gentry_.begin() + gstart_[p];
+        const auto l = s + glive_[p], end = gentry_.begin() + gstart_[p + 1];
+        if (live) {
+          const auto j = std::find(l, end, v);
+          if (j == end)
+            continue; // already live (cannot happen: a flag changes once per pass)
+          std::rotate(std::lower_bound(s, l, v), j, j + 1);
+          ++glive_[p];
+        } else {
+          const auto k = std::find(s, l, v);
+          if (k == l)
+            continue;
+          std::rotate(k, k + 1, l);
+          --glive_[p];
+        }
+      }
+    }
 }
 
 double Simulation::max_displacement2() const {
@@ -333,8 +377,12 @@ template <bool Friction> void Simulation::compute_forces() {
     pb.nprev = flat(pairs_.nprev);
     pb.out = flat_out(pairs_.out);
     pb.fn = pairs_.fn.data();
+    pb.live = pairs_.live.data();
     pb.dt = dt;
     pb.tan_phi = tp;
+    live_changes_.resize(std::size_t(nt_));
+    for (auto& l : live_changes_)
+      l.clear();
   }
 #pragma omp parallel num_threads(nt_)
   {
@@ -366,14 +414,18 @@ template <bool Friction> void Simulation::compute_forces() {
       // runs in SIMD lanes, bitwise the scalar one's (contact_batch.hpp)
       constexpr std::int64_t block = 256;
       const std::int64_t nb = (np + block - 1) / block;
+      // the thread's changes of live flags, in the order of its blocks (schedule static: the
+      // threads' lists in turn are in pair order, whatever the thread count)
+      std::vector<std::int32_t>& changes = live_changes_[std::size_t(omp_get_thread_num())];
 #pragma omp for schedule(static) reduction(max : worst)
       for (std::int64_t k = 0; k < nb; ++k) {
-        std::int32_t idx[block + 4], sep[block];
-        std::size_t nsep = 0;
+        std::int32_t idx[block + 4], sep[block], chg[block];
+        std::size_t nsep = 0, nchg = 0;
         const std::int64_t c1 = std::min(np, (k + 1) * block);
-        const std::size_t m = touching_avx2(pb, k * block, c1, idx, sep, nsep);
+        const std::size_t m = touching_avx2(pb, k * block, c1, idx, sep, nsep, chg, nchg);
         for (std::size_t q = 0; q < nsep; ++q)
           separate(sep[q]);
+        changes.insert(changes.end(), chg, chg + nchg);
         worst = contact_batch(kernel, Friction, pb, idx, m, worst);
       }
     }
@@ -386,6 +438,8 @@ template <bool Friction> void Simulation::compute_forces() {
       worst = std::max(worst, delta / r_[i]);
     }
   }
+  if (kernel != Kernel::scalar)
+    apply_live_changes();
   gather(Friction);
   peak_overlap_ = std::max(peak_overlap_, worst);
   if (opt_.health_checks && worst > opt_.max_overlap)
@@ -401,9 +455,14 @@ void Simulation::compute_forces_static() {
         contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], pairs_.ft[c]);
     pairs_.fn[c] = pf.fn;
     pairs_.out[c] = PairOut{pf.force, pf.la, pf.n_cross_ft, pf.lb};
+    // live: the record is not all zeros (PairArrays::live)
+    pairs_.live[c] = !(pf.force == Vec3::Zero() && pf.la == 0.0 && pf.n_cross_ft == Vec3::Zero() &&
+                       pf.lb == 0.0);
     if (pf.fn == 0.0)
       pairs_.ft[c].setZero();
   }
+  if (kernel_ != Kernel::scalar)
+    build_gather_lists(); // the live flags are new
   const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
   for (std::int64_t e = 0; e < nw; ++e) {
     const std::int32_t i = wp_[e];
@@ -434,6 +493,7 @@ template <bool Friction> void Simulation::gather_particles() {
     GatherBatch g;
     g.order = gorder_.data();
     g.start = gstart_.data();
+    g.nlive = glive_.data();
     g.entry = gentry_.data();
     g.wstart = wstart_.data();
     g.ww = ww_.data();
@@ -900,6 +960,7 @@ std::size_t Simulation::memory_bytes() const {
   add(x_), add(v_), add(w_), add(f_), add(t_);
   b += pairs_.bytes();
   add(own_start_), add(in_start_), add(in_list_), add(gorder_), add(gstart_), add(gentry_);
+  add(glive_), add(gpos_);
   add(kn_pair_), add(kt_pair_);
   add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
   return b;

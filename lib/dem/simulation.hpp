@@ -195,6 +195,7 @@ private:
   template <bool Friction> void gather_particles();
   void rebuild();
   void build_gather_lists();
+  void apply_live_changes();
   void update_pair_stiffness();
   void update_particle_properties(bool rescale_radius = true);
   void update_dt();
@@ -220,10 +221,12 @@ private:
   PairArrays pairs_;
   std::vector<std::int32_t> own_start_;          // CSR: pairs with a == i
   std::vector<std::int32_t> in_start_, in_list_; // CSR: pairs with b == i
-  // the SIMD gather's lists (GatherBatch): the particles by their pair count, and per
-  // particle its pairs with a == i then those with b == i (bit 31)
-  std::vector<std::int32_t> gorder_, gstart_;
+  // the SIMD gather's lists (GatherBatch): the particles by their live pair count, and per
+  // particle its slots: its live pairs with a == i then those with b == i (bit 31), glive_ of
+  // them, then the others; gpos_: a particle's position in gorder_
+  std::vector<std::int32_t> gorder_, gstart_, glive_, gpos_;
   std::vector<std::uint32_t> gentry_;
+  std::vector<std::vector<std::int32_t>> live_changes_; // per thread, one pair pass
   std::vector<double> kn_pair_, kt_pair_; // the SIMD pair pass's K_n, K_t per Verlet pair
   // wall candidates (sorted by particle then wall)
   std::vector<std::int32_t> wp_;
