@@ -348,7 +348,7 @@ void Simulation::maybe_rebuild(double dmax2) {
 
 // ---------------------------------------------------------------------------
 // forces
-template <bool Friction> void Simulation::compute_forces() {
+template <bool Friction> void Simulation::compute_forces(NextStep* next) {
   const std::int64_t np = static_cast<std::int64_t>(pairs_.size());
   const double dt = dt_, tp = tan_phi_;
   double worst = 0.0; // largest relative overlap of this step
@@ -440,9 +440,12 @@ template <bool Friction> void Simulation::compute_forces() {
   }
   if (kernel != Kernel::scalar)
     apply_live_changes();
-  gather(Friction);
   peak_overlap_ = std::max(peak_overlap_, worst);
-  if (opt_.health_checks && worst > opt_.max_overlap)
+  const bool unhealthy = opt_.health_checks && worst > opt_.max_overlap;
+  // the next step's leapfrog in the gather, unless this step fails its check (which reports
+  // the positions of this step)
+  gather(Friction, unhealthy ? nullptr : next);
+  if (unhealthy)
     check_health_forces();
 }
 
@@ -472,11 +475,11 @@ void Simulation::compute_forces_static() {
   gather(tan_phi_ > 0.0);
 }
 
-void Simulation::gather(bool friction) {
+void Simulation::gather(bool friction, NextStep* next) {
   if (friction)
-    gather_particles<true>();
+    gather_particles<true>(next);
   else
-    gather_particles<false>();
+    gather_particles<false>(next);
   wall_force_.fill(0.0);
   wall_stiff_.fill(0.0);
   for (std::size_t e = 0; e < wp_.size(); ++e) {
@@ -487,7 +490,24 @@ void Simulation::gather(bool friction) {
   }
 }
 
-template <bool Friction> void Simulation::gather_particles() {
+ParticleBatch Simulation::particle_batch(double dt, double zeta, double lim) {
+  ParticleBatch pb;
+  pb.f = flat(f_);
+  pb.t = flat(t_);
+  pb.x_build = flat(x_build_);
+  pb.inv_m = inv_m_.data();
+  pb.inv_i = inv_i_.data();
+  pb.r = r_.data();
+  pb.x = flat(x_);
+  pb.v = flat(v_);
+  pb.w = flat(w_);
+  pb.dt = dt;
+  pb.zeta = zeta;
+  pb.lim = lim;
+  return pb;
+}
+
+template <bool Friction> void Simulation::gather_particles(NextStep* next) {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
   if (kernel_ != Kernel::scalar) { // the same sums, a Vec3 per SIMD register
     GatherBatch g;
@@ -503,9 +523,31 @@ template <bool Friction> void Simulation::gather_particles() {
     g.t = flat(t_);
     constexpr std::int64_t block = kGatherBlock;
     const std::int64_t nb = (n + block - 1) / block;
+    if (next == nullptr) {
 #pragma omp parallel for schedule(static) num_threads(nt_)
-    for (std::int64_t k = 0; k < nb; ++k)
-      gather_avx2(Friction, g, k * block, std::min(n, (k + 1) * block));
+      for (std::int64_t k = 0; k < nb; ++k)
+        gather_avx2(Friction, g, k * block, std::min(n, (k + 1) * block));
+      return;
+    }
+    // fused with the next step's leapfrog (run): a block's particles (order permutes each
+    // block's own) are integrated as soon as their sums are made, while f, t are in the cache;
+    // each particle's integration reads only its own f, t, so the bits are those of the
+    // separate loops
+    const ParticleBatch pb = particle_batch(next->dt, next->zeta, next->lim);
+    const bool damping = next->damping;
+    double dmax2 = 0.0;
+    bool bad = false;
+#pragma omp parallel for schedule(static) num_threads(nt_) reduction(||                            \
+                                                                     : bad) reduction(max          \
+                                                                                      : dmax2)
+    for (std::int64_t k = 0; k < nb; ++k) {
+      const std::int64_t i0 = k * block, i1 = std::min(n, (k + 1) * block);
+      gather_avx2(Friction, g, i0, i1);
+      integrate_avx2(Friction, damping, pb, i0, i1, dmax2, bad);
+    }
+    next->dmax2 = dmax2;
+    next->bad = bad;
+    next->done = true;
     return;
   }
 #pragma omp parallel for schedule(static) num_threads(nt_)
@@ -610,26 +652,18 @@ void Simulation::update_walls() {
 // time stepping (METHODS 2.2)
 template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps) {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
+  NextStep next; // this step's leapfrog when the last step's SIMD gather did it
   for (std::int64_t s = 0; s < nsteps; ++s) {
     if (opt_.fixed_dt <= 0.0 && step_ % opt_.dt_interval == 0)
-      update_dt();
+      update_dt(); // never due after a fused leapfrog (below)
     const double dt = dt_, z = zeta_, lim = opt_.max_step_move;
     bool bad = false;
-    double dmax2 = 0.0;              // largest squared displacement since the last Verlet build
-    if (kernel_ != Kernel::scalar) { // the same leapfrog, 4 particles per SIMD lane set
-      ParticleBatch pb;
-      pb.f = flat(f_);
-      pb.t = flat(t_);
-      pb.x_build = flat(x_build_);
-      pb.inv_m = inv_m_.data();
-      pb.inv_i = inv_i_.data();
-      pb.r = r_.data();
-      pb.x = flat(x_);
-      pb.v = flat(v_);
-      pb.w = flat(w_);
-      pb.dt = dt;
-      pb.zeta = z;
-      pb.lim = lim;
+    double dmax2 = 0.0; // largest squared displacement since the last Verlet build
+    if (next.done) {
+      dmax2 = next.dmax2;
+      bad = next.bad;
+    } else if (kernel_ != Kernel::scalar) { // the same leapfrog, 4 particles per SIMD lane set
+      const ParticleBatch pb = particle_batch(dt, z, lim);
       constexpr std::int64_t block = 256;
       const std::int64_t nb = (n + block - 1) / block;
 #pragma omp parallel for schedule(static) num_threads(nt_) reduction(||                            \
@@ -683,7 +717,19 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
     time_ += dt;
     ++step_;
     maybe_rebuild(dmax2);
-    compute_forces<Friction>();
+    // the SIMD gather does the next step's leapfrog, if there is one in this call and its time
+    // step is this one's (no update_dt due: its exceptions come after this step's gather)
+    next = NextStep{};
+    if (kernel_ != Kernel::scalar && s + 1 < nsteps &&
+        !(opt_.fixed_dt <= 0.0 && step_ % opt_.dt_interval == 0)) {
+      next.damping = Damping;
+      next.dt = dt_;
+      next.zeta = zeta_;
+      next.lim = opt_.max_step_move;
+      compute_forces<Friction>(&next);
+    } else {
+      compute_forces<Friction>();
+    }
   }
 }
 

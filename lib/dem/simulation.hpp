@@ -185,14 +185,24 @@ public:
 
 private:
   template <bool Friction, bool Damping> void run(std::int64_t n);
-  template <bool Friction> void compute_forces();
+  /// the next step's leapfrog, done by the SIMD gather block by block (Simulation::run):
+  /// damping, dt, zeta, the blow-up limit in; the largest squared displacement since the
+  /// Verlet build, a move past the limit, and whether it was done, out
+  struct NextStep {
+    bool damping = false;
+    double dt = 0.0, zeta = 0.0, lim = 0.0;
+    double dmax2 = 0.0;
+    bool bad = false, done = false;
+  };
+  template <bool Friction> void compute_forces(NextStep* next = nullptr);
   void compute_forces_static();
-  void gather(bool friction);
+  void gather(bool friction, NextStep* next = nullptr);
+  ParticleBatch particle_batch(double dt, double zeta, double lim);
   void update_walls();
   double unbalanced_ratio(int min_contacts) const; ///< METHODS 2.4 over >= min_contacts
   void maybe_rebuild(double dmax2);
   double max_displacement2() const;
-  template <bool Friction> void gather_particles();
+  template <bool Friction> void gather_particles(NextStep* next);
   void rebuild();
   void build_gather_lists();
   void apply_live_changes();
