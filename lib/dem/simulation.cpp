@@ -20,6 +20,27 @@ namespace erodem::dem {
 
 namespace {
 constexpr std::size_t kGatherBlock = 256; // particles per unit of the SIMD gather
+constexpr std::int64_t kPairBlock = 256;  // Verlet pairs per unit of the SIMD pair pass
+/// split[0..nt]: nt ranges of the blocks [0, nb), about equal in their sums of base +
+/// count[k] (count reset to zeros when it is not nb long: equal ranges)
+void balanced_split(std::vector<std::int32_t>& count, std::int64_t nb, std::int64_t base,
+                    std::vector<std::int64_t>& split) {
+  if (count.size() != std::size_t(nb))
+    count.assign(std::size_t(nb), 0);
+  const std::int64_t nt = std::int64_t(split.size()) - 1;
+  std::int64_t total = 0;
+  for (const std::int32_t c : count)
+    total += base + c;
+  std::int64_t acc = 0, t = 1;
+  split[0] = 0;
+  for (std::int64_t k = 0; k < nb && t < nt; ++k) {
+    acc += base + count[std::size_t(k)];
+    while (t < nt && acc * nt >= total * t)
+      split[std::size_t(t++)] = k + 1;
+  }
+  for (; t <= nt; ++t)
+    split[std::size_t(t)] = nb;
+}
 // the first coordinate of an array of Vec3 (or of pair records) for the SIMD kernels, null
 // for an empty array (v.data()->... on an empty vector dereferences a null pointer)
 template <class V> auto flat(V& v) -> decltype(v.data()->data()) {
@@ -293,6 +314,9 @@ void Simulation::build_gather_lists() {
     }
     gstart_[p + 1] = static_cast<std::int32_t>(e);
   }
+  gblock_live_.assign((n + kGatherBlock - 1) / kGatherBlock, 0);
+  for (std::size_t p = 0; p < n; ++p)
+    gblock_live_[p / kGatherBlock] += glive_[p];
 }
 
 void Simulation::apply_live_changes() {
@@ -315,12 +339,14 @@ void Simulation::apply_live_changes() {
             continue; // already live (cannot happen: a flag changes once per pass)
           std::rotate(std::lower_bound(s, l, v), j, j + 1);
           ++glive_[p];
+          ++gblock_live_[p / kGatherBlock];
         } else {
           const auto k = std::find(s, l, v);
           if (k == l)
             continue;
           std::rotate(k, k + 1, l);
           --glive_[p];
+          --gblock_live_[p / kGatherBlock];
         }
       }
     }
@@ -383,6 +409,8 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
     live_changes_.resize(std::size_t(nt_));
     for (auto& l : live_changes_)
       l.clear();
+    split_pairs_.resize(std::size_t(nt_) + 1);
+    balanced_split(block_touch_, (np + kPairBlock - 1) / kPairBlock, 62, split_pairs_);
   }
 #pragma omp parallel num_threads(nt_)
   {
@@ -412,13 +440,20 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
     } else {
       // blocks of pairs: the distance test collects the touching ones, whose contact law
       // runs in SIMD lanes, bitwise the scalar one's (contact_batch.hpp)
-      constexpr std::int64_t block = 256;
-      const std::int64_t nb = (np + block - 1) / block;
-      // the thread's changes of live flags, in the order of its blocks (schedule static: the
-      // threads' lists in turn are in pair order, whatever the thread count)
-      std::vector<std::int32_t>& changes = live_changes_[std::size_t(omp_get_thread_num())];
-#pragma omp for schedule(static) reduction(max : worst)
-      for (std::int64_t k = 0; k < nb; ++k) {
+      constexpr std::int64_t block = kPairBlock;
+      // each thread its range of blocks, of about equal cost by the last pass's touching
+      // counts (balanced_split); a block's results do not depend on the thread that does it.
+      // The thread's changes of live flags are in the order of its blocks: the threads'
+      // lists in turn are in pair order (apply_live_changes does not depend on it anyway).
+      const std::size_t t = std::size_t(omp_get_thread_num());
+      const std::size_t nth = std::size_t(omp_get_num_threads());
+      std::vector<std::int32_t>& changes = live_changes_[t];
+      const std::int64_t k0 = nth == std::size_t(nt_) ? split_pairs_[t] : 0;
+      const std::int64_t k1 = nth == std::size_t(nt_) ? split_pairs_[t + 1]
+                              : t == 0                ? split_pairs_.back()
+                                                      : 0; // fewer threads than asked: one does all
+      double wt = worst;
+      for (std::int64_t k = k0; k < k1; ++k) {
         std::int32_t idx[block + 4], sep[block], chg[block];
         std::size_t nsep = 0, nchg = 0;
         const std::int64_t c1 = std::min(np, (k + 1) * block);
@@ -426,8 +461,12 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
         for (std::size_t q = 0; q < nsep; ++q)
           separate(sep[q]);
         changes.insert(changes.end(), chg, chg + nchg);
-        worst = contact_batch(kernel, Friction, pb, idx, m, worst);
+        block_touch_[std::size_t(k)] = static_cast<std::int32_t>(m);
+        wt = contact_batch(kernel, Friction, pb, idx, m, wt);
       }
+#pragma omp critical(erodem_dem_worst)
+      worst = std::max(worst, wt); // a max: the same in any order (NaN ratios are ignored)
+#pragma omp barrier
     }
     const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
 #pragma omp for schedule(static) reduction(max : worst)
@@ -523,10 +562,17 @@ template <bool Friction> void Simulation::gather_particles(NextStep* next) {
     g.t = flat(t_);
     constexpr std::int64_t block = kGatherBlock;
     const std::int64_t nb = (n + block - 1) / block;
+    // each thread its range of blocks, of about equal cost by their live entries (a block's
+    // sums do not depend on the thread that makes them): per particle about as much as 5
+    // entries (its loop, its wall contacts, its leapfrog)
+    split_gather_.resize(std::size_t(nt_) + 1);
+    balanced_split(gblock_live_, nb, 5 * block, split_gather_);
+    const std::int64_t nr = nt_;
     if (next == nullptr) {
-#pragma omp parallel for schedule(static) num_threads(nt_)
-      for (std::int64_t k = 0; k < nb; ++k)
-        gather_avx2(Friction, g, k * block, std::min(n, (k + 1) * block));
+#pragma omp parallel for schedule(static, 1) num_threads(nt_)
+      for (std::int64_t r = 0; r < nr; ++r)
+        for (std::int64_t k = split_gather_[r]; k < split_gather_[r + 1]; ++k)
+          gather_avx2(Friction, g, k * block, std::min(n, (k + 1) * block));
       return;
     }
     // fused with the next step's leapfrog (run): a block's particles (order permutes each
@@ -537,14 +583,15 @@ template <bool Friction> void Simulation::gather_particles(NextStep* next) {
     const bool damping = next->damping;
     double dmax2 = 0.0;
     bool bad = false;
-#pragma omp parallel for schedule(static) num_threads(nt_) reduction(||                            \
-                                                                     : bad) reduction(max          \
-                                                                                      : dmax2)
-    for (std::int64_t k = 0; k < nb; ++k) {
-      const std::int64_t i0 = k * block, i1 = std::min(n, (k + 1) * block);
-      gather_avx2(Friction, g, i0, i1);
-      integrate_avx2(Friction, damping, pb, i0, i1, dmax2, bad);
-    }
+#pragma omp parallel for schedule(static, 1) num_threads(nt_) reduction(||                         \
+                                                                        : bad) reduction(max       \
+                                                                                         : dmax2)
+    for (std::int64_t r = 0; r < nr; ++r)
+      for (std::int64_t k = split_gather_[r]; k < split_gather_[r + 1]; ++k) {
+        const std::int64_t i0 = k * block, i1 = std::min(n, (k + 1) * block);
+        gather_avx2(Friction, g, i0, i1);
+        integrate_avx2(Friction, damping, pb, i0, i1, dmax2, bad);
+      }
     next->dmax2 = dmax2;
     next->bad = bad;
     next->done = true;

@@ -237,6 +237,12 @@ private:
   std::vector<std::int32_t> gorder_, gstart_, glive_, gpos_;
   std::vector<std::uint32_t> gentry_;
   std::vector<std::vector<std::int32_t>> live_changes_; // per thread, one pair pass
+  // the SIMD pair pass: touching pairs per block of the last pass, the threads' block ranges
+  std::vector<std::int32_t> block_touch_;
+  std::vector<std::int64_t> split_pairs_;
+  // the SIMD gather: live entries per block of particles, the threads' block ranges
+  std::vector<std::int32_t> gblock_live_;
+  std::vector<std::int64_t> split_gather_;
   std::vector<double> kn_pair_, kt_pair_; // the SIMD pair pass's K_n, K_t per Verlet pair
   // wall candidates (sorted by particle then wall)
   std::vector<std::int32_t> wp_;
