@@ -71,6 +71,13 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
   p.v = s.v.data()->data();
   p.w = s.w.data()->data();
   p.r = s.r.data();
+  std::vector<double, dem::Aligned32<double>> xr(4 * s.x.size()); // as the simulation keeps it
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    for (int k = 0; k < 3; ++k)
+      xr[4 * i + std::size_t(k)] = s.x[i][k];
+    xr[4 * i + 3] = s.r[i];
+  }
+  p.xr = xr.data();
   std::vector<double> kn_pair(np), kt_pair(np); // as the simulation keeps them
   for (std::size_t c = 0; c < np; ++c) {
     kn_pair[c] = dem::series_stiffness(s.kn[std::size_t(s.a[c])], s.kn[std::size_t(s.b[c])]);

@@ -30,6 +30,7 @@ struct PairBatch {
   const std::int32_t *a = nullptr, *b = nullptr;         ///< the pairs' particles
   const double *x = nullptr, *v = nullptr, *w = nullptr; ///< particles: position, velocity, spin
   const double* r = nullptr;                             ///< particles: radius
+  const double* xr = nullptr; ///< particles: x, y, z, radius (4 doubles each, 32-byte aligned)
   /// pairs: K_n and K_t, series_stiffness of the particles' k_n, k_t (METHODS 2.1; the same
   /// IEEE operations as in the law, done once per Verlet build)
   const double *kn_pair = nullptr, *kt_pair = nullptr;
@@ -66,6 +67,7 @@ struct ParticleBatch {
   const double *f = nullptr, *t = nullptr, *x_build = nullptr;
   const double *inv_m = nullptr, *inv_i = nullptr, *r = nullptr;
   double *x = nullptr, *v = nullptr, *w = nullptr;
+  double* xr = nullptr;                   ///< out: the new x with the radius (PairBatch::xr)
   double dt = 0.0, zeta = 0.0, lim = 0.0; ///< time step, damping, blow-up limit (radii)
 };
 /// The leapfrog step of Simulation::run<friction, damping> on the particles [i0, i1), in

@@ -74,6 +74,22 @@ struct V3 {
   _mm_storeu_pd(p + j.i3[3], _mm256_extractf128_pd(r13, 1));
   put(p + 2, j.i3, v.z);
 }
+/// the packed {x, y, z, r} of the particles i[0..3] (PairBatch::xr): four rows, transposed
+struct XR {
+  V3 x;
+  vd r;
+};
+[[gnu::always_inline]] inline XR load_xr(const double* xr, const std::ptrdiff_t* i) {
+  const __m256d r0 = _mm256_load_pd(xr + 4 * i[0]), r1 = _mm256_load_pd(xr + 4 * i[1]);
+  const __m256d r2 = _mm256_load_pd(xr + 4 * i[2]), r3 = _mm256_load_pd(xr + 4 * i[3]);
+  const __m256d t0 = _mm256_unpacklo_pd(r0, r1); // x0 x1 z0 z1
+  const __m256d t1 = _mm256_unpackhi_pd(r0, r1); // y0 y1 r0 r1
+  const __m256d t2 = _mm256_unpacklo_pd(r2, r3); // x2 x3 z2 z3
+  const __m256d t3 = _mm256_unpackhi_pd(r2, r3); // y2 y3 r2 r3
+  return {{vd(_mm256_permute2f128_pd(t0, t2, 0x20)), vd(_mm256_permute2f128_pd(t1, t3, 0x20)),
+           vd(_mm256_permute2f128_pd(t0, t2, 0x31))},
+          vd(_mm256_permute2f128_pd(t1, t3, 0x31))};
+}
 } // namespace
 
 #include "dem/contact_batch_lanes.hpp"
@@ -124,8 +140,9 @@ std::size_t touching(const erodem::dem::PairBatch& pin, std::int64_t c0, std::in
   };
   for (; c + 4 <= c1; c += 4) {
     const Idx ja = make_idx(p.a + c), jb = make_idx(p.b + c);
-    const V3 d = load3(p.x, jb) - load3(p.x, ja);
-    const vd rs = load1(p.r, ja) + load1(p.r, jb);
+    const XR pa = load_xr(p.xr, ja.i1), pb = load_xr(p.xr, jb.i1);
+    const V3 d = pb.x - pa.x;
+    const vd rs = pa.r + pb.r;
     const vm touch = ~(vm)(dot(d, d) >= rs * rs); // as the scalar pass: NaN touches
     const int mask = _mm256_movemask_pd(__m256d(touch));
     const __m128i lanes4 =
@@ -207,6 +224,7 @@ inline void integrate_one(const erodem::dem::ParticleBatch& p, std::int64_t i, d
     dx[k] = dt * v[k];
     x[k] = p.x[o + k] + dx[k];
     p.x[o + k] = x[k];
+    p.xr[4 * i + k] = x[k];
     p.v[o + k] = v[k];
   }
   const double e0 = x[0] - p.x_build[o], e1 = x[1] - p.x_build[o + 1], e2 = x[2] - p.x_build[o + 2];
@@ -243,11 +261,16 @@ void integrate(const erodem::dem::ParticleBatch& p, std::int64_t i0, std::int64_
     const V3 dx = dt * v;
     const V3 x = load3(p.x, j) + dx;
     store3_full(p.x, j, x);
+    Idx j4; // the packed records: x with the radius, loaded below anyway
+    for (int l = 0; l < 4; ++l)
+      j4.i1[l] = 4 * (std::ptrdiff_t(i) + l);
+    const vd rr = load1(p.r, j);
+    store4_rows(p.xr, j4, x.x, x.y, x.z, rr);
     store3_full(p.v, j, v);
     const V3 e = x - load3(p.x_build, j);
     const vd e2n = dot(e, e);
     dm = select((vm)(dm < e2n), e2n, dm); // std::max(dmax2, e2n)
-    const vd l = lim * load1(p.r, j);
+    const vd l = lim * rr;
     bd = bd | ~(vm)(dot(dx, dx) <= l * l);
     if constexpr (Friction) {
       const V3 w = load3(p.w, j);

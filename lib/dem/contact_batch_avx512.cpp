@@ -58,6 +58,17 @@ struct Idx {
   put(p + 2, j.i1, c);
   put(p + 3, j.i1, d);
 }
+struct XR {
+  V3 x;
+  vd r;
+};
+/// the packed {x, y, z, r} of the particles i[0..7] (PairBatch::xr)
+[[gnu::always_inline]] inline XR load_xr(const double* xr, const std::ptrdiff_t* i) {
+  std::ptrdiff_t o[8];
+  for (int l = 0; l < 8; ++l)
+    o[l] = 4 * i[l];
+  return {{at(xr, o), at(xr + 1, o), at(xr + 2, o)}, at(xr + 3, o)};
+}
 } // namespace
 
 #include "dem/contact_batch_lanes.hpp"

@@ -3,7 +3,8 @@
 // extension), vm (W int64), V3 {vd x, y, z}, Idx (the lanes' indices: make_idx(i[W])), load1(p,
 // Idx) (p[i[l]] in lane l), load3(p, Idx) (the Vec3 p[3 i[l] .. 3 i[l] + 2] of each lane, as x, y,
 // z), their inverses store1_full and store3_full (every lane), store4_rows(p, Idx, a, b, c, d)
-// ((a, b, c, d)[l] to p[i1[l] .. i1[l] + 3], every lane), and vsqrt(vd). Idx has i1[W] = i and
+// ((a, b, c, d)[l] to p[i1[l] .. i1[l] + 3], every lane), load_xr(xr, i1) (the packed x and
+// radius of the lanes' particles: XR {V3 x, vd r}), and vsqrt(vd). Idx has i1[W] = i and
 // i3[W] = 3 i. No include guard and no inline
 // code with external linkage: everything here has internal linkage, so the -mavx2 / -mavx512f
 // code can never replace a portable copy of the same function at link time.
@@ -77,8 +78,9 @@ template <bool Friction, bool Full>
   Idx jo; // the pairs' PairOut records, 8 doubles each
   for (int l = 0; l < W; ++l)
     jo.i1[l] = jo.i3[l] = 8 * std::ptrdiff_t(c[l]);
-  const V3 xa = load3(p.x, ja), xb = load3(p.x, jb);
-  const vd ra = load1(p.r, ja), rb = load1(p.r, jb);
+  const XR pa = load_xr(p.xr, ja.i1), pb = load_xr(p.xr, jb.i1);
+  const V3 xa = pa.x, xb = pb.x;
+  const vd ra = pa.r, rb = pb.r;
   // the pair pass's test held: every lane touches
   const V3 d = xb - xa;
   const vd dist2 = dot(d, d);

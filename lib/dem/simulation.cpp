@@ -120,6 +120,7 @@ Simulation::Simulation(const State& s, const Options& opt)
   step_ = s.step;
   original_solid_mass_ = s.original_solid_mass;
   update_particle_properties();
+  sync_xr();
   rebuild();
   // restore the contact history
   for (const Contact& c : s.contacts) {
@@ -397,6 +398,7 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
     pb.v = flat(v_);
     pb.w = flat(w_);
     pb.r = r_.data();
+    pb.xr = xr_.data();
     pb.kn_pair = kn_pair_.data();
     pb.kt_pair = kt_pair_.data();
     pb.ft = flat(pairs_.ft);
@@ -529,8 +531,23 @@ void Simulation::gather(bool friction, NextStep* next) {
   }
 }
 
+void Simulation::sync_xr() {
+  if (kernel_ == Kernel::scalar)
+    return; // the scalar loops read x_ and r_
+  const std::size_t n = r_.size();
+  xr_.assign(4 * n, 0.0);
+  double* xr = xr_.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    xr[4 * i] = x_[i].x();
+    xr[4 * i + 1] = x_[i].y();
+    xr[4 * i + 2] = x_[i].z();
+    xr[4 * i + 3] = r_[i];
+  }
+}
+
 ParticleBatch Simulation::particle_batch(double dt, double zeta, double lim) {
   ParticleBatch pb;
+  pb.xr = xr_.data();
   pb.f = flat(f_);
   pb.t = flat(t_);
   pb.x_build = flat(x_build_);
@@ -1053,7 +1070,7 @@ std::size_t Simulation::memory_bytes() const {
   add(x_), add(v_), add(w_), add(f_), add(t_);
   b += pairs_.bytes();
   add(own_start_), add(in_start_), add(in_list_), add(gorder_), add(gstart_), add(gentry_);
-  add(glive_), add(gpos_);
+  add(glive_), add(gpos_), add(xr_);
   add(kn_pair_), add(kt_pair_);
   add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
   return b;
@@ -1111,6 +1128,7 @@ void Simulation::remove_particles(std::vector<std::size_t> idx) {
     pairs_.b[c] = static_cast<std::int32_t>(map.new_index[std::size_t(pairs_.b[c])]);
   }
   update_particle_properties(false);
+  sync_xr();
   rebuild();
   compute_forces_static();
   if (opt_.fixed_dt <= 0.0)
@@ -1125,6 +1143,7 @@ void Simulation::set_radii(const std::vector<double>& r) {
       throw UsageError("dem: set_radii: radius must be > 0");
   r_ = r;
   update_particle_properties();
+  sync_xr();
   if (kernel_ != Kernel::scalar)
     update_pair_stiffness(); // k_n, k_t follow the radii
   dr_max_ = 0.0;

@@ -32,10 +32,23 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <new>
 #include <string>
 #include <vector>
 
 namespace erodem::dem {
+
+/// std::allocator with 32-byte alignment (a record of 4 doubles in one aligned 256-bit load)
+template <class T> struct Aligned32 {
+  using value_type = T;
+  Aligned32() = default;
+  template <class U> Aligned32(const Aligned32<U>&) {}
+  T* allocate(std::size_t n) {
+    return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(32)));
+  }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(32)); }
+  template <class U> bool operator==(const Aligned32<U>&) const { return true; }
+};
 
 struct Options {
   int threads = 0;         ///< OpenMP threads (<= 0: OpenMP default)
@@ -198,6 +211,7 @@ private:
   void compute_forces_static();
   void gather(bool friction, NextStep* next = nullptr);
   ParticleBatch particle_batch(double dt, double zeta, double lim);
+  void sync_xr();
   void update_walls();
   double unbalanced_ratio(int min_contacts) const; ///< METHODS 2.4 over >= min_contacts
   void maybe_rebuild(double dmax2);
@@ -227,6 +241,9 @@ private:
   std::vector<std::uint8_t> fraction_;
   std::vector<double> r_, m_, inv_m_, inv_i_, kn_, kt_;
   std::vector<Vec3> x_, v_, w_, f_, t_;
+  // the SIMD kernels' copy of x_ and r_: {x, y, z, r} per particle; written by sync_xr (new
+  // x_ or r_) and by the SIMD leapfrog
+  std::vector<double, Aligned32<double>> xr_;
   // Verlet pairs (sorted by a then b), their history and their last force
   PairArrays pairs_;
   std::vector<std::int32_t> own_start_;          // CSR: pairs with a == i
