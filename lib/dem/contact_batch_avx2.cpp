@@ -74,6 +74,22 @@ struct V3 {
   _mm_storeu_pd(p + j.i3[3], _mm256_extractf128_pd(r13, 1));
   put(p + 2, j.i3, v.z);
 }
+/// the packed {x, y, z, r} of the particles i[0..3] (PairBatch::xr): four rows, transposed
+struct XR {
+  V3 x;
+  vd r;
+};
+[[gnu::always_inline]] inline XR load_xr(const double* xr, const std::ptrdiff_t* i) {
+  const __m256d r0 = _mm256_load_pd(xr + 4 * i[0]), r1 = _mm256_load_pd(xr + 4 * i[1]);
+  const __m256d r2 = _mm256_load_pd(xr + 4 * i[2]), r3 = _mm256_load_pd(xr + 4 * i[3]);
+  const __m256d t0 = _mm256_unpacklo_pd(r0, r1); // x0 x1 z0 z1
+  const __m256d t1 = _mm256_unpackhi_pd(r0, r1); // y0 y1 r0 r1
+  const __m256d t2 = _mm256_unpacklo_pd(r2, r3); // x2 x3 z2 z3
+  const __m256d t3 = _mm256_unpackhi_pd(r2, r3); // y2 y3 r2 r3
+  return {{vd(_mm256_permute2f128_pd(t0, t2, 0x20)), vd(_mm256_permute2f128_pd(t1, t3, 0x20)),
+           vd(_mm256_permute2f128_pd(t0, t2, 0x31))},
+          vd(_mm256_permute2f128_pd(t1, t3, 0x31))};
+}
 } // namespace
 
 #include "dem/contact_batch_lanes.hpp"
@@ -97,10 +113,13 @@ struct PackTable {
 };
 constexpr PackTable pack_table;
 
-std::size_t touching(const erodem::dem::PairBatch& p, std::int64_t c0, std::int64_t c1,
-                     std::int32_t* idx, std::int32_t* sep, std::size_t& nsep) {
-  std::size_t m = 0;
-  nsep = 0;
+std::size_t touching(const erodem::dem::PairBatch& pin, std::int64_t c0, std::int64_t c1,
+                     std::int32_t* idx, std::int32_t* sep, std::size_t& nsep_out, std::int32_t* chg,
+                     std::size_t& nchg_out) {
+  // local copies: the byte stores to p.live could alias the struct and the counters, which
+  // would then be reloaded in every iteration
+  const erodem::dem::PairBatch p = pin;
+  std::size_t m = 0, nsep = 0, nchg = 0;
   std::int64_t c = c0;
   auto one = [&](std::int64_t q) { // the scalar test (the tail)
     const std::ptrdiff_t a = p.a[q], b = p.b[q];
@@ -110,13 +129,20 @@ std::size_t touching(const erodem::dem::PairBatch& p, std::int64_t c0, std::int6
     const bool touch = !((d0 * d0 + d1 * d1) + d2 * d2 >= rs * rs); // NaN: touching
     idx[m] = std::int32_t(q);
     m += touch;
+    const bool fnz = p.fn[q] != 0.0;
     sep[nsep] = std::int32_t(q);
-    nsep += !touch & (p.fn[q] != 0.0);
+    nsep += !touch & fnz;
+    const std::uint8_t live = std::uint8_t(touch | (p.live[q] & !fnz));
+    if (live != p.live[q]) {
+      p.live[q] = live;
+      chg[nchg++] = std::int32_t(q);
+    }
   };
   for (; c + 4 <= c1; c += 4) {
     const Idx ja = make_idx(p.a + c), jb = make_idx(p.b + c);
-    const V3 d = load3(p.x, jb) - load3(p.x, ja);
-    const vd rs = load1(p.r, ja) + load1(p.r, jb);
+    const XR pa = load_xr(p.xr, ja.i1), pb = load_xr(p.xr, jb.i1);
+    const V3 d = pb.x - pa.x;
+    const vd rs = pa.r + pb.r;
     const vm touch = ~(vm)(dot(d, d) >= rs * rs); // as the scalar pass: NaN touches
     const int mask = _mm256_movemask_pd(__m256d(touch));
     const __m128i lanes4 =
@@ -128,14 +154,29 @@ std::size_t touching(const erodem::dem::PairBatch& p, std::int64_t c0, std::int6
     m += std::size_t(__builtin_popcount(unsigned(mask)));
     // not touching and fn != 0: just separated (rare)
     const vd fn = vd(_mm256_loadu_pd(p.fn + c));
-    const int gone = _mm256_movemask_pd(__m256d(~touch & (vm)(fn != 0.0)));
+    const int fnz = _mm256_movemask_pd(__m256d((vm)(fn != 0.0)));
+    const int gone = ~mask & fnz;
     if (gone != 0) [[unlikely]]
       for (int l = 0; l < 4; ++l)
         if (gone >> l & 1)
           sep[nsep++] = std::int32_t(c + l);
+    // the live flags (bytes 0 or 1): touching, or kept while fn == 0 (rare changes)
+    // bytes 0..3 (0 or 1, bits 0, 8, 16, 24) to bits 28..31: one product, no carries
+    std::uint32_t lv;
+    __builtin_memcpy(&lv, p.live + c, 4);
+    const int old = int((lv * 0x10204080u) >> 28);
+    const int live = mask | (old & ~fnz);
+    if (live != old) [[unlikely]]
+      for (int l = 0; l < 4; ++l)
+        if ((live ^ old) >> l & 1) {
+          p.live[c + l] = std::uint8_t(live >> l & 1);
+          chg[nchg++] = std::int32_t(c + l);
+        }
   }
   for (; c < c1; ++c)
     one(c);
+  nsep_out = nsep;
+  nchg_out = nchg;
   return m;
 }
 
@@ -183,6 +224,7 @@ inline void integrate_one(const erodem::dem::ParticleBatch& p, std::int64_t i, d
     dx[k] = dt * v[k];
     x[k] = p.x[o + k] + dx[k];
     p.x[o + k] = x[k];
+    p.xr[4 * i + k] = x[k];
     p.v[o + k] = v[k];
   }
   const double e0 = x[0] - p.x_build[o], e1 = x[1] - p.x_build[o + 1], e2 = x[2] - p.x_build[o + 2];
@@ -219,11 +261,16 @@ void integrate(const erodem::dem::ParticleBatch& p, std::int64_t i0, std::int64_
     const V3 dx = dt * v;
     const V3 x = load3(p.x, j) + dx;
     store3_full(p.x, j, x);
+    Idx j4; // the packed records: x with the radius, loaded below anyway
+    for (int l = 0; l < 4; ++l)
+      j4.i1[l] = 4 * (std::ptrdiff_t(i) + l);
+    const vd rr = load1(p.r, j);
+    store4_rows(p.xr, j4, x.x, x.y, x.z, rr);
     store3_full(p.v, j, v);
     const V3 e = x - load3(p.x_build, j);
     const vd e2n = dot(e, e);
     dm = select((vm)(dm < e2n), e2n, dm); // std::max(dmax2, e2n)
-    const vd l = lim * load1(p.r, j);
+    const vd l = lim * rr;
     bd = bd | ~(vm)(dot(dx, dx) <= l * l);
     if constexpr (Friction) {
       const V3 w = load3(p.w, j);
@@ -250,7 +297,8 @@ void gather(const erodem::dem::GatherBatch& g, std::int64_t p0, std::int64_t p1)
     __m256d f = _mm256_setzero_pd(), t = _mm256_setzero_pd();
     // one loop over both parts: f - force as f + (-force), the lever la or lb (PairOut:
     // force at 0, la at 3, n x ft at 4, lb at 7)
-    for (std::int32_t e = g.start[p]; e < g.start[p + 1]; ++e) {
+    const std::int32_t e1 = g.start[p] + g.nlive[p];
+    for (std::int32_t e = g.start[p]; e < e1; ++e) {
       // the records are read in the entries' order, mostly not in the cache: ask for the one
       // kGatherAhead entries on (the list has that many more, the padding)
       _mm_prefetch(
@@ -289,8 +337,9 @@ double contact_batch_avx2(bool friction, const PairBatch& p, const std::int32_t*
   return friction ? lanes<true>(p, idx, m, worst) : lanes<false>(p, idx, m, worst);
 }
 std::size_t touching_avx2(const PairBatch& p, std::int64_t c0, std::int64_t c1, std::int32_t* idx,
-                          std::int32_t* sep, std::size_t& nsep) {
-  return touching(p, c0, c1, idx, sep, nsep);
+                          std::int32_t* sep, std::size_t& nsep, std::int32_t* chg,
+                          std::size_t& nchg) {
+  return touching(p, c0, c1, idx, sep, nsep, chg, nchg);
 }
 void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::int64_t i0,
                     std::int64_t i1, double& dmax2, bool& bad) {
@@ -316,8 +365,8 @@ double contact_batch_avx2(bool, const PairBatch&, const std::int32_t*, std::size
   return worst;
 }
 std::size_t touching_avx2(const PairBatch&, std::int64_t, std::int64_t, std::int32_t*,
-                          std::int32_t*, std::size_t& nsep) {
-  nsep = 0;
+                          std::int32_t*, std::size_t& nsep, std::int32_t*, std::size_t& nchg) {
+  nsep = nchg = 0;
   return 0;
 }
 void integrate_avx2(bool, bool, const ParticleBatch&, std::int64_t, std::int64_t, double&, bool&) {}

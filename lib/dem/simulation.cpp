@@ -20,6 +20,27 @@ namespace erodem::dem {
 
 namespace {
 constexpr std::size_t kGatherBlock = 256; // particles per unit of the SIMD gather
+constexpr std::int64_t kPairBlock = 256;  // Verlet pairs per unit of the SIMD pair pass
+/// split[0..nt]: nt ranges of the blocks [0, nb), about equal in their sums of base +
+/// count[k] (count reset to zeros when it is not nb long: equal ranges)
+void balanced_split(std::vector<std::int32_t>& count, std::int64_t nb, std::int64_t base,
+                    std::vector<std::int64_t>& split) {
+  if (count.size() != std::size_t(nb))
+    count.assign(std::size_t(nb), 0);
+  const std::int64_t nt = std::int64_t(split.size()) - 1;
+  std::int64_t total = 0;
+  for (const std::int32_t c : count)
+    total += base + c;
+  std::int64_t acc = 0, t = 1;
+  split[0] = 0;
+  for (std::int64_t k = 0; k < nb && t < nt; ++k) {
+    acc += base + count[std::size_t(k)];
+    while (t < nt && acc * nt >= total * t)
+      split[std::size_t(t++)] = k + 1;
+  }
+  for (; t <= nt; ++t)
+    split[std::size_t(t)] = nb;
+}
 // the first coordinate of an array of Vec3 (or of pair records) for the SIMD kernels, null
 // for an empty array (v.data()->... on an empty vector dereferences a null pointer)
 template <class V> auto flat(V& v) -> decltype(v.data()->data()) {
@@ -99,6 +120,7 @@ Simulation::Simulation(const State& s, const Options& opt)
   step_ = s.step;
   original_solid_mass_ = s.original_solid_mass;
   update_particle_properties();
+  sync_xr();
   rebuild();
   // restore the contact history
   for (const Contact& c : s.contacts) {
@@ -252,15 +274,19 @@ void Simulation::update_pair_stiffness() {
 }
 
 void Simulation::build_gather_lists() {
-  // a particle's sum loops over its own pairs and then its in-pairs. Within each block of
-  // kGatherBlock particles (the gather's unit of work) the particles are visited by
-  // ascending count, ties by index: consecutive particles loop the same number of times,
-  // so the loop's exit is predicted, and the pairs read stay those of nearby particles. The
-  // order of the particles changes no sum (each is one particle's, in the scalar order).
+  // a particle's sum loops over its own pairs and then its in-pairs, the live ones only
+  // (GatherBatch). Within each block of kGatherBlock particles (the gather's unit of work)
+  // the particles are visited by ascending live count, ties by index: consecutive particles
+  // loop the same number of times, so the loop's exit is predicted, and the pairs read stay
+  // those of nearby particles. The order of the particles changes no sum (each is one
+  // particle's, in the scalar order).
   const std::size_t n = r_.size();
-  std::vector<std::int32_t> count(n);
-  for (std::size_t i = 0; i < n; ++i)
-    count[i] = (own_start_[i + 1] - own_start_[i]) + (in_start_[i + 1] - in_start_[i]);
+  std::vector<std::int32_t> count(n, 0);
+  for (std::size_t c = 0; c < pairs_.size(); ++c)
+    if (pairs_.live[c] != 0) {
+      ++count[std::size_t(pairs_.a[c])];
+      ++count[std::size_t(pairs_.b[c])];
+    }
   gorder_.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     gorder_[i] = static_cast<std::int32_t>(i);
@@ -269,17 +295,62 @@ void Simulation::build_gather_lists() {
                      gorder_.begin() + std::ptrdiff_t(std::min(n, b0 + kGatherBlock)),
                      [&](std::int32_t i, std::int32_t j) { return count[i] < count[j]; });
   gstart_.resize(n + 1);
+  glive_.resize(n);
+  gpos_.resize(n);
   gentry_.assign(2 * pairs_.size() + kGatherAhead, 0); // the padding: pair 0 (a prefetch)
   std::size_t e = 0;
   gstart_[0] = 0;
   for (std::size_t p = 0; p < n; ++p) {
     const std::size_t i = std::size_t(gorder_[p]);
-    for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      gentry_[e++] = static_cast<std::uint32_t>(c);
-    for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
-      gentry_[e++] = static_cast<std::uint32_t>(in_list_[q]) | 0x80000000u;
+    gpos_[i] = static_cast<std::int32_t>(p);
+    for (int live = 1; live >= 0; --live) { // the live slots, then the others
+      for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
+        if (pairs_.live[c] == live)
+          gentry_[e++] = static_cast<std::uint32_t>(c);
+      for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
+        if (pairs_.live[in_list_[q]] == live)
+          gentry_[e++] = static_cast<std::uint32_t>(in_list_[q]) | 0x80000000u;
+      if (live == 1)
+        glive_[p] = static_cast<std::int32_t>(e) - gstart_[p];
+    }
     gstart_[p + 1] = static_cast<std::int32_t>(e);
   }
+  gblock_live_.assign((n + kGatherBlock - 1) / kGatherBlock, 0);
+  for (std::size_t p = 0; p < n; ++p)
+    gblock_live_[p / kGatherBlock] += glive_[p];
+}
+
+void Simulation::apply_live_changes() {
+  // the pairs whose live flag the pair pass changed: each one's entry moves into or out of
+  // the live slots of both its particles. The live slots stay in the scalar order (own pairs
+  // by ascending pair, then in-pairs by ascending pair: ascending entry values), so the result
+  // does not depend on the order of the changes; the other slots' order matters to nothing.
+  for (const auto& list : live_changes_)
+    for (const std::int32_t c : list) {
+      const bool live = pairs_.live[c] != 0;
+      const std::int32_t ends[2] = {pairs_.a[c], pairs_.b[c]};
+      for (int side = 0; side < 2; ++side) {
+        const std::uint32_t v = static_cast<std::uint32_t>(c) | (side == 0 ? 0u : 0x80000000u);
+        const std::size_t p = std::size_t(gpos_[std::size_t(ends[side])]);
+        const auto s = gentry_.begin() + gstart_[p];
+        const auto l = s + glive_[p], end = gentry_.begin() + gstart_[p + 1];
+        if (live) {
+          const auto j = std::find(l, end, v);
+          if (j == end)
+            continue; // already live (cannot happen: a flag changes once per pass)
+          std::rotate(std::lower_bound(s, l, v), j, j + 1);
+          ++glive_[p];
+          ++gblock_live_[p / kGatherBlock];
+        } else {
+          const auto k = std::find(s, l, v);
+          if (k == l)
+            continue;
+          std::rotate(k, k + 1, l);
+          --glive_[p];
+          --gblock_live_[p / kGatherBlock];
+        }
+      }
+    }
 }
 
 double Simulation::max_displacement2() const {
@@ -304,7 +375,7 @@ void Simulation::maybe_rebuild(double dmax2) {
 
 // ---------------------------------------------------------------------------
 // forces
-template <bool Friction> void Simulation::compute_forces() {
+template <bool Friction> void Simulation::compute_forces(NextStep* next) {
   const std::int64_t np = static_cast<std::int64_t>(pairs_.size());
   const double dt = dt_, tp = tan_phi_;
   double worst = 0.0; // largest relative overlap of this step
@@ -327,14 +398,21 @@ template <bool Friction> void Simulation::compute_forces() {
     pb.v = flat(v_);
     pb.w = flat(w_);
     pb.r = r_.data();
+    pb.xr = xr_.data();
     pb.kn_pair = kn_pair_.data();
     pb.kt_pair = kt_pair_.data();
     pb.ft = flat(pairs_.ft);
     pb.nprev = flat(pairs_.nprev);
     pb.out = flat_out(pairs_.out);
     pb.fn = pairs_.fn.data();
+    pb.live = pairs_.live.data();
     pb.dt = dt;
     pb.tan_phi = tp;
+    live_changes_.resize(std::size_t(nt_));
+    for (auto& l : live_changes_)
+      l.clear();
+    split_pairs_.resize(std::size_t(nt_) + 1);
+    balanced_split(block_touch_, (np + kPairBlock - 1) / kPairBlock, 62, split_pairs_);
   }
 #pragma omp parallel num_threads(nt_)
   {
@@ -364,18 +442,33 @@ template <bool Friction> void Simulation::compute_forces() {
     } else {
       // blocks of pairs: the distance test collects the touching ones, whose contact law
       // runs in SIMD lanes, bitwise the scalar one's (contact_batch.hpp)
-      constexpr std::int64_t block = 256;
-      const std::int64_t nb = (np + block - 1) / block;
-#pragma omp for schedule(static) reduction(max : worst)
-      for (std::int64_t k = 0; k < nb; ++k) {
-        std::int32_t idx[block + 4], sep[block];
-        std::size_t nsep = 0;
+      constexpr std::int64_t block = kPairBlock;
+      // each thread its range of blocks, of about equal cost by the last pass's touching
+      // counts (balanced_split); a block's results do not depend on the thread that does it.
+      // The thread's changes of live flags are in the order of its blocks: the threads'
+      // lists in turn are in pair order (apply_live_changes does not depend on it anyway).
+      const std::size_t t = std::size_t(omp_get_thread_num());
+      const std::size_t nth = std::size_t(omp_get_num_threads());
+      std::vector<std::int32_t>& changes = live_changes_[t];
+      const std::int64_t k0 = nth == std::size_t(nt_) ? split_pairs_[t] : 0;
+      const std::int64_t k1 = nth == std::size_t(nt_) ? split_pairs_[t + 1]
+                              : t == 0                ? split_pairs_.back()
+                                                      : 0; // fewer threads than asked: one does all
+      double wt = worst;
+      for (std::int64_t k = k0; k < k1; ++k) {
+        std::int32_t idx[block + 4], sep[block], chg[block];
+        std::size_t nsep = 0, nchg = 0;
         const std::int64_t c1 = std::min(np, (k + 1) * block);
-        const std::size_t m = touching_avx2(pb, k * block, c1, idx, sep, nsep);
+        const std::size_t m = touching_avx2(pb, k * block, c1, idx, sep, nsep, chg, nchg);
         for (std::size_t q = 0; q < nsep; ++q)
           separate(sep[q]);
-        worst = contact_batch(kernel, Friction, pb, idx, m, worst);
+        changes.insert(changes.end(), chg, chg + nchg);
+        block_touch_[std::size_t(k)] = static_cast<std::int32_t>(m);
+        wt = contact_batch(kernel, Friction, pb, idx, m, wt);
       }
+#pragma omp critical(erodem_dem_worst)
+      worst = std::max(worst, wt); // a max: the same in any order (NaN ratios are ignored)
+#pragma omp barrier
     }
     const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
 #pragma omp for schedule(static) reduction(max : worst)
@@ -386,9 +479,14 @@ template <bool Friction> void Simulation::compute_forces() {
       worst = std::max(worst, delta / r_[i]);
     }
   }
-  gather(Friction);
+  if (kernel != Kernel::scalar)
+    apply_live_changes();
   peak_overlap_ = std::max(peak_overlap_, worst);
-  if (opt_.health_checks && worst > opt_.max_overlap)
+  const bool unhealthy = opt_.health_checks && worst > opt_.max_overlap;
+  // the next step's leapfrog in the gather, unless this step fails its check (which reports
+  // the positions of this step)
+  gather(Friction, unhealthy ? nullptr : next);
+  if (unhealthy)
     check_health_forces();
 }
 
@@ -401,9 +499,14 @@ void Simulation::compute_forces_static() {
         contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], pairs_.ft[c]);
     pairs_.fn[c] = pf.fn;
     pairs_.out[c] = PairOut{pf.force, pf.la, pf.n_cross_ft, pf.lb};
+    // live: the record is not all zeros (PairArrays::live)
+    pairs_.live[c] = !(pf.force == Vec3::Zero() && pf.la == 0.0 && pf.n_cross_ft == Vec3::Zero() &&
+                       pf.lb == 0.0);
     if (pf.fn == 0.0)
       pairs_.ft[c].setZero();
   }
+  if (kernel_ != Kernel::scalar)
+    build_gather_lists(); // the live flags are new
   const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
   for (std::int64_t e = 0; e < nw; ++e) {
     const std::int32_t i = wp_[e];
@@ -413,11 +516,11 @@ void Simulation::compute_forces_static() {
   gather(tan_phi_ > 0.0);
 }
 
-void Simulation::gather(bool friction) {
+void Simulation::gather(bool friction, NextStep* next) {
   if (friction)
-    gather_particles<true>();
+    gather_particles<true>(next);
   else
-    gather_particles<false>();
+    gather_particles<false>(next);
   wall_force_.fill(0.0);
   wall_stiff_.fill(0.0);
   for (std::size_t e = 0; e < wp_.size(); ++e) {
@@ -428,12 +531,45 @@ void Simulation::gather(bool friction) {
   }
 }
 
-template <bool Friction> void Simulation::gather_particles() {
+void Simulation::sync_xr() {
+  if (kernel_ == Kernel::scalar)
+    return; // the scalar loops read x_ and r_
+  const std::size_t n = r_.size();
+  xr_.assign(4 * n, 0.0);
+  double* xr = xr_.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    xr[4 * i] = x_[i].x();
+    xr[4 * i + 1] = x_[i].y();
+    xr[4 * i + 2] = x_[i].z();
+    xr[4 * i + 3] = r_[i];
+  }
+}
+
+ParticleBatch Simulation::particle_batch(double dt, double zeta, double lim) {
+  ParticleBatch pb;
+  pb.xr = xr_.data();
+  pb.f = flat(f_);
+  pb.t = flat(t_);
+  pb.x_build = flat(x_build_);
+  pb.inv_m = inv_m_.data();
+  pb.inv_i = inv_i_.data();
+  pb.r = r_.data();
+  pb.x = flat(x_);
+  pb.v = flat(v_);
+  pb.w = flat(w_);
+  pb.dt = dt;
+  pb.zeta = zeta;
+  pb.lim = lim;
+  return pb;
+}
+
+template <bool Friction> void Simulation::gather_particles(NextStep* next) {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
   if (kernel_ != Kernel::scalar) { // the same sums, a Vec3 per SIMD register
     GatherBatch g;
     g.order = gorder_.data();
     g.start = gstart_.data();
+    g.nlive = glive_.data();
     g.entry = gentry_.data();
     g.wstart = wstart_.data();
     g.ww = ww_.data();
@@ -443,9 +579,39 @@ template <bool Friction> void Simulation::gather_particles() {
     g.t = flat(t_);
     constexpr std::int64_t block = kGatherBlock;
     const std::int64_t nb = (n + block - 1) / block;
-#pragma omp parallel for schedule(static) num_threads(nt_)
-    for (std::int64_t k = 0; k < nb; ++k)
-      gather_avx2(Friction, g, k * block, std::min(n, (k + 1) * block));
+    // each thread its range of blocks, of about equal cost by their live entries (a block's
+    // sums do not depend on the thread that makes them): per particle about as much as 5
+    // entries (its loop, its wall contacts, its leapfrog)
+    split_gather_.resize(std::size_t(nt_) + 1);
+    balanced_split(gblock_live_, nb, 5 * block, split_gather_);
+    const std::int64_t nr = nt_;
+    if (next == nullptr) {
+#pragma omp parallel for schedule(static, 1) num_threads(nt_)
+      for (std::int64_t r = 0; r < nr; ++r)
+        for (std::int64_t k = split_gather_[r]; k < split_gather_[r + 1]; ++k)
+          gather_avx2(Friction, g, k * block, std::min(n, (k + 1) * block));
+      return;
+    }
+    // fused with the next step's leapfrog (run): a block's particles (order permutes each
+    // block's own) are integrated as soon as their sums are made, while f, t are in the cache;
+    // each particle's integration reads only its own f, t, so the bits are those of the
+    // separate loops
+    const ParticleBatch pb = particle_batch(next->dt, next->zeta, next->lim);
+    const bool damping = next->damping;
+    double dmax2 = 0.0;
+    bool bad = false;
+#pragma omp parallel for schedule(static, 1) num_threads(nt_) reduction(||                         \
+                                                                        : bad) reduction(max       \
+                                                                                         : dmax2)
+    for (std::int64_t r = 0; r < nr; ++r)
+      for (std::int64_t k = split_gather_[r]; k < split_gather_[r + 1]; ++k) {
+        const std::int64_t i0 = k * block, i1 = std::min(n, (k + 1) * block);
+        gather_avx2(Friction, g, i0, i1);
+        integrate_avx2(Friction, damping, pb, i0, i1, dmax2, bad);
+      }
+    next->dmax2 = dmax2;
+    next->bad = bad;
+    next->done = true;
     return;
   }
 #pragma omp parallel for schedule(static) num_threads(nt_)
@@ -550,26 +716,18 @@ void Simulation::update_walls() {
 // time stepping (METHODS 2.2)
 template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps) {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
+  NextStep next; // this step's leapfrog when the last step's SIMD gather did it
   for (std::int64_t s = 0; s < nsteps; ++s) {
     if (opt_.fixed_dt <= 0.0 && step_ % opt_.dt_interval == 0)
-      update_dt();
+      update_dt(); // never due after a fused leapfrog (below)
     const double dt = dt_, z = zeta_, lim = opt_.max_step_move;
     bool bad = false;
-    double dmax2 = 0.0;              // largest squared displacement since the last Verlet build
-    if (kernel_ != Kernel::scalar) { // the same leapfrog, 4 particles per SIMD lane set
-      ParticleBatch pb;
-      pb.f = flat(f_);
-      pb.t = flat(t_);
-      pb.x_build = flat(x_build_);
-      pb.inv_m = inv_m_.data();
-      pb.inv_i = inv_i_.data();
-      pb.r = r_.data();
-      pb.x = flat(x_);
-      pb.v = flat(v_);
-      pb.w = flat(w_);
-      pb.dt = dt;
-      pb.zeta = z;
-      pb.lim = lim;
+    double dmax2 = 0.0; // largest squared displacement since the last Verlet build
+    if (next.done) {
+      dmax2 = next.dmax2;
+      bad = next.bad;
+    } else if (kernel_ != Kernel::scalar) { // the same leapfrog, 4 particles per SIMD lane set
+      const ParticleBatch pb = particle_batch(dt, z, lim);
       constexpr std::int64_t block = 256;
       const std::int64_t nb = (n + block - 1) / block;
 #pragma omp parallel for schedule(static) num_threads(nt_) reduction(||                            \
@@ -623,7 +781,19 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
     time_ += dt;
     ++step_;
     maybe_rebuild(dmax2);
-    compute_forces<Friction>();
+    // the SIMD gather does the next step's leapfrog, if there is one in this call and its time
+    // step is this one's (no update_dt due: its exceptions come after this step's gather)
+    next = NextStep{};
+    if (kernel_ != Kernel::scalar && s + 1 < nsteps &&
+        !(opt_.fixed_dt <= 0.0 && step_ % opt_.dt_interval == 0)) {
+      next.damping = Damping;
+      next.dt = dt_;
+      next.zeta = zeta_;
+      next.lim = opt_.max_step_move;
+      compute_forces<Friction>(&next);
+    } else {
+      compute_forces<Friction>();
+    }
   }
 }
 
@@ -900,6 +1070,7 @@ std::size_t Simulation::memory_bytes() const {
   add(x_), add(v_), add(w_), add(f_), add(t_);
   b += pairs_.bytes();
   add(own_start_), add(in_start_), add(in_list_), add(gorder_), add(gstart_), add(gentry_);
+  add(glive_), add(gpos_), add(xr_);
   add(kn_pair_), add(kt_pair_);
   add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
   return b;
@@ -957,6 +1128,7 @@ void Simulation::remove_particles(std::vector<std::size_t> idx) {
     pairs_.b[c] = static_cast<std::int32_t>(map.new_index[std::size_t(pairs_.b[c])]);
   }
   update_particle_properties(false);
+  sync_xr();
   rebuild();
   compute_forces_static();
   if (opt_.fixed_dt <= 0.0)
@@ -971,6 +1143,7 @@ void Simulation::set_radii(const std::vector<double>& r) {
       throw UsageError("dem: set_radii: radius must be > 0");
   r_ = r;
   update_particle_properties();
+  sync_xr();
   if (kernel_ != Kernel::scalar)
     update_pair_stiffness(); // k_n, k_t follow the radii
   dr_max_ = 0.0;

@@ -32,10 +32,23 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <new>
 #include <string>
 #include <vector>
 
 namespace erodem::dem {
+
+/// std::allocator with 32-byte alignment (a record of 4 doubles in one aligned 256-bit load)
+template <class T> struct Aligned32 {
+  using value_type = T;
+  Aligned32() = default;
+  template <class U> Aligned32(const Aligned32<U>&) {}
+  T* allocate(std::size_t n) {
+    return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(32)));
+  }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(32)); }
+  template <class U> bool operator==(const Aligned32<U>&) const { return true; }
+};
 
 struct Options {
   int threads = 0;         ///< OpenMP threads (<= 0: OpenMP default)
@@ -185,16 +198,28 @@ public:
 
 private:
   template <bool Friction, bool Damping> void run(std::int64_t n);
-  template <bool Friction> void compute_forces();
+  /// the next step's leapfrog, done by the SIMD gather block by block (Simulation::run):
+  /// damping, dt, zeta, the blow-up limit in; the largest squared displacement since the
+  /// Verlet build, a move past the limit, and whether it was done, out
+  struct NextStep {
+    bool damping = false;
+    double dt = 0.0, zeta = 0.0, lim = 0.0;
+    double dmax2 = 0.0;
+    bool bad = false, done = false;
+  };
+  template <bool Friction> void compute_forces(NextStep* next = nullptr);
   void compute_forces_static();
-  void gather(bool friction);
+  void gather(bool friction, NextStep* next = nullptr);
+  ParticleBatch particle_batch(double dt, double zeta, double lim);
+  void sync_xr();
   void update_walls();
   double unbalanced_ratio(int min_contacts) const; ///< METHODS 2.4 over >= min_contacts
   void maybe_rebuild(double dmax2);
   double max_displacement2() const;
-  template <bool Friction> void gather_particles();
+  template <bool Friction> void gather_particles(NextStep* next);
   void rebuild();
   void build_gather_lists();
+  void apply_live_changes();
   void update_pair_stiffness();
   void update_particle_properties(bool rescale_radius = true);
   void update_dt();
@@ -216,14 +241,25 @@ private:
   std::vector<std::uint8_t> fraction_;
   std::vector<double> r_, m_, inv_m_, inv_i_, kn_, kt_;
   std::vector<Vec3> x_, v_, w_, f_, t_;
+  // the SIMD kernels' copy of x_ and r_: {x, y, z, r} per particle; written by sync_xr (new
+  // x_ or r_) and by the SIMD leapfrog
+  std::vector<double, Aligned32<double>> xr_;
   // Verlet pairs (sorted by a then b), their history and their last force
   PairArrays pairs_;
   std::vector<std::int32_t> own_start_;          // CSR: pairs with a == i
   std::vector<std::int32_t> in_start_, in_list_; // CSR: pairs with b == i
-  // the SIMD gather's lists (GatherBatch): the particles by their pair count, and per
-  // particle its pairs with a == i then those with b == i (bit 31)
-  std::vector<std::int32_t> gorder_, gstart_;
+  // the SIMD gather's lists (GatherBatch): the particles by their live pair count, and per
+  // particle its slots: its live pairs with a == i then those with b == i (bit 31), glive_ of
+  // them, then the others; gpos_: a particle's position in gorder_
+  std::vector<std::int32_t> gorder_, gstart_, glive_, gpos_;
   std::vector<std::uint32_t> gentry_;
+  std::vector<std::vector<std::int32_t>> live_changes_; // per thread, one pair pass
+  // the SIMD pair pass: touching pairs per block of the last pass, the threads' block ranges
+  std::vector<std::int32_t> block_touch_;
+  std::vector<std::int64_t> split_pairs_;
+  // the SIMD gather: live entries per block of particles, the threads' block ranges
+  std::vector<std::int32_t> gblock_live_;
+  std::vector<std::int64_t> split_gather_;
   std::vector<double> kn_pair_, kt_pair_; // the SIMD pair pass's K_n, K_t per Verlet pair
   // wall candidates (sorted by particle then wall)
   std::vector<std::int32_t> wp_;
