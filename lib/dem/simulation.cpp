@@ -383,10 +383,11 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
   // history (METHODS 2.1)
   auto separate = [&](std::int64_t c) {
     pairs_.fn[c] = 0.0;
-    pairs_.out[c].force.setZero();
     if constexpr (Friction) {
       pairs_.out[c] = PairOut{};
       pairs_.ft[c].setZero();
+    } else {
+      pairs_.out[c].force.setZero(); // the frictionless law writes only the force
     }
   };
   const Kernel kernel = kernel_;
