@@ -30,7 +30,7 @@ Kernel resolve_kernel(Kernel requested) {
     if (has_avx512)
       return Kernel::avx512;
     [[fallthrough]];
-  case Kernel::automatic: // avx2: 8 lanes were not faster on the AMD EPYC (Zen 4) measured
+  case Kernel::automatic: // avx2: 8 lanes are not faster on the AMD EPYC (Zen 5) measured (README)
   case Kernel::avx2:
     return has_avx2 ? Kernel::avx2 : Kernel::scalar;
   }
