@@ -88,7 +88,7 @@ void write_impl(File& f, const std::string& path, const std::vector<T>& v,
     chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 65536 / std::max<hsize_t>(1, row)));
     H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data());
     H5Pset_shuffle(dcpl.get());
-    H5Pset_deflate(dcpl.get(), 4);
+    H5Pset_deflate(dcpl.get(), 1);
   }
   Id ds(H5Dcreate2(f.id(), path.c_str(), file_type<T>(), space.get(), H5P_DEFAULT, dcpl.get(),
                    H5P_DEFAULT),

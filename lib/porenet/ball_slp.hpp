@@ -25,17 +25,23 @@ template <int N> class SmallLp {
 public:
   using VecN = Eigen::Matrix<double, N, 1>;
   std::vector<VecN> G;
-  std::vector<double> h, gnorm; // gnorm: |G_j|
+  std::vector<double> h;
 
   void clear() {
     G.clear();
     h.clear();
-    gnorm.clear();
+    gnorm_.clear();
   }
   void add(const VecN& g, double rhs) {
     G.push_back(g);
     h.push_back(rhs);
-    gnorm.push_back(g.norm());
+    gnorm_.push_back(-1.0);
+  }
+  /// |G_j|, computed on first use (the ratio test needs it only for rows the move descends)
+  double gnorm(int j) const {
+    if (gnorm_[j] < 0.0)
+      gnorm_[j] = G[j].norm();
+    return gnorm_[j];
   }
 
   bool solve(VecN& y, int max_pivots = 64) const {
@@ -69,7 +75,8 @@ public:
         const double pn = 1e-14 * p.norm();
         for (int j = 0; j < m; ++j) {
           const double gp = G[j].dot(p);
-          if (gp >= -pn * gnorm[j])
+          // gp >= -pn |G_j| (the test without |G_j| where it cannot fail: pn |G_j| >= 0)
+          if (gp >= 0.0 || gp >= -pn * gnorm(j))
             continue;
           bool in = false;
           for (int k = 0; k < nw; ++k)
@@ -110,6 +117,9 @@ public:
     }
     return false;
   }
+
+private:
+  mutable std::vector<double> gnorm_; // |G_j|, or -1 before its first use
 };
 
 /// The solids and linear rows of a maximal-ball problem in D dimensions (D = 3: a ball in
