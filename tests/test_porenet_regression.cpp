@@ -62,16 +62,29 @@ TEST_CASE("pore-network regression: gap-graded packing, counts, d50, 1 and 2 thr
   // +0.28 %. SLSQP stops at xtol 1e-6 below the maximum (8 % of the fallback balls of a
   // 25k state were 1e-6 to 1e-4 smaller than the exact ones), and the merging rules
   // compare radii and overlaps, so pores near a threshold change; SLSQP's own change from
-  // --tol 1e-6 to 1e-8 moves the 25k state's d50 by as much (README "Pore network")
+  // --tol 1e-6 to 1e-8 moves the 25k state's d50 by as much (README "Pore network").
+  // Since 2026-12-18 a climb trapped inside a solid restarts from the tetrahedron's (the
+  // sub-domain's) own spheres' centroid and from its bounds' centre before SLSQP: before,
+  // 5 tetrahedra of this packing kept a ball of radius 0 (SLSQP from the seed found none),
+  // now none; one more constriction (5,286 -> 5,287), 3 more plane solves, the constrictions'
+  // d50 -0.0018 %, the pores' unchanged; 392 fewer solves (13,502 -> 13,110: the trapped
+  // ones no longer loop in feasible_max_ball), 278 -> 5 failures
   CHECK(a.stats.tets == 10999);
   CHECK(a.pores.size() == 1567);
-  CHECK(a.constrictions.size() == 5286);
-  CHECK(a.stats.solver.calls == 13502);
-  CHECK(a.stats.solver.evaluations == 51560);
-  CHECK(a.stats.plane_solver.calls == 7787);
+  CHECK(a.constrictions.size() == 5287);
+  CHECK(a.stats.solver.calls == 13110);
+  CHECK(a.stats.solver.evaluations == 47885);
+  CHECK(a.stats.solver.failures == 5);
+  CHECK(a.stats.plane_solver.calls == 7790);
   CHECK(a.stats.fast_path == 8619);
   CHECK(a.psd_number.quantile(0.5) == Approx(1.22518504486488e-3).epsilon(1e-12));
-  CHECK(a.csd_number.quantile(0.5) == Approx(0.87794862250693e-3).epsilon(1e-12));
+  CHECK(a.csd_number.quantile(0.5) == Approx(0.87793303695978e-3).epsilon(1e-12));
+  // the spheres of this packing do not overlap (RSA): every tetrahedron keeps void, and its
+  // maximal ball a radius > 0
+  long zero_balls = 0;
+  for (const auto& b : a.tet_ball)
+    zero_balls += !(b.r > 0.0);
+  CHECK(zero_balls == 0);
 
   const Network b = build(s, 2);
   REQUIRE(b.pores.size() == a.pores.size());
