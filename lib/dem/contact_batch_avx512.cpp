@@ -40,18 +40,11 @@ struct Idx {
                                             long long i6, long long i7) {
   return _mm512_permutex2var_pd(a, _mm512_set_epi64(i7, i6, i5, i4, i3, i2, i1, i0), b);
 }
-/// the two doubles p[0..1] in the 128-bit lane k of v
-[[gnu::always_inline]] inline __m512d ins2(__m512d v, const double* p, int k) {
-  const __m128 q = _mm_castpd_ps(_mm_loadu_pd(p));
-  const __m512 f = _mm512_castpd_ps(v);
-  switch (k) {
-  case 1:
-    return _mm512_castps_pd(_mm512_insertf32x4(f, q, 1));
-  case 2:
-    return _mm512_castps_pd(_mm512_insertf32x4(f, q, 2));
-  default:
-    return _mm512_castps_pd(_mm512_insertf32x4(f, q, 3));
-  }
+/// the two doubles p[0..1] in the 128-bit lane K (1-3) of v
+template <int K> [[gnu::always_inline]] inline __m512d ins2(__m512d v, const double* p) {
+  static_assert(K >= 1 && K <= 3);
+  return _mm512_castps_pd(
+      _mm512_insertf32x4(_mm512_castpd_ps(v), _mm_castpd_ps(_mm_loadu_pd(p)), K));
 }
 /// the 128-bit lane K of v
 template <int K> [[gnu::always_inline]] inline __m128d lane2(__m512d v) {
@@ -66,8 +59,8 @@ template <int K> [[gnu::always_inline]] inline __m128d lane2(__m512d v) {
   const std::ptrdiff_t* o = j.i3;
   __m512d ev = _mm512_castpd128_pd512(_mm_loadu_pd(p + o[0]));
   __m512d od = _mm512_castpd128_pd512(_mm_loadu_pd(p + o[1]));
-  ev = ins2(ins2(ins2(ev, p + o[2], 1), p + o[4], 2), p + o[6], 3);
-  od = ins2(ins2(ins2(od, p + o[3], 1), p + o[5], 2), p + o[7], 3);
+  ev = ins2<3>(ins2<2>(ins2<1>(ev, p + o[2]), p + o[4]), p + o[6]);
+  od = ins2<3>(ins2<2>(ins2<1>(od, p + o[3]), p + o[5]), p + o[7]);
   return {vd(_mm512_unpacklo_pd(ev, od)), vd(_mm512_unpackhi_pd(ev, od)), at(p + 2, o)};
 }
 /// p[o[l]] = v[l]

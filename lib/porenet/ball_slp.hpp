@@ -37,7 +37,8 @@ public:
     h.push_back(rhs);
     gnorm_.push_back(-1.0);
   }
-  /// |G_j|, computed on first use (the ratio test needs it only for rows the move descends)
+  /// |G_j|, computed on first use (the ratio test needs it only for rows the move descends;
+  /// so solve() writes this cache: one SmallLp per thread, and rows only through add())
   double gnorm(int j) const {
     if (gnorm_[j] < 0.0)
       gnorm_[j] = G[j].norm();

@@ -191,16 +191,19 @@ Ball max_ball(const BallProblem& p, const Ball& seed, Optimizer which, double to
       // the climb is monotone: from a seed inside a solid it can end trapped against the
       // bounds at a negative clearance (2 % of the solves on a loose 25k state, most of them
       // repeats of 76 problems in feasible_max_ball's loop). It is climbed again from the
-      // centroid of the sub-domain's own spheres and from the centre of the bounds, the
+      // centroid of the problem's own spheres and from the centre of the bounds, the
       // larger ball kept: on that state both gave a ball where SLSQP from the seed (the
       // fallback until 2026-12-18) gave none in 2,640 of 2,650 solves, and a larger one in
       // the other 10. SLSQP stays the last resort (a failure of the exact solve; its call and
       // evaluations are counted too)
       ++st.failures;
+      // (a problem cut down to the spheres near the seeds may keep none of its own: then the
+      // centroid of all its spheres)
       Vec3 starts[2] = {Vec3::Zero(), 0.5 * (p.lo + p.hi)};
-      for (int i = 0; i < p.n_own; ++i)
+      const int n_c = p.n_own > 0 ? p.n_own : static_cast<int>(n);
+      for (int i = 0; i < n_c; ++i)
         starts[0] += Vec3(p.x[i], p.y[i], p.z[i]);
-      starts[0] /= std::max(1, p.n_own);
+      starts[0] /= std::max(1, n_c);
       for (Vec3& xs : starts) {
         detail::SlpResult rs;
         const double r = detail::slp_max_ball(q, xs, tol, rs);

@@ -68,7 +68,8 @@ bool locked(const BallProblem& p, const Ball& b, double act_tol);
 struct SolveStats {
   /// solves; evaluations: linear programs (exact solver) or constraint evaluations (NLopt);
   /// failures: NLopt's error returns, or exact climbs stopped at a cap or ended inside a
-  /// solid (then solved again by SLSQP)
+  /// solid (then climbed again from the own spheres' centroid and the bounds' centre, SLSQP
+  /// last)
   long calls = 0, evaluations = 0, failures = 0;
   long max_constraints = 0, max_evaluations = 0; ///< largest problem, most evaluations of one solve
 };
