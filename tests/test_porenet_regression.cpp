@@ -85,6 +85,8 @@ TEST_CASE("pore-network regression: gap-graded packing, counts, d50, 1 and 2 thr
   for (const auto& b : a.tet_ball)
     zero_balls += !(b.r > 0.0);
   CHECK(zero_balls == 0);
+  CHECK(a.stats.zero_radius_tets == zero_balls); // the count the file's /summary reports
+  CHECK(a.stats.zero_radius_pores == 0);
 
   const Network b = build(s, 2);
   REQUIRE(b.pores.size() == a.pores.size());
@@ -112,6 +114,7 @@ TEST_CASE("pore-network regression: gap-graded packing, counts, d50, 1 and 2 thr
   CHECK(b.stats.plane_solver.calls == a.stats.plane_solver.calls);
   CHECK(b.stats.closed_form == a.stats.closed_form);
   CHECK(b.stats.overlap_tets == a.stats.overlap_tets);
+  CHECK(b.stats.zero_radius_tets == a.stats.zero_radius_tets);
   CHECK(b.psd_volume.cum == a.psd_volume.cum);
   CHECK(b.csd_number.size == a.csd_number.size);
 }

@@ -156,12 +156,13 @@ int main(int argc, char** argv) {
                   "%.3f, constrictions %.3f, distributions %.3f\n",
                   t.triangulation, t.inscribed, t.merging, t.pores, t.constrictions,
                   t.distributions);
-      std::printf("indicators: closed-form rejected %ld of %ld tetrahedra, NLopt calls %ld "
-                  "(failures %ld), plane NLopt %ld (failures %ld), fast path %ld, centres "
-                  "outside their pore %ld, tetrahedra with sphere overlap/face crossing %ld\n",
+      std::printf("indicators: closed-form rejected %ld of %ld tetrahedra, ball solves %ld "
+                  "(failures %ld), plane solves %ld (failures %ld), fast path %ld, centres "
+                  "outside their pore %ld, tetrahedra with sphere overlap/face crossing %ld, "
+                  "balls of radius 0: %ld tetrahedra, %ld pores\n",
                   st.closed_form_rejected, st.tets, st.solver.calls, st.solver.failures,
                   st.plane_solver.calls, st.plane_solver.failures, st.fast_path, st.centre_outside,
-                  st.overlap_tets);
+                  st.overlap_tets, st.zero_radius_tets, st.zero_radius_pores);
       std::printf("wrote %s in %.3f s\n", out->c_str(), run.seconds());
       return 0;
     });

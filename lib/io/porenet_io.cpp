@@ -177,6 +177,8 @@ void write_porenet_file(const std::string& path, const Network& net, const Poren
     S("plane_solver_calls", double(st.plane_solver.calls));
     S("plane_solver_failures", double(st.plane_solver.failures));
     S("overlap_tets", double(st.overlap_tets));
+    S("zero_radius_tets", double(st.zero_radius_tets));
+    S("zero_radius_pores", double(st.zero_radius_pores));
     S("centre_outside", double(st.centre_outside));
 
     f.group("/timings");

@@ -141,12 +141,15 @@ Network build_network(const std::vector<Vec3>& pos, const std::vector<double>& r
     for (int t = 0; t < nt; ++t) {
       if (tover[t])
         ++st.overlap_tets;
+      st.zero_radius_tets += !(net.tet_ball[t].r > 0.0);
       Pore& P = net.pores[net.tet_pore[t]];
       P.volume += tvol[t];
       P.void_volume += tvoid[t];
       ++P.n_tets;
     }
   }
+  for (const Pore& P : net.pores)
+    st.zero_radius_pores += !(P.radius > 0.0);
   net.time.pores = since(t0);
 
   // METHODS 6.4 constrictions: shared faces of two pores, grouped by shared edges

@@ -78,6 +78,9 @@ struct Stats {
   long fast_path = 0; ///< merged balls equal to a locked, feasible seed (no NLopt call)
   SolveStats solver, plane_solver;
   long overlap_tets = 0; ///< tetrahedra whose sphere pairs overlap or cross faces (volume warning)
+  /// tetrahedra and pores whose maximal ball has radius 0: no void found (a solve whose
+  /// every start ended inside a solid, or solids that cover the whole bounds)
+  long zero_radius_tets = 0, zero_radius_pores = 0;
   long boundary_pores = 0, boundary_constrictions = 0;
   long centre_outside = 0; ///< pores whose inscribed centre lies outside them (new criterion)
 };
