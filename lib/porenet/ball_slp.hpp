@@ -38,14 +38,14 @@ public:
     gnorm_.push_back(-1.0);
   }
   /// |G_j|, computed on first use (the ratio test needs it only for rows the move descends;
-  /// so solve() writes this cache: one SmallLp per thread, and rows only through add())
-  double gnorm(int j) const {
+  /// so solve() writes this cache; rows only through add())
+  double gnorm(int j) {
     if (gnorm_[j] < 0.0)
       gnorm_[j] = G[j].norm();
     return gnorm_[j];
   }
 
-  bool solve(VecN& y, int max_pivots = 64) const {
+  bool solve(VecN& y, int max_pivots = 64) {
     const int m = static_cast<int>(G.size());
     int work[N];
     int nw = 0;
@@ -120,7 +120,7 @@ public:
   }
 
 private:
-  mutable std::vector<double> gnorm_; // |G_j|, or -1 before its first use
+  std::vector<double> gnorm_; // |G_j|, or -1 before its first use
 };
 
 /// The solids and linear rows of a maximal-ball problem in D dimensions (D = 3: a ball in
