@@ -63,13 +63,40 @@ TEST_CASE("sphere inside a tetrahedron: sector, cap correction, full cover", "[p
   // crossing it with the cap's base disk inside the face: sector minus the whole cap
   const double R = 1.2, hc = R - h;
   const double cap = M_PI * hc * hc * (3 * R - hc) / 3;
-  // (midpoint rule on the sub-triangles the sphere surface crosses: first order in
-  // their size; the face here is 15 disk radii wide, a severe case)
-  CHECK(sphere_in_tet(o, R, a, b, c) == Approx(omega * R * R * R / 3 - cap).epsilon(3e-4));
-  CHECK(sphere_in_tet(o, R, a, b, c, 10) == Approx(omega * R * R * R / 3 - cap).epsilon(4e-5));
+  // (closed form: the face here is 15 disk radii wide)
+  CHECK(sphere_in_tet(o, R, a, b, c) == Approx(omega * R * R * R / 3 - cap).epsilon(1e-12));
   // covering the whole tetrahedron: its volume
   CHECK(sphere_in_tet(o, 20.0, a, b, c) ==
         Approx(std::abs(tet_signed_volume(o, a, b, c))).epsilon(1e-12));
+}
+
+TEST_CASE("sphere inside tetrahedra: a cube's fan of faces sums to sphere minus six caps",
+          "[porenet]") {
+  // a sphere of radius R at the centre of the cube [-s, s]^3, s < R < s sqrt(2): it crosses
+  // every face and its six caps do not meet, so the cube holds 4/3 pi R^3 - 6 cap(R - s).
+  // Each face is fanned into 4 tetrahedra from an off-centre point: the disk the sphere cuts
+  // from the face crosses their edges (the closed form's general case)
+  for (const double R : {1.05, 1.3, 1.41}) {
+    const double s = 1.0;
+    double total = 0;
+    for (int ax = 0; ax < 3; ++ax)
+      for (int sg = -1; sg <= 1; sg += 2) {
+        const int i1 = (ax + 1) % 3, i2 = (ax + 2) % 3;
+        const double uv[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        Vec3 q[4];
+        for (int m = 0; m < 4; ++m) {
+          q[m][ax] = sg * s;
+          q[m][i1] = uv[m][0] * s;
+          q[m][i2] = uv[m][1] * s;
+        }
+        const Vec3 p = 0.1 * q[0] + 0.5 * q[1] + 0.25 * q[2] + 0.15 * q[3];
+        for (int m = 0; m < 4; ++m)
+          total += sphere_in_tet(Vec3::Zero(), R, p, q[m], q[(m + 1) % 4]);
+      }
+    const double hc = R - s;
+    const double exact = 4.0 / 3.0 * M_PI * R * R * R - 6 * M_PI * hc * hc * (3 * R - hc) / 3;
+    CHECK(total == Approx(exact).epsilon(1e-12));
+  }
 }
 
 TEST_CASE("four touching spheres: one pore, four face constrictions", "[porenet]") {

@@ -22,50 +22,75 @@ double solid_angle(const Vec3& o, const Vec3& a, const Vec3& b, const Vec3& c) {
 }
 
 namespace {
-// closest distance from o to the triangle (a, b, c)
-double dist_to_triangle(const Vec3& o, const Vec3& a, const Vec3& b, const Vec3& c) {
-  // Ericson, Real-Time Collision Detection, 5.1.5 (closest point on triangle)
-  const Vec3 ab = b - a, ac = c - a, ap = o - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0)
-    return (o - a).norm();
-  const Vec3 bp = o - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3)
-    return (o - b).norm();
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0)
-    return (o - (a + ab * (d1 / (d1 - d3)))).norm();
-  const Vec3 cp = o - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6)
-    return (o - c).norm();
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0)
-    return (o - (a + ac * (d2 / (d2 - d6)))).norm();
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return (o - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
-  const double den = 1.0 / (va + vb + vc);
-  return (o - (a + ab * (vb * den) + ac * (vc * den))).norm();
-}
+// The part of the triangle (F, x, y) inside the disk |p| <= a of its plane (F the disk's
+// centre, x and y in the plane's coordinates about F), seen from the sphere centre o at
+// height h above F (a^2 + h^2 = R^2): adds its signed area to area_in and the signed solid
+// angle of (F, x, y) outside the disk to omega_out. The segment xy splits at the circle into
+// pieces inside (triangles from F) and outside (circular sectors of the disk from F).
+struct DiskCut {
+  double a, h, R;
+  double area_in = 0, omega_out = 0;
 
-// (1/3) \int_{abc} min(h, h R^3/rho^3) dA on one sub-triangle
-double cut_integral(const Vec3& o, double R, double h, const Vec3& a, const Vec3& b, const Vec3& c,
-                    int depth) {
-  const double ra = (a - o).norm(), rb = (b - o).norm(), rc = (c - o).norm();
-  const double area = 0.5 * (b - a).cross(c - a).norm();
-  if (std::max({ra, rb, rc}) <= R)
-    return h * area / 3.0; // inside the sphere: cone volume
-  if (dist_to_triangle(o, a, b, c) >= R)
-    return solid_angle(o, a, b, c) * R * R * R / 3.0;
-  if (depth == 0) {
-    const double rho = ((a + b + c) / 3.0 - o).norm();
-    return h * area / 3.0 * std::min(1.0, std::pow(R / rho, 3));
+  // signed solid angle at o of the plane triangle (F, x, y) (Van Oosterom & Strackee with
+  // o - F = (0, 0, h), divided through by h)
+  double omega_tri(const Eigen::Vector2d& x, const Eigen::Vector2d& y) const {
+    const double bx = std::sqrt(x.squaredNorm() + h * h), by = std::sqrt(y.squaredNorm() + h * h);
+    const double num = x.x() * y.y() - x.y() * y.x();
+    return 2.0 * std::atan2(num, bx * by + h * (bx + by) + x.dot(y) + h * h);
   }
-  const Vec3 ab = 0.5 * (a + b), bc = 0.5 * (b + c), ca = 0.5 * (c + a);
-  return cut_integral(o, R, h, a, ab, ca, depth - 1) + cut_integral(o, R, h, ab, b, bc, depth - 1) +
-         cut_integral(o, R, h, ca, bc, c, depth - 1) + cut_integral(o, R, h, ab, bc, ca, depth - 1);
+  void inside(const Eigen::Vector2d& x, const Eigen::Vector2d& y) {
+    area_in += 0.5 * (x.x() * y.y() - x.y() * y.x());
+  }
+  void outside(const Eigen::Vector2d& x, const Eigen::Vector2d& y) {
+    // the disk's sector of angle phi: area phi a^2 / 2, solid angle phi (1 - h / R) (a
+    // cone of half-angle acos(h / R)); the rest of (F, x, y) is outside the sphere
+    const double phi = std::atan2(x.x() * y.y() - x.y() * y.x(), x.dot(y));
+    area_in += 0.5 * phi * a * a;
+    omega_out += omega_tri(x, y) - phi * (1.0 - h / R);
+  }
+  void edge(const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
+    const Eigen::Vector2d d = q - p;
+    const double A = d.squaredNorm(), B = p.dot(d), C = p.squaredNorm() - a * a;
+    if (!(A > 0))
+      return;
+    const double disc = B * B - A * C;
+    if (disc <= 0) {
+      outside(p, q);
+      return;
+    }
+    const double s = std::sqrt(disc);
+    const double t1 = (-B - s) / A, t2 = (-B + s) / A; // |p + t d| = a
+    if (t2 <= 0 || t1 >= 1) {
+      outside(p, q);
+      return;
+    }
+    const double u1 = std::max(t1, 0.0), u2 = std::min(t2, 1.0);
+    const Eigen::Vector2d x1 = u1 > 0 ? Eigen::Vector2d(p + u1 * d) : p;
+    const Eigen::Vector2d x2 = u2 < 1 ? Eigen::Vector2d(p + u2 * d) : q;
+    if (u1 > 0)
+      outside(p, x1);
+    inside(x1, x2);
+    if (u2 < 1)
+      outside(x2, q);
+  }
+};
+
+// METHODS 6.4: the part of the sphere (o, R) in the tetrahedron (o, a, b, c) when the sphere
+// crosses the plane of abc (h < R): along each direction of the cone from o over abc the
+// sphere reaches min(R, distance to the plane), so with D the disk the sphere cuts from the
+// plane, V = (h / 3) A(abc n D) + (R^3 / 3) Omega(abc \ D), in closed form
+double cut_volume(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 n = (b - a).cross(c - a).normalized();
+  const double s = (o - a).dot(n);
+  const Vec3 F = o - s * n; // the foot of o on the plane
+  const Vec3 e1 = (b - a).normalized(), e2 = n.cross(e1);
+  auto in_plane = [&](const Vec3& v) { return Eigen::Vector2d((v - F).dot(e1), (v - F).dot(e2)); };
+  const Eigen::Vector2d P[3] = {in_plane(a), in_plane(b), in_plane(c)}; // counter-clockwise
+  DiskCut dc{std::sqrt(std::max(0.0, R * R - s * s)), std::abs(s), R};
+  for (int i = 0; i < 3; ++i)
+    dc.edge(P[i], P[(i + 1) % 3]);
+  // (a, b, c) runs counter-clockwise about n, so both sums are >= 0 up to rounding
+  return std::max(0.0, dc.h * dc.area_in / 3.0) + std::max(0.0, dc.omega_out) * R * R * R / 3.0;
 }
 
 // Chooses among the roots of a R^2 + 2 b R + c0 = 0 (centre x = u + R v).
@@ -182,13 +207,14 @@ TangentBall tangent_disk_3(const std::array<Vec3, 3>& c, const std::array<double
   return pick_root<2>(qa, qb, qc, u, v, scale, inside, c[0], basis);
 }
 
-double sphere_in_tet(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c,
-                     int depth) {
+double sphere_in_tet(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 n = (b - a).cross(c - a).normalized();
   const double h = std::abs((o - a).dot(n));
   if (h >= R)
     return solid_angle(o, a, b, c) * R * R * R / 3.0; // Omega R^3 / 3
-  return cut_integral(o, R, h, a, b, c, depth);
+  if (std::max({(a - o).norm(), (b - o).norm(), (c - o).norm()}) <= R)
+    return h * 0.5 * (b - a).cross(c - a).norm() / 3.0; // the whole tetrahedron
+  return cut_volume(o, R, a, b, c);
 }
 
 double face_void_area(const std::array<Vec3, 3>& c, const std::array<double, 3>& r) {

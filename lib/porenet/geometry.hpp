@@ -29,12 +29,10 @@ double solid_angle(const Vec3& o, const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// Volume of the part of the sphere (o, R) inside the tetrahedron (o, a, b, c) (m3):
 /// METHODS 6.4's sector Omega R^3 / 3 when the sphere does not reach the opposite face;
-/// when it crosses that face, V = (h/3) \int_{abc} min(1, R^3/|x - o|^3) dA (h = height of o
-/// above the face), integrated exactly on sub-triangles wholly inside or outside the
-/// sphere (area, solid angle) and by the midpoint rule on the others after `depth`
-/// subdivisions into 4. Overlaps with the other vertex spheres are not handled here.
-double sphere_in_tet(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c,
-                     int depth = 7);
+/// when it crosses that face, V = (h/3) A(abc n D) + (R^3/3) Omega(abc \ D) in closed form
+/// (h = height of o above the face, D = the disk the sphere cuts from the face's plane).
+/// Overlaps with the other vertex spheres are not handled here.
+double sphere_in_tet(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// Result of the tangency problem of METHODS 6.2 for one tetrahedron.
 struct TangentBall {
