@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   // kernel saves a third of the page faults (25k state: 37,400 -> 26,900; peak 108 -> 122 MB)
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  prefer_huge_pages(argv); // 2 MB pages for the heap (common.hpp; ERODEM_HUGE_PAGES=0: off)
   return tool_main("build-porenet", argc, argv, [&](CLI::App& app, const ToolRun& run) {
     app.description(
         "Pore network of a state file (METHODS 6): CGAL regular triangulation of the particle\n"
@@ -37,7 +38,11 @@ int main(int argc, char** argv) {
         "boundary pore (/pores/walls bit w set, w = 2*axis + side). Distributions use interior\n"
         "pores and constrictions only (all of them when none is interior).\n"
         "Skeleton: a particle with >= 2 strong contacts (normal force above the mean of the\n"
-        "particle-particle contacts), METHODS 4.");
+        "particle-particle contacts), METHODS 4.\n"
+        "Memory: on glibc >= 2.35 with the kernel's THP mode \"madvise\" the tool runs itself\n"
+        "once more with GLIBC_TUNABLES=glibc.malloc.hugetlb=1 (2 MB pages for the heap: the same\n"
+        "network, fewer page faults); ERODEM_HUGE_PAGES=0, or GLIBC_TUNABLES already set, keeps\n"
+        "the process as started.");
     auto in = std::make_shared<std::string>();
     auto out = std::make_shared<std::string>();
     auto crit = std::make_shared<std::string>("new");

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <iostream>
@@ -24,6 +25,12 @@
 #include <sstream>
 #include <string>
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <gnu/libc-version.h>
+#endif
+#if __has_include(<valgrind/valgrind.h>)
+#include <valgrind/valgrind.h>
+#endif
 #include <utility>
 #include <vector>
 
@@ -201,6 +208,47 @@ private:
   const CLI::App* app_;
   WallTimer timer_;
 };
+
+/// Transparent huge pages for the heap (a process setting, not a result: the outputs are the
+/// same bytes). glibc (2.35+) backs malloc's memory with 2 MB pages when GLIBC_TUNABLES holds
+/// glibc.malloc.hugetlb=1, and reads that only at start, so a tool that asks for it runs
+/// itself again once with it set (execv of /proc/self/exe, the same arguments). It does not
+/// when GLIBC_TUNABLES is already set (the user's setting is kept; this also ends the
+/// re-run), when ERODEM_HUGE_PAGES=0, when the kernel's THP mode is not "madvise" ("always"
+/// needs nothing, "never" gives nothing), under valgrind or a sanitizer's allocator, or off
+/// glibc; if execv fails the tool goes on as it is. build-porenet on this project's 2-core
+/// VM: 26,956 -> 1,851 page faults and 2.38 -> 2.13 s on a 25k-sphere state (README
+/// "Pore network").
+inline void prefer_huge_pages(char** argv) {
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+  if (std::getenv("GLIBC_TUNABLES") != nullptr)
+    return;
+  if (const char* e = std::getenv("ERODEM_HUGE_PAGES"); e != nullptr && std::string(e) == "0")
+    return;
+#if defined(RUNNING_ON_VALGRIND)
+  if (RUNNING_ON_VALGRIND)
+    return;
+#endif
+  int major = 0, minor = 0;
+  if (std::sscanf(gnu_get_libc_version(), "%d.%d", &major, &minor) != 2 ||
+      major * 1000 + minor < 2035)
+    return;
+  std::FILE* f = std::fopen("/sys/kernel/mm/transparent_hugepage/enabled", "r");
+  if (f == nullptr)
+    return;
+  char mode[128] = {};
+  const bool read = std::fgets(mode, sizeof mode, f) != nullptr;
+  std::fclose(f);
+  if (!read || std::string(mode).find("[madvise]") == std::string::npos)
+    return;
+  if (setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1", 1) != 0)
+    return;
+  execv("/proc/self/exe", argv);
+  unsetenv("GLIBC_TUNABLES"); // execv failed: run as we are
+#else
+  (void)argv;
+#endif
+}
 
 /// `setup` adds options to the app and returns the work to run after parsing; the work gets
 /// its provenance from `run` (ToolRun::provenance).
