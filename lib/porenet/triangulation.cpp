@@ -88,25 +88,6 @@ Triangulation::Triangulation(const std::vector<Vec3>& pos, const std::vector<dou
       nbr[k][j] = rt.is_infinite(nb) ? -1 : nb->info();
     }
   }
-  // vertex adjacency from the finite edges
-  std::vector<std::pair<int, int>> edges;
-  for (auto e = rt.finite_edges_begin(); e != rt.finite_edges_end(); ++e) {
-    const int a = e->first->vertex(e->second)->info(), b = e->first->vertex(e->third)->info();
-    edges.emplace_back(a, b);
-  }
-  adj_start.assign(n + 1, 0);
-  for (auto [a, b] : edges) {
-    ++adj_start[a + 1];
-    ++adj_start[b + 1];
-  }
-  for (std::size_t i = 0; i < n; ++i)
-    adj_start[i + 1] += adj_start[i];
-  adj.resize(adj_start[n]);
-  std::vector<int> fill(adj_start.begin(), adj_start.end() - 1);
-  for (auto [a, b] : edges) {
-    adj[fill[a]++] = b;
-    adj[fill[b]++] = a;
-  }
 }
 
 int Triangulation::locate(const Vec3& p, int hint, bool* inside) const {

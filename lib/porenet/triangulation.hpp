@@ -26,8 +26,6 @@ public:
   std::vector<std::array<int, 4>> vert;
   /// tetrahedron across the face opposite vertex k; -1 = outside the convex hull
   std::vector<std::array<int, 4>> nbr;
-  /// vertex adjacency (particles joined by an edge), CSR: adj[adj_start[i] .. adj_start[i+1])
-  std::vector<int> adj_start, adj;
   /// particles requested but not vertices (hidden by larger weights in the regular triangulation)
   std::vector<int> hidden;
 
