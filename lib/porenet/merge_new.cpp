@@ -263,6 +263,12 @@ private:
     const Ball seeds[2] = {S.ball.r >= O.ball.r ? S.ball : O.ball,
                            S.ball.r >= O.ball.r ? O.ball : S.ball};
     const int hint = S.ball.r >= O.ball.r ? S.ctet : O.ctet;
+    // where each seed's centre lies (located when its ball was set)
+    const int seed_tet[2] = {hint, S.ball.r >= O.ball.r ? O.ctet : S.ctet};
+    const bool seed_in[2] = {S.ball.r >= O.ball.r ? S.c_inside : O.c_inside,
+                             S.ball.r >= O.ball.r ? O.c_inside : S.c_inside};
+    const bool seed0_is_s = S.ball.r >= O.ball.r;
+    int kept = -1; // the seed kept as the merged ball (fast path), if any
     for (int t : O.tets)
       dom_of_[t] = a;
     S.tets.insert(S.tets.end(), O.tets.begin(), O.tets.end());
@@ -294,15 +300,17 @@ private:
     O.verts.shrink_to_fit();
     O.nbrs.clear();
     O.extra = {};
+    std::vector<int> o_cut = std::move(O.cut);
     O.cut = {};
     ++S.ver;
     // METHODS 6.2: recompute the merged sub-domain's inscribed sphere, seeded by the parts'
     Ball best;
     bool done = false;
     if (is_constrained(opt_.optimizer)) {
-      for (const Ball& s : seeds) {
-        if (keeps_seed(S, s)) {
-          best = s;
+      for (int k = 0; k < 2; ++k) {
+        if (keeps_seed(S, seeds[k])) {
+          best = seeds[k];
+          kept = k;
           done = true;
           ++net_.stats.fast_path;
           break;
@@ -328,8 +336,20 @@ private:
       }
     }
     S.ball = best;
-    find_cutters(S);
-    S.ctet = tri_.locate(best.c, hint, &S.c_inside);
+    // the cutters depend on the ball alone: a kept seed brings its part's
+    if (kept >= 0 && (kept == 0) == seed0_is_s) {
+      // S's own ball: S.cut holds its cutters already
+    } else if (kept >= 0) {
+      S.cut = std::move(o_cut);
+    } else {
+      find_cutters(S);
+    }
+    if (kept >= 0) { // the same centre: its tetrahedron is known
+      S.ctet = seed_tet[kept];
+      S.c_inside = seed_in[kept];
+    } else {
+      S.ctet = tri_.locate(best.c, hint, &S.c_inside);
+    }
     return a;
   }
 
