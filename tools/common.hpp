@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -24,6 +25,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <sys/stat.h>
 #include <unistd.h>
 #if defined(__GLIBC__)
 #include <gnu/libc-version.h>
@@ -209,18 +211,61 @@ private:
   WallTimer timer_;
 };
 
+// a sanitizer's allocator replaces malloc (the tunable would do nothing): gcc says so with
+// __SANITIZE_*__, clang with __has_feature
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define ERODEM_SANITIZER_MALLOC 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) ||                         \
+    __has_feature(memory_sanitizer)
+#define ERODEM_SANITIZER_MALLOC 1
+#endif
+#endif
+
+/// true when /proc/self/exe is the file this code was loaded from: not when the dynamic
+/// loader was run directly (`ld.so ./tool ...`: /proc/self/exe is the loader) nor under a
+/// launcher that maps the program itself (valgrind: its tool binary), where running
+/// /proc/self/exe again would not run the tool. Any doubt (a path with a space, a file
+/// replaced since) answers false.
+inline bool exe_is_this_image() {
+  struct stat exe {};
+  if (stat("/proc/self/exe", &exe) != 0)
+    return false;
+  const auto here = reinterpret_cast<std::uintptr_t>(&exe_is_this_image);
+  std::FILE* maps = std::fopen("/proc/self/maps", "r");
+  if (maps == nullptr)
+    return false;
+  char line[4200];
+  bool same = false;
+  while (std::fgets(line, sizeof line, maps) != nullptr) {
+    unsigned long lo = 0, hi = 0;
+    char path[4096] = {};
+    if (std::sscanf(line, "%lx-%lx %*s %*s %*s %*s %4095s", &lo, &hi, path) < 2)
+      continue;
+    if (here >= lo && here < hi) {
+      struct stat img {};
+      same = path[0] == '/' && stat(path, &img) == 0 && img.st_dev == exe.st_dev &&
+             img.st_ino == exe.st_ino;
+      break;
+    }
+  }
+  std::fclose(maps);
+  return same;
+}
+
 /// Transparent huge pages for the heap (a process setting, not a result: the outputs are the
 /// same bytes). glibc (2.35+) backs malloc's memory with 2 MB pages when GLIBC_TUNABLES holds
 /// glibc.malloc.hugetlb=1, and reads that only at start, so a tool that asks for it runs
 /// itself again once with it set (execv of /proc/self/exe, the same arguments). It does not
 /// when GLIBC_TUNABLES is already set (the user's setting is kept; this also ends the
 /// re-run), when ERODEM_HUGE_PAGES=0, when the kernel's THP mode is not "madvise" ("always"
-/// needs nothing, "never" gives nothing), under valgrind or a sanitizer's allocator, or off
-/// glibc; if execv fails the tool goes on as it is. build-porenet on this project's 2-core
-/// VM: 26,956 -> 1,851 page faults and 2.38 -> 2.13 s on a 25k-sphere state (README
+/// needs nothing, "never" gives nothing), under a sanitizer's allocator, off glibc, or when
+/// /proc/self/exe is not this program (exe_is_this_image: valgrind, the loader run
+/// directly); if execv fails the tool goes on as it is. build-porenet on this project's
+/// 2-core VM: 26,956 -> 1,851 page faults and 2.38 -> 2.13 s on a 25k-sphere state (README
 /// "Pore network").
 inline void prefer_huge_pages(char** argv) {
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#if defined(__GLIBC__) && !defined(ERODEM_SANITIZER_MALLOC)
   if (std::getenv("GLIBC_TUNABLES") != nullptr)
     return;
   if (const char* e = std::getenv("ERODEM_HUGE_PAGES"); e != nullptr && std::string(e) == "0")
@@ -240,6 +285,8 @@ inline void prefer_huge_pages(char** argv) {
   const bool read = std::fgets(mode, sizeof mode, f) != nullptr;
   std::fclose(f);
   if (!read || std::string(mode).find("[madvise]") == std::string::npos)
+    return;
+  if (!exe_is_this_image())
     return;
   if (setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1", 1) != 0)
     return;

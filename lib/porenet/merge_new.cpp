@@ -263,11 +263,8 @@ private:
     const Ball seeds[2] = {S.ball.r >= O.ball.r ? S.ball : O.ball,
                            S.ball.r >= O.ball.r ? O.ball : S.ball};
     const int hint = S.ball.r >= O.ball.r ? S.ctet : O.ctet;
-    // where each seed's centre lies (located when its ball was set)
-    const int seed_tet[2] = {hint, S.ball.r >= O.ball.r ? O.ctet : S.ctet};
-    const bool seed_in[2] = {S.ball.r >= O.ball.r ? S.c_inside : O.c_inside,
-                             S.ball.r >= O.ball.r ? O.c_inside : S.c_inside};
     const bool seed0_is_s = S.ball.r >= O.ball.r;
+    const bool seed0_in = seed0_is_s ? S.c_inside : O.c_inside; // where hint's centre lies
     int kept = -1; // the seed kept as the merged ball (fast path), if any
     for (int t : O.tets)
       dom_of_[t] = a;
@@ -344,9 +341,13 @@ private:
     } else {
       find_cutters(S);
     }
-    if (kept >= 0) { // the same centre: its tetrahedron is known
-      S.ctet = seed_tet[kept];
-      S.c_inside = seed_in[kept];
+    if (kept == 0 && seed0_in) {
+      // the centre of the larger seed, in the hull: the walk from its own tetrahedron (the
+      // hint) ends there at once, so locate's answer is known. (Not for the other seed: a
+      // centre on a face shared with another tetrahedron may be located in either, as may
+      // one outside the hull, depending on where the walk starts.)
+      S.ctet = hint;
+      S.c_inside = true;
     } else {
       S.ctet = tri_.locate(best.c, hint, &S.c_inside);
     }
