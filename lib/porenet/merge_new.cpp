@@ -342,10 +342,11 @@ private:
       find_cutters(S);
     }
     if (kept == 0 && seed0_in) {
-      // the centre of the larger seed, in the hull: the walk from its own tetrahedron (the
-      // hint) ends there at once, so locate's answer is known. (Not for the other seed: a
-      // centre on a face shared with another tetrahedron may be located in either, as may
-      // one outside the hull, depending on where the walk starts.)
+      // the centre of the larger seed, in the hull: it lies in its own tetrahedron (the
+      // hint), where locate's walk from the hint ends at once when the centre is strictly
+      // inside (on a face, locate might name the neighbour across it; both contain the
+      // centre). Not for the other seed or a centre outside the hull: there the walk from
+      // the hint may end in another tetrahedron than the one stored with that seed.
       S.ctet = hint;
       S.c_inside = true;
     } else {
