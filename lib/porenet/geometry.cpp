@@ -79,9 +79,9 @@ struct DiskCut {
 // crosses the plane of abc (h < R): along each direction of the cone from o over abc the
 // sphere reaches min(R, distance to the plane), so with D the disk the sphere cuts from the
 // plane, V = (h / 3) A(abc n D) + (R^3 / 3) Omega(abc \ D), in closed form
-double cut_volume(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 n = (b - a).cross(c - a).normalized();
-  const double s = (o - a).dot(n);
+// (n: the unit normal (b - a) x (c - a), s: the signed height (o - a).n, as sphere_in_tet has them)
+double cut_volume(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c,
+                  const Vec3& n, double s) {
   const Vec3 F = o - s * n; // the foot of o on the plane
   const Vec3 e1 = (b - a).normalized(), e2 = n.cross(e1);
   auto in_plane = [&](const Vec3& v) { return Eigen::Vector2d((v - F).dot(e1), (v - F).dot(e2)); };
@@ -209,12 +209,12 @@ TangentBall tangent_disk_3(const std::array<Vec3, 3>& c, const std::array<double
 
 double sphere_in_tet(const Vec3& o, double R, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 n = (b - a).cross(c - a).normalized();
-  const double h = std::abs((o - a).dot(n));
+  const double s = (o - a).dot(n), h = std::abs(s);
   if (h >= R)
     return solid_angle(o, a, b, c) * R * R * R / 3.0; // Omega R^3 / 3
   if (std::max({(a - o).norm(), (b - o).norm(), (c - o).norm()}) <= R)
     return h * 0.5 * (b - a).cross(c - a).norm() / 3.0; // the whole tetrahedron
-  return cut_volume(o, R, a, b, c);
+  return cut_volume(o, R, a, b, c, n, s);
 }
 
 double face_void_area(const std::array<Vec3, 3>& c, const std::array<double, 3>& r) {

@@ -260,10 +260,9 @@ private:
     if (d_[a].tets.size() < d_[b].tets.size())
       std::swap(a, b);
     Dom &S = d_[a], &O = d_[b];
-    const Ball seeds[2] = {S.ball.r >= O.ball.r ? S.ball : O.ball,
-                           S.ball.r >= O.ball.r ? O.ball : S.ball};
-    const int hint = S.ball.r >= O.ball.r ? S.ctet : O.ctet;
-    const bool seed0_is_s = S.ball.r >= O.ball.r;
+    const bool seed0_is_s = S.ball.r >= O.ball.r; // the larger ball is tried first
+    const Ball seeds[2] = {seed0_is_s ? S.ball : O.ball, seed0_is_s ? O.ball : S.ball};
+    const int hint = seed0_is_s ? S.ctet : O.ctet;
     const bool seed0_in = seed0_is_s ? S.c_inside : O.c_inside; // where hint's centre lies
     int kept = -1; // the seed kept as the merged ball (fast path), if any
     for (int t : O.tets)
