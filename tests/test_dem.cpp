@@ -634,14 +634,11 @@ TEST_CASE("PairArrays gathered carries every field of the source entry and zeroe
   dem::PairArrays p;
   std::size_t fields = 0;
   dem::PairArrays::each_member([&](auto) { ++fields; });
-  CHECK(fields == 7); // a b ft nprev out (force la n_cross_ft lb) fn live
+  CHECK(fields == 4); // a b rec (ft n fn delta) live
   for (int k = 0; k < 3; ++k) {
     p.a.push_back(k);
     p.b.push_back(10 + k);
-    p.ft.push_back(Vec3(k, 1, 2));
-    p.nprev.push_back(Vec3(0, k, 1));
-    p.out.push_back(dem::PairOut{Vec3(1, 0, k), 2.5 * k, Vec3(k, k, k), 3.5 * k});
-    p.fn.push_back(1.5 * k);
+    p.rec.push_back(dem::PairRec{Vec3(k, 1, 2), Vec3(0, k, 1), 1.5 * k, 0.25 * k});
     p.live.push_back(1);
   }
   const dem::PairArrays q = p.gathered({2, -1, 0});
@@ -649,17 +646,14 @@ TEST_CASE("PairArrays gathered carries every field of the source entry and zeroe
   dem::PairArrays::each_member([&](auto m) { CHECK((q.*m).size() == 3); });
   CHECK(q.a == std::vector<std::int32_t>{2, 0, 0});
   CHECK(q.b == std::vector<std::int32_t>{12, 0, 10});
-  CHECK(q.ft[0] == Vec3(2, 1, 2));
-  CHECK(q.ft[1] == Vec3::Zero());
-  CHECK(q.nprev[2] == Vec3(0, 0, 1));
-  CHECK(q.out[0].force == Vec3(1, 0, 2));
-  CHECK(q.out[1].n_cross_ft == Vec3::Zero());
-  CHECK(q.out[1].force == Vec3::Zero());
-  CHECK(q.fn == std::vector<double>{3.0, 0.0, 0.0});
+  CHECK(q.rec[0].ft == Vec3(2, 1, 2));
+  CHECK(q.rec[1].ft == Vec3::Zero());
+  CHECK(q.rec[1].n == Vec3::Zero());
+  CHECK(q.rec[2].n == Vec3(0, 0, 1));
   CHECK(q.live == std::vector<std::uint8_t>{1, 0, 1});
   for (int k = 0; k < 3; ++k) {
-    CHECK(q.out[k].la == std::vector<double>{5.0, 0.0, 0.0}[k]);
-    CHECK(q.out[k].lb == std::vector<double>{7.0, 0.0, 0.0}[k]);
+    CHECK(q.rec[k].fn == std::vector<double>{3.0, 0.0, 0.0}[k]);
+    CHECK(q.rec[k].delta == std::vector<double>{0.5, 0.0, 0.0}[k]);
   }
   CHECK(p.gathered({}).size() == 0);
 }

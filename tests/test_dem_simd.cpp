@@ -39,7 +39,8 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
   const std::size_t np = s.a.size();
   // scalar reference
   std::vector<Vec3> ft0 = s.ft, np0 = s.nprev, f0(np), nc0(np, Vec3::Zero());
-  std::vector<double> fn0(np), la0(np, 0.0), lb0(np, 0.0);
+  std::vector<double> fn0(np), la0(np, 0.0), lb0(np, 0.0), delta0(np);
+  std::vector<Vec3> n0(np);
   double worst0 = 0.0;
   for (std::size_t c = 0; c < np; ++c) {
     const auto a = std::size_t(s.a[c]), b = std::size_t(s.b[c]);
@@ -52,6 +53,8 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
                                            s.tan_phi, ft0[c], np0[c]);
     REQUIRE(pf.delta > 0.0); // the scene is of touching pairs
     fn0[c] = pf.fn;
+    delta0[c] = pf.delta;
+    n0[c] = pf.n;
     f0[c] = pf.force;
     if (friction) {
       nc0[c] = pf.n_cross_ft;
@@ -61,9 +64,11 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
     worst0 = std::max(worst0, pf.delta / std::min(s.r[a], s.r[b]));
   }
   // the lanes
-  std::vector<Vec3> ft1 = s.ft, np1 = s.nprev;
-  std::vector<dem::PairOut> out1(np);
-  std::vector<double> fn1(np, 0.0);
+  std::vector<dem::PairRec> rec1(np); // the records as the simulation keeps them
+  for (std::size_t c = 0; c < np; ++c) {
+    rec1[c].ft = s.ft[c];
+    rec1[c].n = s.nprev[c];
+  }
   dem::PairBatch p;
   p.a = s.a.data();
   p.b = s.b.data();
@@ -85,10 +90,7 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
   }
   p.kn_pair = kn_pair.data();
   p.kt_pair = kt_pair.data();
-  p.ft = ft1.data()->data();
-  p.nprev = np1.data()->data();
-  p.out = out1.data()->force.data();
-  p.fn = fn1.data();
+  p.rec = rec1.data()->ft.data();
   p.dt = s.dt;
   p.tan_phi = s.tan_phi;
   std::vector<std::int32_t> idx(np);
@@ -100,14 +102,24 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
         dem::contact_batch(k, friction, p, idx.data() + k0, std::min(m_chunk, np - k0), worst1);
   std::size_t bad = 0;
   for (std::size_t c = 0; c < np; ++c) {
-    const bool same = bits_equal(fn0[c], fn1[c]) && bits_equal(f0[c], out1[c].force) &&
-                      bits_equal(ft0[c], ft1[c]) && bits_equal(np0[c], np1[c]) &&
-                      bits_equal(nc0[c], out1[c].n_cross_ft) && bits_equal(la0[c], out1[c].la) &&
-                      bits_equal(lb0[c], out1[c].lb);
+    // the record as the law leaves it (with friction its n is the law's n_prev out)
+    const dem::PairRec& q = rec1[c];
+    bool same = bits_equal(fn0[c], q.fn) && bits_equal(delta0[c], q.delta) &&
+                bits_equal(ft0[c], q.ft) && bits_equal(n0[c], q.n) &&
+                (!friction || bits_equal(np0[c], q.n));
+    // the force, n x ft and lever arms the gather makes from the record (PairRec) are the law's
+    const double ra = s.r[std::size_t(s.a[c])], rb = s.r[std::size_t(s.b[c])];
+    if (friction)
+      same = same && bits_equal(f0[c], Vec3(q.ft - q.fn * q.n)) &&
+             bits_equal(nc0[c], Vec3(q.n.cross(q.ft))) && bits_equal(la0[c], ra - 0.5 * q.delta) &&
+             bits_equal(lb0[c], rb - 0.5 * q.delta);
+    else
+      same = same && bits_equal(f0[c], Vec3(-q.fn * q.n));
     if (!same && bad++ < 3)
-      UNSCOPED_INFO("pair " << c << ": fn " << fn0[c] << " vs " << fn1[c] << ", force "
-                            << f0[c].transpose() << " vs " << out1[c].force.transpose() << ", ft "
-                            << ft0[c].transpose() << " vs " << ft1[c].transpose());
+      UNSCOPED_INFO("pair " << c << ": fn " << fn0[c] << " vs " << q.fn << ", force "
+                            << f0[c].transpose() << ", ft " << ft0[c].transpose() << " vs "
+                            << q.ft.transpose() << ", n " << n0[c].transpose() << " vs "
+                            << q.n.transpose());
   }
   if (!bits_equal(worst0, worst1)) {
     UNSCOPED_INFO("worst " << worst0 << " vs " << worst1);

@@ -34,16 +34,16 @@ struct PairBatch {
   /// pairs: K_n and K_t, series_stiffness of the particles' k_n, k_t (METHODS 2.1; the same
   /// IEEE operations as in the law, done once per Verlet build)
   const double *kn_pair = nullptr, *kt_pair = nullptr;
-  double *ft = nullptr, *nprev = nullptr; ///< pairs: history (in/out)
-  double* out = nullptr;        ///< pairs: PairOut, 8 doubles each (force, la, n x ft, lb)
-  double* fn = nullptr;         ///< pairs: out
+  /// pairs: PairRec, 8 doubles each (ft, n, fn, delta; in/out): ft and n the history, fn and
+  /// delta out
+  double* rec = nullptr;
   std::uint8_t* live = nullptr; ///< pairs: PairArrays::live (in/out, the distance test's)
   double dt = 0.0, tan_phi = 0.0;
 };
 
 /// `contact_law<friction>` on the pairs idx[0..m), every one touching (|x_b - x_a|^2 < (r_a +
-/// r_b)^2, as the pair pass tests it), results stored as the scalar pass stores them (fn,
-/// force; with friction also ft, nprev, n_cross_ft, la, lb). Returns the largest delta /
+/// r_b)^2, as the pair pass tests it), results stored as the scalar pass stores them (the
+/// record's n, fn, delta; with friction also ft). Returns the largest delta /
 /// min(r_a, r_b) of those pairs, or `worst` if larger (NaN ratios ignored, as std::max does).
 /// k must be avx2 or avx512 (resolved).
 double contact_batch(Kernel k, bool friction, const PairBatch& p, const std::int32_t* idx,
@@ -52,7 +52,8 @@ double contact_batch(Kernel k, bool friction, const PairBatch& p, const std::int
 /// The pair pass's distance test on the pairs [c0, c1) (at most 256), bitwise the scalar one
 /// (not |x_b - x_a|^2 >= (r_a + r_b)^2, in Eigen's order: NaN touches): the touching pairs'
 /// indices to idx (room for c1 - c0 + 4), their count returned; the pairs that do not touch and
-/// have fn != 0 (they just separated) to sep (room for c1 - c0), their count to nsep. It also
+/// have fn != 0 (they just separated) to sep (room for c1 - c0), their count to nsep (fn is read
+/// only where the pair is live and does not touch: fn != 0 implies live). It also
 /// keeps p.live (PairArrays::live): a touching pair is live, one that does not touch and has
 /// fn != 0 (its record is cleared: `sep`) is not, one that does not touch with fn == 0 keeps its
 /// flag (its record is kept); the pairs whose flag changed to chg (room for c1 - c0), their count
@@ -82,25 +83,29 @@ inline constexpr std::int32_t kGatherAhead = 16;
 /// list, the pairs with a == i then those with b == i, each part by ascending pair (entry:
 /// the pair, bit 31 set for b == i); the particles visited in `order` (by their number of
 /// entries, so that the loop's trip count repeats and its exit is predicted), particle
-/// order[p] owning the entries [start[p], start[p + 1]); the pairs' last forces, the wall
-/// contacts; out f, t per particle.
+/// order[p] owning the entries [start[p], start[p + 1]); the pairs' records and the radii
+/// (the forces and lever arms are made from them: PairRec), the wall contacts; out f, t per
+/// particle.
 struct GatherBatch {
   const std::int32_t *order = nullptr, *start = nullptr, *nlive = nullptr;
   const std::uint32_t* entry = nullptr;
   const std::int32_t* wstart = nullptr;
   const std::int8_t* ww = nullptr;
   const double* wfn = nullptr;
-  const double* out = nullptr; ///< pairs: PairOut, 8 doubles each (force, la, n x ft, lb)
+  const double* rec = nullptr; ///< pairs: PairRec, 8 doubles each (ft, n, fn, delta)
+  const double* r = nullptr;   ///< particles: radius
   double *f = nullptr, *t = nullptr;
 };
 /// Simulation::gather_particles<friction> on the particles order[p0, p1), a Vec3 per AVX2
-/// register (the same additions in the same order: x - y as x + (-y), the same IEEE
-/// operation), bitwise the scalar loop's. Only a particle's live entries are summed: particle
+/// register (the same operations in the same order: x - y as x + (-y), the same IEEE
+/// operation; each pair's force, n x ft and lever arm made as the law makes them, PairRec),
+/// bitwise the scalar loop's. Only a particle's live entries are summed: particle
 /// order[p] owns the slots [start[p], start[p + 1]), its live pairs (PairArrays::live) first,
-/// nlive[p] of them, in the order above. A pair that is not live has a record of zeros, and
-/// leaving it out changes no bit: the sums start at +0, a sum of doubles that starts at +0 is
-/// never -0 (round to nearest: x + y = -0 only for x = y = -0), and s + (+-0) = s for every
-/// s != -0 (NaN and infinities included), as is s + la * (+-0) with the lever arm la finite.
+/// nlive[p] of them, in the order above. A pair that is not live has ft = 0 and fn = 0 (its n
+/// and delta finite), so its force and n x ft are +-0, and leaving it out changes no bit: the sums
+/// start at +0, a sum of doubles that starts at +0 is never -0 (round to nearest: x + y = -0 only
+/// for x = y = -0), and s + (+-0) = s for every s != -0 (NaN and infinities included), as is s + la
+/// * (+-0) with the lever arm la finite.
 
 void gather_avx2(bool friction, const GatherBatch& g, std::int64_t p0, std::int64_t p1);
 

@@ -129,7 +129,7 @@ std::size_t touching(const erodem::dem::PairBatch& pin, std::int64_t c0, std::in
     const bool touch = !((d0 * d0 + d1 * d1) + d2 * d2 >= rs * rs); // NaN: touching
     idx[m] = std::int32_t(q);
     m += touch;
-    const bool fnz = p.fn[q] != 0.0;
+    const bool fnz = p.rec[8 * q + 6] != 0.0;
     sep[nsep] = std::int32_t(q);
     nsep += !touch & fnz;
     const std::uint8_t live = std::uint8_t(touch | (p.live[q] & !fnz));
@@ -152,19 +152,21 @@ std::size_t touching(const erodem::dem::PairBatch& pin, std::int64_t c0, std::in
         _mm_loadu_si128(reinterpret_cast<const __m128i*>(pack_table.lane[mask]))));
     _mm_storeu_si128(reinterpret_cast<__m128i*>(idx + m), packed);
     m += std::size_t(__builtin_popcount(unsigned(mask)));
-    // not touching and fn != 0: just separated (rare)
-    const vd fn = vd(_mm256_loadu_pd(p.fn + c));
-    const int fnz = _mm256_movemask_pd(__m256d((vm)(fn != 0.0)));
-    const int gone = ~mask & fnz;
-    if (gone != 0) [[unlikely]]
-      for (int l = 0; l < 4; ++l)
-        if (gone >> l & 1)
-          sep[nsep++] = std::int32_t(c + l);
     // the live flags (bytes 0 or 1): touching, or kept while fn == 0 (rare changes)
     // bytes 0..3 (0 or 1, bits 0, 8, 16, 24) to bits 28..31: one product, no carries
     std::uint32_t lv;
     __builtin_memcpy(&lv, p.live + c, 4);
     const int old = int((lv * 0x10204080u) >> 28);
+    // not touching and fn != 0: just separated (rare). fn != 0 only where the pair is live, so
+    // fn is read only for the live pairs that do not touch (the records stay out of the cache)
+    const int cand = ~mask & old;
+    int fnz = 0;
+    if (cand != 0) [[unlikely]]
+      for (int l = 0; l < 4; ++l)
+        if ((cand >> l & 1) && p.rec[8 * (c + l) + 6] != 0.0) {
+          fnz |= 1 << l;
+          sep[nsep++] = std::int32_t(c + l);
+        }
     const int live = mask | (old & ~fnz);
     if (live != old) [[unlikely]]
       for (int l = 0; l < 4; ++l)
@@ -287,31 +289,49 @@ void integrate(const erodem::dem::ParticleBatch& p, std::int64_t i0, std::int64_
 }
 
 // ---- gather (Simulation::gather_particles): a Vec3 in the lanes 0-2 of a register ----
-[[gnu::always_inline]] inline __m256d load_vec3(const double* p) {
-  return _mm256_maskload_pd(p, _mm256_set_epi64x(0, -1, -1, -1));
+/// (y, z, x) of a Vec3 in lanes 0-2 (lane 3 stays)
+[[gnu::always_inline]] inline __m256d yzx(__m256d v) {
+  return _mm256_permute4x64_pd(v, 0xc9); // lanes (1, 2, 0, 3)
 }
 template <bool Friction>
 void gather(const erodem::dem::GatherBatch& g, std::int64_t p0, std::int64_t p1) {
+  const __m256d half = _mm256_set1_pd(0.5);
   for (std::int64_t p = p0; p < p1; ++p) {
     const std::ptrdiff_t i = g.order[p];
     __m256d f = _mm256_setzero_pd(), t = _mm256_setzero_pd();
-    // one loop over both parts: f - force as f + (-force), the lever la or lb (PairOut:
-    // force at 0, la at 3, n x ft at 4, lb at 7)
+    const __m256d ri = _mm256_broadcast_sd(g.r + i);
+    // one loop over both parts: f - force as f + (-force). From the record (PairRec: ft at 0,
+    // n at 3, fn at 6, delta at 7), as contact_law makes them: force = ft - fn n (without
+    // friction -fn n), n x ft = (n_y ft_z - n_z ft_y, n_z ft_x - n_x ft_z, n_x ft_y - n_y ft_x),
+    // the lever arm of particle i r_i - 0.5 delta (la of a, lb of b)
     const std::int32_t e1 = g.start[p] + g.nlive[p];
     for (std::int32_t e = g.start[p]; e < e1; ++e) {
       // the records are read in the entries' order, mostly not in the cache: ask for the one
       // kGatherAhead entries on (the list has that many more, the padding)
       _mm_prefetch(
           reinterpret_cast<const char*>(
-              g.out + 8 * std::ptrdiff_t(g.entry[e + erodem::dem::kGatherAhead] & 0x7fffffffu)),
+              g.rec + 8 * std::ptrdiff_t(g.entry[e + erodem::dem::kGatherAhead] & 0x7fffffffu)),
           _MM_HINT_T0);
       const std::uint32_t q = g.entry[e];
-      const double* o = g.out + 8 * std::ptrdiff_t(q & 0x7fffffffu);
+      const double* o = g.rec + 8 * std::ptrdiff_t(q & 0x7fffffffu);
       const __m256d sign = _mm256_castsi256_pd(_mm256_set1_epi64x(std::int64_t(q >> 31) << 63));
-      f = _mm256_add_pd(f, _mm256_xor_pd(sign, load_vec3(o)));
-      if constexpr (Friction)
-        t = _mm256_add_pd(
-            t, _mm256_mul_pd(_mm256_broadcast_sd(o + 3 + 4 * (q >> 31)), load_vec3(o + 4)));
+      // lanes 0-2 of (ft, n_x) and (n, fn), within the record's cache line; lane 3 is summed
+      // too and never stored
+      const __m256d n = _mm256_loadu_pd(o + 3), fn = _mm256_broadcast_sd(o + 6);
+      if constexpr (Friction) {
+        const __m256d ft = _mm256_loadu_pd(o);
+        const __m256d force = _mm256_sub_pd(ft, _mm256_mul_pd(fn, n));
+        f = _mm256_add_pd(f, _mm256_xor_pd(sign, force));
+        // n x ft = yzx(n * yzx(ft) - yzx(n) * ft): lane 0 of the difference is n_x ft_y - n_y
+        // ft_x, the z coefficient, and so on, the products and subtractions of the law's
+        const __m256d ncf =
+            yzx(_mm256_sub_pd(_mm256_mul_pd(n, yzx(ft)), _mm256_mul_pd(yzx(n), ft)));
+        const __m256d arm = _mm256_sub_pd(ri, _mm256_mul_pd(half, _mm256_broadcast_sd(o + 7)));
+        t = _mm256_add_pd(t, _mm256_mul_pd(arm, ncf));
+      } else {
+        const __m256d force = _mm256_mul_pd(_mm256_xor_pd(fn, _mm256_set1_pd(-0.0)), n);
+        f = _mm256_add_pd(f, _mm256_xor_pd(sign, force));
+      }
     }
     alignas(32) double fs[4];
     _mm256_store_pd(fs, f);

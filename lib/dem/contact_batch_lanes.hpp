@@ -75,7 +75,7 @@ template <bool Friction, bool Full>
     ib[l] = p.b[c[l]];
   }
   const Idx ja = make_idx(ia), jb = make_idx(ib), jc = make_idx(c);
-  Idx jo; // the pairs' PairOut records, 8 doubles each
+  Idx jo; // the pairs' PairRec records, 8 doubles each: ft at 0, n at 3, fn at 6, delta at 7
   for (int l = 0; l < W; ++l)
     jo.i1[l] = jo.i3[l] = 8 * std::ptrdiff_t(c[l]);
   const XR pa = load_xr(p.xr, ja.i1), pb = load_xr(p.xr, jb.i1);
@@ -89,11 +89,10 @@ template <bool Friction, bool Full>
   const V3 n = {d.x / dist, d.y / dist, d.z / dist};
   const vd delta = rs - dist;
   const vd fn = load1(p.kn_pair, jc) * delta; // series_stiffness(kna, knb) * delta
-  store1(p.fn, jc, nl, fn);
   if constexpr (Friction) {
     const V3 va = load3(p.v, ja), vb = load3(p.v, jb);
     const V3 wa = load3(p.w, ja), wb = load3(p.w, jb);
-    const V3 ft = load3(p.ft, jc), n_prev = load3(p.nprev, jc);
+    const V3 ft = load3(p.rec, jo), n_prev = load3(p.rec + 3, jo);
     const vd la = ra - 0.5 * delta;
     const vd lb = rb - 0.5 * delta;
     V3 f = ft;
@@ -111,20 +110,26 @@ template <bool Friction, bool Full>
     const vd fmax = fn * tp;
     const vd ft2 = dot(f, f);
     f = select((vm)(ft2 > fmax * fmax), (fmax / vsqrt(ft2)) * f, f);
-    store3(p.ft, jc, nl, f);
-    store3(p.nprev, jc, nl, n);
-    const V3 force = f - fn * n, ncf = cross(n, f);
-    if (nl == W) { // each lane's PairOut whole: (force, la), (n x ft, lb)
-      store4_rows(p.out, jo, force.x, force.y, force.z, la);
-      store4_rows(p.out + 4, jo, ncf.x, ncf.y, ncf.z, lb);
+    // the record whole (ft, n, fn, delta); the force and the torques are made from it by the
+    // gather (f - fn n, la (n x f), lb (n x f): PairRec)
+    if (nl == W) {
+      store4_rows(p.rec, jo, f.x, f.y, f.z, n.x);
+      store4_rows(p.rec + 4, jo, n.y, n.z, fn, delta);
     } else {
-      store3(p.out, jo, nl, force);
-      store1(p.out + 3, jo, nl, la);
-      store3(p.out + 4, jo, nl, ncf);
-      store1(p.out + 7, jo, nl, lb);
+      store3(p.rec, jo, nl, f);
+      store3(p.rec + 3, jo, nl, n);
+      store1(p.rec + 6, jo, nl, fn);
+      store1(p.rec + 7, jo, nl, delta);
     }
-  } else {
-    store3(p.out, jo, nl, -fn * n);
+  } else { // ft is left as it is (the history of a later frictional stage); the force -fn n
+    if (nl == W) {
+      store1_full(p.rec + 3, jo, n.x);
+      store4_rows(p.rec + 4, jo, n.y, n.z, fn, delta);
+    } else {
+      store3(p.rec + 3, jo, nl, n);
+      store1(p.rec + 6, jo, nl, fn);
+      store1(p.rec + 7, jo, nl, delta);
+    }
   }
   const vd rel = delta / select((vm)(rb < ra), rb, ra); // delta / std::min(ra, rb)
   wv = select((vm)(wv < rel), rel, wv);                 // std::max(worst, rel)
@@ -149,6 +154,7 @@ double lanes(const erodem::dem::PairBatch& p, const std::int32_t* idx, std::size
           __builtin_prefetch(p.w + a);
           __builtin_prefetch(p.v + b);
           __builtin_prefetch(p.w + b);
+          __builtin_prefetch(p.rec + 8 * std::ptrdiff_t(c), 1); // read, then written whole
         }
     }
     block<Friction, true>(p, idx + k0, W, hdt, dt, tp, wv);

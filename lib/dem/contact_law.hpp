@@ -21,6 +21,7 @@ struct PairForce {
   Vec3 n_cross_ft{0, 0, 0};  ///< n x ft, so torque on a = la * n_cross_ft, on b = lb * n_cross_ft
   double la = 0.0, lb = 0.0; ///< lever arms: centre to contact point of a and b (m)
   double delta = 0.0;        ///< overlap (m), <= 0 when not touching
+  Vec3 n{0, 0, 0};           ///< contact normal a -> b (0 when not touching)
 };
 
 /// One step of the contact law for the pair (a, b).
@@ -46,6 +47,7 @@ contact_law(const Vec3& xa, const Vec3& xb, const Vec3& va, const Vec3& vb, cons
   }
   const double dist = std::sqrt(dist2);
   const Vec3 n = d / dist;
+  out.n = n;
   out.delta = rs - dist;
   // METHODS 2.1: f_n = K_n delta, K_n in series
   out.fn = series_stiffness(kna, knb) * out.delta;
@@ -97,6 +99,7 @@ inline PairForce contact_force_static(const Vec3& xa, const Vec3& xb, double ra,
     return out;
   const double dist = std::sqrt(dist2);
   const Vec3 n = d / dist;
+  out.n = n;
   out.delta = rs - dist;
   out.fn = series_stiffness(kna, knb) * out.delta;
   out.la = ra - 0.5 * out.delta;

@@ -46,8 +46,8 @@ void balanced_split(std::vector<std::int32_t>& count, std::int64_t nb, std::int6
 template <class V> auto flat(V& v) -> decltype(v.data()->data()) {
   return v.empty() ? nullptr : v.data()->data();
 }
-template <class V> auto flat_out(V& v) -> decltype(v.data()->force.data()) {
-  return v.empty() ? nullptr : v.data()->force.data();
+template <class V> auto flat_rec(V& v) -> decltype(v.data()->ft.data()) {
+  return v.empty() ? nullptr : v.data()->ft.data();
 }
 inline double sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));
@@ -140,8 +140,8 @@ Simulation::Simulation(const State& s, const Options& opt)
       continue; // not touching: no history to keep
     const auto k = it - pairs_.b.begin();
     if (tan_phi_ > 0.0)
-      pairs_.ft[k] = (c.a == a) ? c.ft : Vec3(-c.ft);
-    pairs_.nprev[k] = (x_[b] - x_[a]).normalized();
+      pairs_.rec[k].ft = (c.a == a) ? c.ft : Vec3(-c.ft);
+    pairs_.rec[k].n = (x_[b] - x_[a]).normalized();
   }
   compute_forces_static();
   if (opt_.fixed_dt > 0.0) {
@@ -216,6 +216,13 @@ void Simulation::rebuild() {
       src[k] = static_cast<std::int64_t>(o);
   }
   PairArrays next = pairs_.gathered(src);
+  if (static_forces_) { // the forces of compute_forces_static follow their pairs
+    std::vector<PairOut> so(np);
+    for (std::size_t k = 0; k < np; ++k)
+      if (src[k] >= 0)
+        so[k] = static_out_[std::size_t(src[k])];
+    static_out_ = std::move(so);
+  }
   next.a = std::move(pl.a);
   next.b = std::move(pl.b);
   pairs_ = std::move(next);
@@ -382,14 +389,19 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
   // most Verlet pairs are not touching; a pair that just separated loses its force and its
   // history (METHODS 2.1)
   auto separate = [&](std::int64_t c) {
-    pairs_.fn[c] = 0.0;
+    PairRec& q = pairs_.rec[std::size_t(c)];
+    q.fn = 0.0; // the force -fn n (+ ft) is +-0 from here
     if constexpr (Friction) {
-      pairs_.out[c] = PairOut{};
-      pairs_.ft[c].setZero();
-    } else {
-      pairs_.out[c].force.setZero(); // the frictionless law writes only the force
+      q.ft.setZero();
+      q.delta = 0.0;
     }
   };
+  // the forces are this pass's from here (compute_forces_static's are dropped), made with r_
+  if (static_forces_) {
+    static_forces_ = false;
+    static_out_ = std::vector<PairOut>();
+  }
+  r_pass_held_ = false;
   const Kernel kernel = kernel_;
   PairBatch pb;
   if (kernel != Kernel::scalar) {
@@ -402,10 +414,7 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
     pb.xr = xr_.data();
     pb.kn_pair = kn_pair_.data();
     pb.kt_pair = kt_pair_.data();
-    pb.ft = flat(pairs_.ft);
-    pb.nprev = flat(pairs_.nprev);
-    pb.out = flat_out(pairs_.out);
-    pb.fn = pairs_.fn.data();
+    pb.rec = flat_rec(pairs_.rec);
     pb.live = pairs_.live.data();
     pb.dt = dt;
     pb.tan_phi = tp;
@@ -423,21 +432,19 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
       for (std::int64_t c = 0; c < np; ++c) {
         const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
         const double rs = r_[a] + r_[b];
+        PairRec& q = pairs_.rec[std::size_t(c)];
         if ((x_[b] - x_[a]).squaredNorm() >= rs * rs) { // NaN: on to the law (NaN forces)
-          if (pairs_.fn[c] != 0.0)
+          if (q.fn != 0.0)
             separate(c);
           continue;
         }
         const PairForce pf =
             contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
-                                  kn_[b], kt_[a], kt_[b], dt, tp, pairs_.ft[c], pairs_.nprev[c]);
-        pairs_.fn[c] = pf.fn;
-        pairs_.out[c].force = pf.force;
-        if constexpr (Friction) {
-          pairs_.out[c].n_cross_ft = pf.n_cross_ft;
-          pairs_.out[c].la = pf.la;
-          pairs_.out[c].lb = pf.lb;
-        }
+                                  kn_[b], kt_[a], kt_[b], dt, tp, q.ft, q.n);
+        // the record (PairRec): with friction the law has written ft and n
+        q.n = pf.n;
+        q.fn = pf.fn;
+        q.delta = pf.delta;
         worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
       }
     } else {
@@ -492,19 +499,24 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
 }
 
 void Simulation::compute_forces_static() {
+  // the forces at the present positions from the stored history, without advancing it: the
+  // record's n stays the history (the normal of the last step), so these forces are kept
+  // apart (static_out_) until the next pair pass
   const std::int64_t np = static_cast<std::int64_t>(pairs_.size());
+  static_out_.resize(std::size_t(np));
+  static_forces_ = true;
 #pragma omp parallel for schedule(static) num_threads(nt_)
   for (std::int64_t c = 0; c < np; ++c) {
     const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
-    const PairForce pf =
-        contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], pairs_.ft[c]);
-    pairs_.fn[c] = pf.fn;
-    pairs_.out[c] = PairOut{pf.force, pf.la, pf.n_cross_ft, pf.lb};
-    // live: the record is not all zeros (PairArrays::live)
+    PairRec& q = pairs_.rec[std::size_t(c)];
+    const PairForce pf = contact_force_static(x_[a], x_[b], r_[a], r_[b], kn_[a], kn_[b], q.ft);
+    q.fn = pf.fn;
+    static_out_[std::size_t(c)] = PairOut{pf.force, pf.la, pf.n_cross_ft, pf.lb};
+    // live: the forces are not all zeros (PairArrays::live)
     pairs_.live[c] = !(pf.force == Vec3::Zero() && pf.la == 0.0 && pf.n_cross_ft == Vec3::Zero() &&
                        pf.lb == 0.0);
     if (pf.fn == 0.0)
-      pairs_.ft[c].setZero();
+      q.ft.setZero();
   }
   if (kernel_ != Kernel::scalar)
     build_gather_lists(); // the live flags are new
@@ -566,7 +578,7 @@ ParticleBatch Simulation::particle_batch(double dt, double zeta, double lim) {
 
 template <bool Friction> void Simulation::gather_particles(NextStep* next) {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
-  if (kernel_ != Kernel::scalar) { // the same sums, a Vec3 per SIMD register
+  if (kernel_ != Kernel::scalar && !static_forces_) { // the same sums, a Vec3 per SIMD register
     GatherBatch g;
     g.order = gorder_.data();
     g.start = gstart_.data();
@@ -575,7 +587,8 @@ template <bool Friction> void Simulation::gather_particles(NextStep* next) {
     g.wstart = wstart_.data();
     g.ww = ww_.data();
     g.wfn = wfn_.data();
-    g.out = flat_out(pairs_.out);
+    g.rec = flat_rec(pairs_.rec);
+    g.r = r_.data();
     g.f = flat(f_);
     g.t = flat(t_);
     constexpr std::int64_t block = kGatherBlock;
@@ -615,19 +628,28 @@ template <bool Friction> void Simulation::gather_particles(NextStep* next) {
     next->done = true;
     return;
   }
+  // the scalar sums (and those of the forces of compute_forces_static, static_out_)
+  const bool st = static_forces_;
+  auto force = [&](std::int32_t c) -> Vec3 {
+    return st ? static_out_[std::size_t(c)].force : pair_force<Friction>(c);
+  };
+  auto torque = [&](std::int32_t c, double arm) -> Vec3 {
+    return st ? Vec3(arm * static_out_[std::size_t(c)].n_cross_ft)
+              : Vec3(arm * pairs_.rec[std::size_t(c)].n.cross(pairs_.rec[std::size_t(c)].ft));
+  };
 #pragma omp parallel for schedule(static) num_threads(nt_)
   for (std::int64_t i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c) {
-      f += pairs_.out[c].force;
+      f += force(c);
       if constexpr (Friction)
-        t += pairs_.out[c].la * pairs_.out[c].n_cross_ft;
+        t += torque(c, lever(c, false));
     }
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q) {
       const std::int32_t c = in_list_[q];
-      f -= pairs_.out[c].force;
+      f -= force(c);
       if constexpr (Friction)
-        t += pairs_.out[c].lb * pairs_.out[c].n_cross_ft;
+        t += torque(c, lever(c, true));
     }
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
       const int w = ww_[e];
@@ -818,9 +840,10 @@ double Simulation::critical_dt() const {
   for (std::int64_t i = 0; i < n; ++i) {
     Vec3 ktr = Vec3::Zero(), krot = Vec3::Zero();
     bool any = false;
-    auto add_pair = [&](std::int32_t c, double arm) {
-      if (pairs_.fn[c] <= 0.0)
+    auto add_pair = [&](std::int32_t c, bool side_b) {
+      if (pairs_.rec[std::size_t(c)].fn <= 0.0)
         return;
+      const double arm = fr ? lever(c, side_b) : 0.0;
       any = true;
       const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
       const Vec3 nn = (x_[b] - x_[a]).normalized().cwiseAbs2();
@@ -834,9 +857,9 @@ double Simulation::critical_dt() const {
       }
     };
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      add_pair(c, pairs_.out[c].la);
+      add_pair(c, false);
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q)
-      add_pair(in_list_[q], pairs_.out[in_list_[q]].lb);
+      add_pair(in_list_[q], true);
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
       if (wfn_[e] > 0.0) {
         any = true;
@@ -860,8 +883,8 @@ double Simulation::critical_dt() const {
 
 void Simulation::update_dt() {
   bool any = false;
-  for (double fn : pairs_.fn)
-    if (fn > 0.0) {
+  for (const PairRec& q : pairs_.rec)
+    if (q.fn > 0.0) {
       any = true;
       break;
     }
@@ -937,11 +960,11 @@ void Simulation::set_friction(double deg) {
     throw UsageError("dem: friction angle must be in [0, 90) deg");
   friction_deg_ = deg;
   tan_phi_ = std::tan(deg * std::numbers::pi / 180.0);
-  for (std::size_t c = 0; c < pairs_.size(); ++c) {
-    const double fmax = pairs_.fn[c] * tan_phi_;
-    const double f2 = pairs_.ft[c].squaredNorm();
+  for (PairRec& q : pairs_.rec) {
+    const double fmax = q.fn * tan_phi_;
+    const double f2 = q.ft.squaredNorm();
     if (f2 > fmax * fmax)
-      pairs_.ft[c] *= (fmax > 0.0 ? fmax / std::sqrt(f2) : 0.0);
+      q.ft *= (fmax > 0.0 ? fmax / std::sqrt(f2) : 0.0);
   }
   compute_forces_static();
 }
@@ -986,8 +1009,11 @@ double Simulation::unbalanced_ratio(int min_contacts) const {
   double sum_c = 0.0, sum_res = 0.0;
   std::size_t n_c = 0, n_p = 0;
   for (std::size_t c = 0; c < pairs_.size(); ++c)
-    if (pairs_.fn[c] > 0.0) {
-      sum_c += pairs_.out[c].force.norm();
+    if (pairs_.rec[c].fn > 0.0) {
+      sum_c += (static_forces_   ? static_out_[c].force
+                : tan_phi_ > 0.0 ? pair_force<true>(std::int32_t(c))
+                                 : pair_force<false>(std::int32_t(c)))
+                   .norm();
       ++n_c;
       ++nc[pairs_.a[c]];
       ++nc[pairs_.b[c]];
@@ -1041,13 +1067,14 @@ double Simulation::kinetic_energy_synchronized() const {
 double Simulation::elastic_energy() const {
   double e = 0.0;
   for (std::size_t c = 0; c < pairs_.size(); ++c) {
-    if (pairs_.fn[c] <= 0.0)
+    const PairRec& q = pairs_.rec[c];
+    if (q.fn <= 0.0)
       continue;
     const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
-    e += pairs_.fn[c] * pairs_.fn[c] / (2.0 * series_stiffness(kn_[a], kn_[b]));
+    e += q.fn * q.fn / (2.0 * series_stiffness(kn_[a], kn_[b]));
     const double kt = series_stiffness(kt_[a], kt_[b]);
     if (kt > 0.0)
-      e += pairs_.ft[c].squaredNorm() / (2.0 * kt);
+      e += q.ft.squaredNorm() / (2.0 * kt);
   }
   for (std::size_t e2 = 0; e2 < wp_.size(); ++e2)
     if (wfn_[e2] > 0.0)
@@ -1056,8 +1083,8 @@ double Simulation::elastic_energy() const {
 }
 
 std::size_t Simulation::contact_count() const {
-  return static_cast<std::size_t>(
-      std::count_if(pairs_.fn.begin(), pairs_.fn.end(), [](double f) { return f > 0.0; }));
+  return static_cast<std::size_t>(std::count_if(pairs_.rec.begin(), pairs_.rec.end(),
+                                                [](const PairRec& q) { return q.fn > 0.0; }));
 }
 std::size_t Simulation::wall_contact_count() const {
   return static_cast<std::size_t>(
@@ -1072,7 +1099,7 @@ std::size_t Simulation::memory_bytes() const {
   b += pairs_.bytes();
   add(own_start_), add(in_start_), add(in_list_), add(gorder_), add(gstart_), add(gentry_);
   add(glive_), add(gpos_), add(xr_);
-  add(kn_pair_), add(kt_pair_);
+  add(kn_pair_), add(kt_pair_), add(static_out_), add(r_pass_);
   add(wp_), add(ww_), add(wfn_), add(wstart_), add(x_build_), add(r_build_);
   return b;
 }
@@ -1091,8 +1118,8 @@ State Simulation::state() const {
   s.material.damping = zeta_;
   for (std::size_t i = 0; i < r_.size(); ++i) {
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c)
-      if (pairs_.fn[c] > 0.0)
-        s.contacts.push_back(Contact{pairs_.a[c], pairs_.b[c], pairs_.fn[c], pairs_.ft[c]});
+      if (pairs_.rec[c].fn > 0.0)
+        s.contacts.push_back(Contact{pairs_.a[c], pairs_.b[c], pairs_.rec[c].fn, pairs_.rec[c].ft});
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e)
       if (wfn_[e] > 0.0)
         s.contacts.push_back(Contact{std::int64_t(i), wall_code(ww_[e]), wfn_[e], Vec3::Zero()});
@@ -1108,6 +1135,7 @@ State Simulation::state() const {
 // particle set changes
 void Simulation::remove_particles(std::vector<std::size_t> idx) {
   const Renumbering map = renumbering_after_removal(r_.size(), idx, "dem: remove_particles");
+  r_pass_held_ = false; // compute_forces_static below makes every force and lever arm anew
   map.compact(id_);
   map.compact(fraction_);
   map.compact(r_);
@@ -1142,6 +1170,10 @@ void Simulation::set_radii(const std::vector<double>& r) {
   for (double v : r)
     if (!(v > 0.0) || !std::isfinite(v))
       throw UsageError("dem: set_radii: radius must be > 0");
+  if (!r_pass_held_) { // the records' lever arms stay those of the last pass's radii
+    r_pass_ = r_;
+    r_pass_held_ = true;
+  }
   r_ = r;
   update_particle_properties();
   sync_xr();

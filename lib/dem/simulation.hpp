@@ -217,6 +217,22 @@ private:
   void maybe_rebuild(double dmax2);
   double max_displacement2() const;
   template <bool Friction> void gather_particles(NextStep* next);
+  /// pair c's last force on a from its record, as contact_law made it (PairRec)
+  template <bool Friction> Vec3 pair_force(std::int32_t c) const {
+    const PairRec& q = pairs_.rec[std::size_t(c)];
+    if constexpr (Friction)
+      return q.ft - q.fn * q.n;
+    else
+      return -q.fn * q.n;
+  }
+  /// pair c's last lever arm of a (side_b: of b), as contact_law made it: r - delta / 2 (or
+  /// compute_forces_static's)
+  double lever(std::int32_t c, bool side_b) const {
+    if (static_forces_)
+      return side_b ? static_out_[std::size_t(c)].lb : static_out_[std::size_t(c)].la;
+    const std::size_t i = std::size_t(side_b ? pairs_.b[std::size_t(c)] : pairs_.a[std::size_t(c)]);
+    return (r_pass_held_ ? r_pass_[i] : r_[i]) - 0.5 * pairs_.rec[std::size_t(c)].delta;
+  }
   void rebuild();
   void build_gather_lists();
   void apply_live_changes();
@@ -261,6 +277,13 @@ private:
   std::vector<std::int32_t> gblock_live_;
   std::vector<std::int64_t> split_gather_;
   std::vector<double> kn_pair_, kt_pair_; // the SIMD pair pass's K_n, K_t per Verlet pair
+  // the forces of compute_forces_static (per pair), in use until the next pair pass
+  std::vector<PairOut> static_out_;
+  bool static_forces_ = false;
+  // the radii of the last pair pass, while set_radii has changed r_ since (the lever arms of
+  // the records are those of the pass: lever)
+  std::vector<double> r_pass_;
+  bool r_pass_held_ = false;
   // wall candidates (sorted by particle then wall)
   std::vector<std::int32_t> wp_;
   std::vector<std::int8_t> ww_;
