@@ -78,7 +78,7 @@ void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::in
                     std::int64_t i1, double& dmax2, bool& bad);
 
 /// entries past the end of GatherBatch::entry (pair 0), the distance of the gather's prefetch
-inline constexpr std::int32_t kGatherAhead = 16;
+inline constexpr std::int32_t kGatherAhead = 64;
 /// The gather's arrays (Simulation::gather_particles): per particle its Verlet pairs in one
 /// list, the pairs with a == i then those with b == i, each part by ascending pair (entry:
 /// the pair, bit 31 set for b == i); the particles visited in `order` (by their number of
