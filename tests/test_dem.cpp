@@ -186,6 +186,28 @@ TEST_CASE("critical time step of a two-sphere system is sqrt(m/K) (METHODS 2.2)"
     const double expected = std::min(std::sqrt(m / Kn), std::sqrt(I / (Kt * l * l)));
     CHECK(sim.critical_dt() == Approx(expected).epsilon(1e-12));
   }
+  SECTION("frictional, radii grown after the last pair pass: its lever arms, the new masses") {
+    // the lever arm of a contact is the one its pair pass made (r - delta / 2 with that pass's
+    // r and delta), as the law's record says, while m, I and the stiffnesses follow set_radii
+    const double delta0 = 1e-2 * R; // approaching at 1 m/s: still touching after one step
+    s.pos[0].x() = -R + 0.5 * delta0;
+    s.pos[1].x() = R - 0.5 * delta0;
+    s.vel[0].x() = 1.0;
+    s.vel[1].x() = -1.0;
+    s.material.friction_deg = 35;
+    dem::Simulation sim(s);
+    sim.step(1); // a pair pass at the positions after one step
+    const std::vector<Vec3> x = sim.state().pos;
+    const double delta1 = 2 * R - (x[1] - x[0]).norm();
+    REQUIRE(delta1 > 0.0);
+    const double R2 = 1.01 * R;
+    sim.set_radii({R2, R2});
+    const double m2 = sphere_mass(s, R2), I2 = 0.4 * m2 * R2 * R2;
+    const double Kn2 = 0.5 * s.material.kn_over_d * 2 * R2, Kt2 = s.material.kt_over_kn * Kn2;
+    const double l = R - 0.5 * delta1;
+    const double expected = std::min(std::sqrt(m2 / Kn2), std::sqrt(I2 / (Kt2 * l * l)));
+    CHECK(sim.critical_dt() == Approx(expected).epsilon(1e-12));
+  }
   SECTION("no contact: P-wave estimate sqrt(m/k_n)") {
     s.pos[1].x() += 0.1 * R;
     dem::Simulation sim(s);
