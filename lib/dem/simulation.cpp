@@ -1135,7 +1135,11 @@ State Simulation::state() const {
 // particle set changes
 void Simulation::remove_particles(std::vector<std::size_t> idx) {
   const Renumbering map = renumbering_after_removal(r_.size(), idx, "dem: remove_particles");
-  r_pass_held_ = false; // compute_forces_static below makes every force and lever arm anew
+  // compute_forces_static below makes every force and lever arm anew; the old pairs' static
+  // forces would not follow the removal
+  r_pass_held_ = false;
+  static_forces_ = false;
+  static_out_ = std::vector<PairOut>();
   map.compact(id_);
   map.compact(fraction_);
   map.compact(r_);
