@@ -1,8 +1,8 @@
 #pragma once
 // The per-pair data of the DEM (a structure of arrays, one entry per Verlet pair): the pair,
-// the contact's record (history, last normal force and overlap) and its live flag. A new per-pair field is one member here and one
-// line in `each_member`; the Verlet rebuild and the removal of particles carry every field
-// through `gathered`.
+// the contact's record (history, last normal force and overlap) and its live flag. A new per-pair
+// field is one member here and one line in `each_member`; the Verlet rebuild and the removal of
+// particles carry every field through `gathered`.
 #include "core/state.hpp"
 #include <cstdint>
 #include <type_traits>

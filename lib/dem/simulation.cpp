@@ -442,7 +442,8 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
             contact_law<Friction>(x_[a], x_[b], v_[a], v_[b], w_[a], w_[b], r_[a], r_[b], kn_[a],
                                   kn_[b], kt_[a], kt_[b], dt, tp, q.ft, q.n);
         // the record (PairRec): with friction the law has written ft and n
-        q.n = pf.n;
+        if constexpr (!Friction)
+          q.n = pf.n;
         q.fn = pf.fn;
         q.delta = pf.delta;
         worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
@@ -628,28 +629,20 @@ template <bool Friction> void Simulation::gather_particles(NextStep* next) {
     next->done = true;
     return;
   }
-  // the scalar sums (and those of the forces of compute_forces_static, static_out_)
-  const bool st = static_forces_;
-  auto force = [&](std::int32_t c) -> Vec3 {
-    return st ? static_out_[std::size_t(c)].force : pair_force<Friction>(c);
-  };
-  auto torque = [&](std::int32_t c, double arm) -> Vec3 {
-    return st ? Vec3(arm * static_out_[std::size_t(c)].n_cross_ft)
-              : Vec3(arm * pairs_.rec[std::size_t(c)].n.cross(pairs_.rec[std::size_t(c)].ft));
-  };
+  // the scalar sums (also those of the forces of compute_forces_static)
 #pragma omp parallel for schedule(static) num_threads(nt_)
   for (std::int64_t i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (std::int32_t c = own_start_[i]; c < own_start_[i + 1]; ++c) {
-      f += force(c);
+      f += last_force<Friction>(c);
       if constexpr (Friction)
-        t += torque(c, lever(c, false));
+        t += lever(c, false) * last_n_cross_ft(c);
     }
     for (std::int32_t q = in_start_[i]; q < in_start_[i + 1]; ++q) {
       const std::int32_t c = in_list_[q];
-      f -= force(c);
+      f -= last_force<Friction>(c);
       if constexpr (Friction)
-        t += torque(c, lever(c, true));
+        t += lever(c, true) * last_n_cross_ft(c);
     }
     for (std::int32_t e = wstart_[i]; e < wstart_[i + 1]; ++e) {
       const int w = ww_[e];
@@ -1010,10 +1003,9 @@ double Simulation::unbalanced_ratio(int min_contacts) const {
   std::size_t n_c = 0, n_p = 0;
   for (std::size_t c = 0; c < pairs_.size(); ++c)
     if (pairs_.rec[c].fn > 0.0) {
-      sum_c += (static_forces_   ? static_out_[c].force
-                : tan_phi_ > 0.0 ? pair_force<true>(std::int32_t(c))
-                                 : pair_force<false>(std::int32_t(c)))
-                   .norm();
+      sum_c +=
+          (tan_phi_ > 0.0 ? last_force<true>(std::int32_t(c)) : last_force<false>(std::int32_t(c)))
+              .norm();
       ++n_c;
       ++nc[pairs_.a[c]];
       ++nc[pairs_.b[c]];

@@ -225,6 +225,16 @@ private:
     else
       return -q.fn * q.n;
   }
+  /// pair c's last force on a as the gather sums it: compute_forces_static's while they are in
+  /// use, else from the record
+  template <bool Friction> Vec3 last_force(std::int32_t c) const {
+    return static_forces_ ? static_out_[std::size_t(c)].force : pair_force<Friction>(c);
+  }
+  /// pair c's last n x ft (the torques' direction), as last_force
+  Vec3 last_n_cross_ft(std::int32_t c) const {
+    const PairRec& q = pairs_.rec[std::size_t(c)];
+    return static_forces_ ? static_out_[std::size_t(c)].n_cross_ft : Vec3(q.n.cross(q.ft));
+  }
   /// pair c's last lever arm of a (side_b: of b), as contact_law made it: r - delta / 2 (or
   /// compute_forces_static's)
   double lever(std::int32_t c, bool side_b) const {
