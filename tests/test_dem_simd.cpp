@@ -1,10 +1,12 @@
 // The pair pass in SIMD lanes (dem/contact_batch.hpp) against the scalar contact law: every
 // output bitwise equal, pair by pair (random pairs with every branch, a dense frictional
 // packing) and over whole runs (any kernel, 1 and 2 threads, resume).
+#include "core/error.hpp"
 #include "dem/contact_batch.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/simulation.hpp"
 #include "test_dem_util.hpp"
+#include <algorithm>
 #include <bit>
 #include <catch2/catch.hpp>
 #include <cstring>
@@ -431,4 +433,78 @@ TEST_CASE("SIMD lanes: pairs that separate and touch again (the gather's live sl
     CHECK(forces);
     CHECK(q.sim->wall_force() == ref.sim->wall_force());
   }
+}
+
+TEST_CASE("SIMD lanes: the fused pass (pairs, sums and leapfrog block by block) is bitwise the "
+          "separate passes and the scalar kernel on 1 to 4 threads",
+          "[dem][simd]") {
+  // 1,000 spheres: 4 blocks of the fused pass. With several threads each has a range of blocks
+  // and the particles with a pair from an earlier range wait for the end of the pass (their
+  // sums, leapfrog and live slots); 3 and 4 threads leave ranges with one block or none
+  const State s = test::dense_sheared_packing(10, 3);
+  REQUIRE(s.size() > 768);
+  auto run = [&](dem::Kernel k, int threads, bool fused) {
+    dem::Options o;
+    o.kernel = k;
+    o.threads = threads;
+    o.serial_below = 0;
+    o.fused_pass = fused;
+    auto sim = std::make_unique<dem::Simulation>(s, o);
+    sim->step(300);
+    return sim;
+  };
+  const auto ref = run(dem::Kernel::scalar, 1, true);
+  REQUIRE(ref->contact_count() > 250);
+  REQUIRE(ref->rebuilds() > 0);
+  for (int threads : {1, 2, 3, 4})
+    for (bool fused : {true, false}) {
+      INFO(threads << " threads, " << (fused ? "fused" : "separate"));
+      const auto sim = run(dem::Kernel::automatic, threads, fused);
+      CHECK(same_bits(sim->state(), ref->state()));
+      bool forces = true;
+      for (std::size_t i = 0; i < sim->size(); ++i)
+        forces = forces && bits_equal(sim->forces()[i], ref->forces()[i]) &&
+                 bits_equal(sim->torques()[i], ref->torques()[i]);
+      CHECK(forces);
+      CHECK(sim->wall_force() == ref->wall_force());
+    }
+}
+
+TEST_CASE("SIMD lanes: an overlap past the limit inside the fused pass stops with the message "
+          "of the separate passes (the positions of its step)",
+          "[dem][simd]") {
+  // the largest grain of a dense packing thrown at 45 m/s (0.04 of its radius a step, under the
+  // blow-up limit):
+  // it drives into its neighbours until an overlap passes max_overlap = 0.1, which the fused
+  // pass finds in the middle of a step, after some blocks were integrated
+  State s = test::dense_sheared_packing(10, 3);
+  const std::size_t j = std::size_t(std::max_element(s.radius.begin(), s.radius.end()) -
+                                    s.radius.begin()); // the largest
+  s.vel[j] = Vec3(40.0, -18.0, 9.0);
+  auto message = [&](dem::Kernel k, int threads, bool fused) {
+    dem::Options o;
+    o.kernel = k;
+    o.threads = threads;
+    o.serial_below = 0;
+    o.fused_pass = fused;
+    o.max_overlap = 0.1;
+    dem::Simulation sim(s, o);
+    try {
+      sim.step(2000);
+    } catch (const NumericalError& e) {
+      return std::string(e.what());
+    }
+    return "no error; dt " + std::to_string(sim.dt()) + ", largest overlap " +
+           std::to_string(sim.peak_relative_overlap());
+  };
+  const std::string ref = message(dem::Kernel::scalar, 1, true);
+  INFO(ref);
+  REQUIRE(ref.find("overlap 0.1") != std::string::npos);
+  // inside the run (its later steps are fused), not at its first step
+  REQUIRE(ref.find("step " + std::to_string(s.step) + ":") == std::string::npos);
+  for (int threads : {1, 2, 3})
+    for (bool fused : {true, false}) {
+      INFO(threads << " threads, " << (fused ? "fused" : "separate"));
+      CHECK(message(dem::Kernel::automatic, threads, fused) == ref);
+    }
 }

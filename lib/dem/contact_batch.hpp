@@ -76,6 +76,9 @@ struct ParticleBatch {
 /// squared displacement since the build), bad := bad || a move past the limit (or NaN).
 void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::int64_t i0,
                     std::int64_t i1, double& dmax2, bool& bad);
+/// integrate_avx2 on the particles list[0..m) (each once), in that order
+void integrate_list_avx2(bool friction, bool damping, const ParticleBatch& p,
+                         const std::int32_t* list, std::int64_t m, double& dmax2, bool& bad);
 
 /// entries past the end of GatherBatch::entry (pair 0), the distance of the gather's prefetch
 inline constexpr std::int32_t kGatherAhead = 64;

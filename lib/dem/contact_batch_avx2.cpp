@@ -247,15 +247,16 @@ inline void integrate_one(const erodem::dem::ParticleBatch& p, std::int64_t i, d
       p.w[o + k] = w[k] + dt * al[k];
   }
 }
-template <bool Friction, bool Damping>
-void integrate(const erodem::dem::ParticleBatch& p, std::int64_t i0, std::int64_t i1, double& dmax2,
-               bool& bad) {
+/// the particles i0..i1 (List: the particles list[i0..i1))
+template <bool Friction, bool Damping, bool List>
+void integrate(const erodem::dem::ParticleBatch& p, const std::int32_t* list, std::int64_t i0,
+               std::int64_t i1, double& dmax2, bool& bad) {
   const vd dt = splat(p.dt), z = splat(p.zeta), hdt = splat(0.5 * p.dt), lim = splat(p.lim);
   vd dm = splat(dmax2);
   vm bd = (vm)splat(0.0);
   std::int64_t i = i0;
   for (; i + 4 <= i1; i += 4) {
-    const Idx j = consecutive(i);
+    const Idx j = List ? make_idx(list + i) : consecutive(i);
     const vd inv_m = load1(p.inv_m, j);
     V3 v = load3(p.v, j);
     const V3 a = damped<Damping>(inv_m * load3(p.f, j), v, z, hdt); // f * inv_m
@@ -265,7 +266,7 @@ void integrate(const erodem::dem::ParticleBatch& p, std::int64_t i0, std::int64_
     store3_full(p.x, j, x);
     Idx j4; // the packed records: x with the radius, loaded below anyway
     for (int l = 0; l < 4; ++l)
-      j4.i1[l] = 4 * (std::ptrdiff_t(i) + l);
+      j4.i1[l] = 4 * std::ptrdiff_t(List ? std::int64_t(list[i + l]) : i + l);
     const vd rr = load1(p.r, j);
     store4_rows(p.xr, j4, x.x, x.y, x.z, rr);
     store3_full(p.v, j, v);
@@ -285,7 +286,7 @@ void integrate(const erodem::dem::ParticleBatch& p, std::int64_t i0, std::int64_
     bad = bad || bd[l] != 0;
   }
   for (; i < i1; ++i)
-    integrate_one<Friction, Damping>(p, i, dmax2, bad);
+    integrate_one<Friction, Damping>(p, List ? std::int64_t(list[i]) : i, dmax2, bad);
 }
 
 // ---- gather (Simulation::gather_particles): a Vec3 in the lanes 0-2 of a register ----
@@ -364,13 +365,24 @@ std::size_t touching_avx2(const PairBatch& p, std::int64_t c0, std::int64_t c1, 
 void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::int64_t i0,
                     std::int64_t i1, double& dmax2, bool& bad) {
   if (friction && damping)
-    integrate<true, true>(p, i0, i1, dmax2, bad);
+    integrate<true, true, false>(p, nullptr, i0, i1, dmax2, bad);
   else if (friction)
-    integrate<true, false>(p, i0, i1, dmax2, bad);
+    integrate<true, false, false>(p, nullptr, i0, i1, dmax2, bad);
   else if (damping)
-    integrate<false, true>(p, i0, i1, dmax2, bad);
+    integrate<false, true, false>(p, nullptr, i0, i1, dmax2, bad);
   else
-    integrate<false, false>(p, i0, i1, dmax2, bad);
+    integrate<false, false, false>(p, nullptr, i0, i1, dmax2, bad);
+}
+void integrate_list_avx2(bool friction, bool damping, const ParticleBatch& p,
+                         const std::int32_t* list, std::int64_t m, double& dmax2, bool& bad) {
+  if (friction && damping)
+    integrate<true, true, true>(p, list, 0, m, dmax2, bad);
+  else if (friction)
+    integrate<true, false, true>(p, list, 0, m, dmax2, bad);
+  else if (damping)
+    integrate<false, true, true>(p, list, 0, m, dmax2, bad);
+  else
+    integrate<false, false, true>(p, list, 0, m, dmax2, bad);
 }
 void gather_avx2(bool friction, const GatherBatch& g, std::int64_t p0, std::int64_t p1) {
   if (friction)
@@ -390,6 +402,8 @@ std::size_t touching_avx2(const PairBatch&, std::int64_t, std::int64_t, std::int
   return 0;
 }
 void integrate_avx2(bool, bool, const ParticleBatch&, std::int64_t, std::int64_t, double&, bool&) {}
+void integrate_list_avx2(bool, bool, const ParticleBatch&, const std::int32_t*, std::int64_t,
+                         double&, bool&) {}
 void gather_avx2(bool, const GatherBatch&, std::int64_t, std::int64_t) {}
 } // namespace erodem::dem
 #endif

@@ -10,6 +10,7 @@
 #include "dem/neighbour.hpp"
 #include "dem/time_step.hpp"
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -48,6 +49,15 @@ template <class V> auto flat(V& v) -> decltype(v.data()->data()) {
 }
 template <class V> auto flat_rec(V& v) -> decltype(v.data()->ft.data()) {
   return v.empty() ? nullptr : v.data()->ft.data();
+}
+/// a pair that just separated loses its force and its history (METHODS 2.1): the force -fn n
+/// (+ ft) is +-0 from here
+template <bool Friction> void separate_pair(PairRec& q) {
+  q.fn = 0.0;
+  if constexpr (Friction) {
+    q.ft.setZero();
+    q.delta = 0.0;
+  }
 }
 inline double sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));
@@ -283,7 +293,8 @@ void Simulation::update_pair_stiffness() {
 void Simulation::build_gather_lists() {
   // a particle's sum loops over its own pairs and then its in-pairs, the live ones only
   // (GatherBatch). Within each block of kGatherBlock particles (the gather's unit of work)
-  // the particles are visited by ascending live count, ties by index: consecutive particles
+  // the particles are visited by ascending live count (the fused pass's deferred ones last),
+  // ties by index: consecutive particles
   // loop the same number of times, so the loop's exit is predicted, and the pairs read stay
   // those of nearby particles. The order of the particles changes no sum (each is one
   // particle's, in the scalar order).
@@ -294,13 +305,41 @@ void Simulation::build_gather_lists() {
       ++count[std::size_t(pairs_.a[c])];
       ++count[std::size_t(pairs_.b[c])];
     }
+  // the fused pass's threads: ranges of blocks of about equal cost (a Verlet pair's distance
+  // test and two per live entry: its law and its sum), and each range's deferred particles
+  // (a pair with a in an earlier range: that thread writes its record and reads the particle)
+  const std::size_t nblk = (n + kGatherBlock - 1) / kGatherBlock;
+  {
+    std::vector<std::int32_t> cost(nblk, 0);
+    for (std::size_t i = 0; i < n; ++i)
+      cost[i / kGatherBlock] += 2 * count[i] + (own_start_[i + 1] - own_start_[i]);
+    split_fused_.resize(std::size_t(nt_) + 1);
+    balanced_split(cost, std::int64_t(nblk), 8 * std::int64_t(kGatherBlock), split_fused_);
+    gdeferred_.assign(n, 0);
+    for (int t = 1; t < nt_; ++t) {
+      const std::size_t p0 = std::size_t(split_fused_[std::size_t(t)]) * kGatherBlock;
+      const std::size_t p1 =
+          std::min(n, std::size_t(split_fused_[std::size_t(t) + 1]) * kGatherBlock);
+      for (std::size_t i = p0; i < p1; ++i) // in_list_ by ascending pair: the smallest a first
+        gdeferred_[i] =
+            in_start_[i] < in_start_[i + 1] &&
+            std::size_t(pairs_.a[std::size_t(in_list_[std::size_t(in_start_[i])])]) < p0;
+    }
+  }
   gorder_.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     gorder_[i] = static_cast<std::int32_t>(i);
-  for (std::size_t b0 = 0; b0 < n; b0 += kGatherBlock)
+  gnd_.assign(nblk, 0);
+  for (std::size_t b0 = 0; b0 < n; b0 += kGatherBlock) {
     std::stable_sort(gorder_.begin() + std::ptrdiff_t(b0),
                      gorder_.begin() + std::ptrdiff_t(std::min(n, b0 + kGatherBlock)),
-                     [&](std::int32_t i, std::int32_t j) { return count[i] < count[j]; });
+                     [&](std::int32_t i, std::int32_t j) {
+                       return gdeferred_[i] != gdeferred_[j] ? gdeferred_[i] < gdeferred_[j]
+                                                             : count[i] < count[j];
+                     });
+    for (std::size_t i = b0; i < std::min(n, b0 + kGatherBlock); ++i)
+      gnd_[b0 / kGatherBlock] += gdeferred_[i] == 0;
+  }
   gstart_.resize(n + 1);
   glive_.resize(n);
   gpos_.resize(n);
@@ -333,31 +372,33 @@ void Simulation::apply_live_changes() {
   // by ascending pair, then in-pairs by ascending pair: ascending entry values), so the result
   // does not depend on the order of the changes; the other slots' order matters to nothing.
   for (const auto& list : live_changes_)
-    for (const std::int32_t c : list) {
-      const bool live = pairs_.live[c] != 0;
-      const std::int32_t ends[2] = {pairs_.a[c], pairs_.b[c]};
-      for (int side = 0; side < 2; ++side) {
-        const std::uint32_t v = static_cast<std::uint32_t>(c) | (side == 0 ? 0u : 0x80000000u);
-        const std::size_t p = std::size_t(gpos_[std::size_t(ends[side])]);
-        const auto s = gentry_.begin() + gstart_[p];
-        const auto l = s + glive_[p], end = gentry_.begin() + gstart_[p + 1];
-        if (live) {
-          const auto j = std::find(l, end, v);
-          if (j == end)
-            continue; // already live (cannot happen: a flag changes once per pass)
-          std::rotate(std::lower_bound(s, l, v), j, j + 1);
-          ++glive_[p];
-          ++gblock_live_[p / kGatherBlock];
-        } else {
-          const auto k = std::find(s, l, v);
-          if (k == l)
-            continue;
-          std::rotate(k, k + 1, l);
-          --glive_[p];
-          --gblock_live_[p / kGatherBlock];
-        }
-      }
-    }
+    for (const std::int32_t c : list)
+      for (int side = 0; side < 2; ++side)
+        apply_live_change(c, side);
+}
+
+void Simulation::apply_live_change(std::int32_t c, int side) {
+  // the slots of one particle of pair c (side 0: a, 1: b), which only they change
+  const bool live = pairs_.live[c] != 0;
+  const std::uint32_t v = static_cast<std::uint32_t>(c) | (side == 0 ? 0u : 0x80000000u);
+  const std::size_t p = std::size_t(gpos_[std::size_t(side == 0 ? pairs_.a[c] : pairs_.b[c])]);
+  const auto s = gentry_.begin() + gstart_[p];
+  const auto l = s + glive_[p], end = gentry_.begin() + gstart_[p + 1];
+  if (live) {
+    const auto j = std::find(l, end, v);
+    if (j == end)
+      return; // already live (cannot happen: a flag changes once per pass)
+    std::rotate(std::lower_bound(s, l, v), j, j + 1);
+    ++glive_[p];
+    ++gblock_live_[p / kGatherBlock];
+  } else {
+    const auto k = std::find(s, l, v);
+    if (k == l)
+      return;
+    std::rotate(k, k + 1, l);
+    --glive_[p];
+    --gblock_live_[p / kGatherBlock];
+  }
 }
 
 double Simulation::max_displacement2() const {
@@ -388,14 +429,7 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
   double worst = 0.0; // largest relative overlap of this step
   // most Verlet pairs are not touching; a pair that just separated loses its force and its
   // history (METHODS 2.1)
-  auto separate = [&](std::int64_t c) {
-    PairRec& q = pairs_.rec[std::size_t(c)];
-    q.fn = 0.0; // the force -fn n (+ ft) is +-0 from here
-    if constexpr (Friction) {
-      q.ft.setZero();
-      q.delta = 0.0;
-    }
-  };
+  auto separate = [&](std::int64_t c) { separate_pair<Friction>(pairs_.rec[std::size_t(c)]); };
   // the forces are this pass's from here (compute_forces_static's are dropped), made with r_
   if (static_forces_) {
     static_forces_ = false;
@@ -421,6 +455,10 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
     live_changes_.resize(std::size_t(nt_));
     for (auto& l : live_changes_)
       l.clear();
+    if (next != nullptr && opt_.fused_pass) {
+      fused_pass<Friction>(pb, next);
+      return;
+    }
     split_pairs_.resize(std::size_t(nt_) + 1);
     balanced_split(block_touch_, (np + kPairBlock - 1) / kPairBlock, 62, split_pairs_);
   }
@@ -535,6 +573,10 @@ void Simulation::gather(bool friction, NextStep* next) {
     gather_particles<true>(next);
   else
     gather_particles<false>(next);
+  sum_wall_forces();
+}
+
+void Simulation::sum_wall_forces() {
   wall_force_.fill(0.0);
   wall_stiff_.fill(0.0);
   for (std::size_t e = 0; e < wp_.size(); ++e) {
@@ -577,21 +619,139 @@ ParticleBatch Simulation::particle_batch(double dt, double zeta, double lim) {
   return pb;
 }
 
+GatherBatch Simulation::gather_batch() {
+  GatherBatch g;
+  g.order = gorder_.data();
+  g.start = gstart_.data();
+  g.nlive = glive_.data();
+  g.entry = gentry_.data();
+  g.wstart = wstart_.data();
+  g.ww = ww_.data();
+  g.wfn = wfn_.data();
+  g.rec = flat_rec(pairs_.rec);
+  g.r = r_.data();
+  g.f = flat(f_);
+  g.t = flat(t_);
+  return g;
+}
+
+template <bool Friction> void Simulation::fused_pass(const PairBatch& pb, NextStep* next) {
+  // The pair pass, the gather and the next leapfrog in one pass over the blocks of particles
+  // (README "Performance"): a block's pairs (those with a in the block: own_start_), its wall
+  // contacts, then its sums and leapfrog, while its records and particles are in the cache.
+  // Pairs have a < b, so when the pass reaches a block every pair of its particles is done
+  // (a pair (a, i) with a < i was done with a's block) and no pair still to do reads them.
+  // With several threads each has a range of blocks; a particle with a pair from an earlier
+  // range (deferred, build_gather_lists) waits, as do its slots' live changes, for the end of
+  // all ranges. Every pair's law, every particle's sum and leapfrog is the one of the separate
+  // passes (compute_forces, gather_particles, run) on the same inputs: the same bits.
+  const std::int64_t n = static_cast<std::int64_t>(r_.size());
+  constexpr std::int64_t block = kGatherBlock;
+  const std::int64_t nb = (n + block - 1) / block;
+  const GatherBatch g = gather_batch();
+  const ParticleBatch pt = particle_batch(next->dt, next->zeta, next->lim);
+  const bool damping = next->damping, check = opt_.health_checks;
+  const double max_overlap = opt_.max_overlap;
+  const Kernel kernel = kernel_;
+  gdone_.assign(std::size_t(nb), 0);
+  live_queue_.resize(std::size_t(nt_));
+  for (auto& q : live_queue_)
+    q.clear();
+  std::atomic<bool> stop{false}; // an overlap past the limit: no more leapfrogs in the pass
+  double worst = 0.0, dmax2 = 0.0;
+  bool bad = false;
+#pragma omp parallel num_threads(nt_) reduction(max : worst, dmax2) reduction(|| : bad)
+  {
+    const std::size_t t = std::size_t(omp_get_thread_num());
+    const std::size_t nth = std::size_t(omp_get_num_threads());
+    // fewer threads than asked: one does all ranges, in order (the deferred still wait)
+    const std::int64_t k0 = nth == std::size_t(nt_) ? split_fused_[t] : 0;
+    const std::int64_t k1 = nth == std::size_t(nt_) ? split_fused_[t + 1] : t == 0 ? nb : 0;
+    std::vector<std::uint32_t>& queue = live_queue_[t];
+    double wt = 0.0;
+    bool stopped = false;
+    for (std::int64_t k = k0; k < k1; ++k) {
+      const std::int64_t i0 = k * block, i1 = std::min(n, i0 + block);
+      const std::int64_t ce = own_start_[std::size_t(i1)];
+      for (std::int64_t c0 = own_start_[std::size_t(i0)]; c0 < ce; c0 += kPairBlock) {
+        std::int32_t idx[kPairBlock + 4], sep[kPairBlock], chg[kPairBlock];
+        std::size_t nsep = 0, nchg = 0;
+        const std::int64_t c1 = std::min(ce, c0 + kPairBlock);
+        const std::size_t m = touching_avx2(pb, c0, c1, idx, sep, nsep, chg, nchg);
+        for (std::size_t q = 0; q < nsep; ++q)
+          separate_pair<Friction>(pairs_.rec[std::size_t(sep[q])]);
+        for (std::size_t q = 0; q < nchg; ++q) {
+          const std::int32_t c = chg[q];
+          for (int side = 0; side < 2; ++side) {
+            if (gdeferred_[std::size_t(side == 0 ? pairs_.a[c] : pairs_.b[c])] != 0)
+              queue.push_back(static_cast<std::uint32_t>(c) | (side == 0 ? 0u : 0x80000000u));
+            else
+              apply_live_change(c, side);
+          }
+        }
+        wt = contact_batch(kernel, Friction, pb, idx, m, wt);
+      }
+      for (std::int32_t e = wstart_[std::size_t(i0)]; e < wstart_[std::size_t(i1)]; ++e) {
+        const std::int32_t i = wp_[std::size_t(e)];
+        const double delta = wall_overlap(x_[i], r_[i], box_, ww_[std::size_t(e)]);
+        wfn_[std::size_t(e)] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0; // frictionless
+        wt = std::max(wt, delta / r_[i]);
+      }
+      if (check && !stopped && (wt > max_overlap || stop.load(std::memory_order_relaxed))) {
+        stopped = true; // this thread integrates no more blocks: the check needs the positions
+        stop.store(true, std::memory_order_relaxed);
+      }
+      if (stopped)
+        continue;
+      const std::int32_t nd = gnd_[std::size_t(k)];
+      gather_avx2(Friction, g, i0, i0 + nd);
+      if (nd == i1 - i0)
+        integrate_avx2(Friction, damping, pt, i0, i1, dmax2, bad);
+      else
+        integrate_list_avx2(Friction, damping, pt, gorder_.data() + i0, nd, dmax2, bad);
+      gdone_[std::size_t(k)] = 1;
+    }
+    worst = std::max(worst, wt);
+  }
+  for (const auto& q : live_queue_) // in any order (apply_live_changes)
+    for (const std::uint32_t v : q)
+      apply_live_change(static_cast<std::int32_t>(v & 0x7fffffffu), int(v >> 31));
+  peak_overlap_ = std::max(peak_overlap_, worst);
+  if (check && worst > max_overlap) {
+    // the worst overlap of this step's positions: the integrated particles' pairs and wall
+    // contacts have none past the limit (their blocks were checked first), so leaving them out
+    // leaves the same worst (check_health_forces throws for it)
+    std::vector<std::uint8_t> moved(std::size_t(n), 0);
+    for (std::int64_t i = 0; i < n; ++i)
+      moved[std::size_t(i)] =
+          gdone_[std::size_t(i / block)] != 0 && gdeferred_[std::size_t(i)] == 0;
+    check_health_forces(&moved);
+  }
+  // the rest: the deferred particles and the blocks a stop left, every pair done
+#pragma omp parallel for schedule(static) num_threads(nt_) reduction(max                           \
+                                                                     : dmax2) reduction(||         \
+                                                                                        : bad)
+  for (std::int64_t k = 0; k < nb; ++k) {
+    const std::int64_t i0 = k * block, i1 = std::min(n, i0 + block);
+    const std::int64_t p0 = gdone_[std::size_t(k)] != 0 ? i0 + gnd_[std::size_t(k)] : i0;
+    if (p0 == i1)
+      continue;
+    gather_avx2(Friction, g, p0, i1);
+    if (p0 == i0)
+      integrate_avx2(Friction, damping, pt, i0, i1, dmax2, bad);
+    else
+      integrate_list_avx2(Friction, damping, pt, gorder_.data() + p0, i1 - p0, dmax2, bad);
+  }
+  sum_wall_forces();
+  next->dmax2 = dmax2;
+  next->bad = bad;
+  next->done = true;
+}
+
 template <bool Friction> void Simulation::gather_particles(NextStep* next) {
   const std::int64_t n = static_cast<std::int64_t>(r_.size());
   if (kernel_ != Kernel::scalar && !static_forces_) { // the same sums, a Vec3 per SIMD register
-    GatherBatch g;
-    g.order = gorder_.data();
-    g.start = gstart_.data();
-    g.nlive = glive_.data();
-    g.entry = gentry_.data();
-    g.wstart = wstart_.data();
-    g.ww = ww_.data();
-    g.wfn = wfn_.data();
-    g.rec = flat_rec(pairs_.rec);
-    g.r = r_.data();
-    g.f = flat(f_);
-    g.t = flat(t_);
+    const GatherBatch g = gather_batch();
     constexpr std::int64_t block = kGatherBlock;
     const std::int64_t nb = (n + block - 1) / block;
     // each thread its range of blocks, of about equal cost by their live entries (a block's
@@ -905,10 +1065,12 @@ void Simulation::fail_particle(std::size_t i, const std::string& what) const {
   throw NumericalError(o.str());
 }
 
-Simulation::Overlap Simulation::worst_overlap() const {
+Simulation::Overlap Simulation::worst_overlap(const std::vector<std::uint8_t>* moved) const {
   Overlap w;
   for (std::size_t c = 0; c < pairs_.size(); ++c) {
     const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
+    if (moved && ((*moved)[std::size_t(a)] || (*moved)[std::size_t(b)]))
+      continue;
     const double rel = (r_[a] + r_[b] - (x_[b] - x_[a]).norm()) / std::min(r_[a], r_[b]);
     if (rel > w.rel) {
       w.rel = rel;
@@ -919,6 +1081,8 @@ Simulation::Overlap Simulation::worst_overlap() const {
   }
   for (std::size_t e = 0; e < wp_.size(); ++e) {
     const std::int32_t i = wp_[e];
+    if (moved && (*moved)[std::size_t(i)])
+      continue;
     const int wl = ww_[e];
     const double delta = wall_overlap(x_[i], r_[i], box_, wl);
     if (delta / r_[i] > w.rel) {
@@ -934,8 +1098,8 @@ double Simulation::max_relative_overlap() const {
   return worst_overlap().rel;
 }
 
-void Simulation::check_health_forces() const {
-  const Overlap w = worst_overlap();
+void Simulation::check_health_forces(const std::vector<std::uint8_t>* moved) const {
+  const Overlap w = worst_overlap(moved);
   if (w.rel <= opt_.max_overlap)
     return;
   if (w.wall >= 0)

@@ -93,6 +93,10 @@ struct Options {
   /// the pair pass's contact law: SIMD lanes where the CPU has them (automatic), or the
   /// scalar reference; every kernel gives the same bits (dem/contact_batch.hpp)
   Kernel kernel = Kernel::automatic;
+  /// SIMD kernels: one pass per step does a block of particles' pairs, then their sums and
+  /// their next leapfrog, while the block's pairs and particles are in the cache (bitwise the
+  /// separate passes; README "Performance"). false: the three passes one after the other
+  bool fused_pass = true;
 };
 
 /// How the time step was chosen (written to files).
@@ -108,7 +112,8 @@ public:
   explicit Simulation(const State& s, const Options& opt = {});
 
   /// Advance n steps. Throws NumericalError (naming the particle and the step) when
-  /// the simulation becomes unhealthy.
+  /// the simulation becomes unhealthy; the object is not to be used after it (the fused pass
+  /// may have moved some particles of the failing step).
   void step(std::int64_t n = 1);
 
   /// Export the current state (positions, velocities at the last half step, radii,
@@ -217,6 +222,9 @@ private:
   void maybe_rebuild(double dmax2);
   double max_displacement2() const;
   template <bool Friction> void gather_particles(NextStep* next);
+  template <bool Friction> void fused_pass(const PairBatch& pb, NextStep* next);
+  GatherBatch gather_batch();
+  void sum_wall_forces();
   /// pair c's last force on a from its record, as contact_law made it (PairRec)
   template <bool Friction> Vec3 pair_force(std::int32_t c) const {
     const PairRec& q = pairs_.rec[std::size_t(c)];
@@ -246,6 +254,7 @@ private:
   void rebuild();
   void build_gather_lists();
   void apply_live_changes();
+  void apply_live_change(std::int32_t c, int side);
   void update_pair_stiffness();
   void update_particle_properties(bool rescale_radius = true);
   void update_dt();
@@ -255,8 +264,9 @@ private:
     std::int32_t other = 0;    ///< the other particle (wall < 0)
     int wall = -1;             ///< wall w, or -1 for a particle pair
   };
-  Overlap worst_overlap() const;
-  void check_health_forces() const;
+  /// moved: per particle, 1 where the fused pass has integrated it (its pairs are left out)
+  Overlap worst_overlap(const std::vector<std::uint8_t>* moved = nullptr) const;
+  void check_health_forces(const std::vector<std::uint8_t>* moved = nullptr) const;
   [[noreturn]] void fail_particle(std::size_t i, const std::string& what) const;
 
   Options opt_;
@@ -286,6 +296,15 @@ private:
   // the SIMD gather: live entries per block of particles, the threads' block ranges
   std::vector<std::int32_t> gblock_live_;
   std::vector<std::int64_t> split_gather_;
+  // the fused pass (fused_pass): the threads' ranges of gather blocks; the deferred particles
+  // (in a thread's range, with a pair whose a is in an earlier thread's range: their sums and
+  // leapfrog wait for all threads' pairs), placed last in their block's gorder_ slots, gnd_[k]
+  // the others of block k; the blocks that were integrated in the pass; per thread the live
+  // changes of deferred particles' slots (pair | side << 31), applied after the pass
+  std::vector<std::int64_t> split_fused_;
+  std::vector<std::uint8_t> gdeferred_, gdone_;
+  std::vector<std::int32_t> gnd_;
+  std::vector<std::vector<std::uint32_t>> live_queue_;
   std::vector<double> kn_pair_, kt_pair_; // the SIMD pair pass's K_n, K_t per Verlet pair
   // the forces of compute_forces_static (per pair), in use until the next pair pass
   std::vector<PairOut> static_out_;

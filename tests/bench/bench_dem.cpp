@@ -159,17 +159,25 @@ int main(int argc, char** argv) {
   std::vector<std::string> kernel_names{"automatic"};
   app.add_option("--kernel", kernel_names,
                  "pair-pass kernels to time, alternating repeat by repeat on the same scene "
-                 "(automatic, scalar, avx2, avx512; every kernel gives the same bits); the "
-                 "first one's figures go to erodem.txt")
-      ->check(CLI::IsMember({"automatic", "scalar", "avx2", "avx512"}))
+                 "(automatic, scalar, avx2, avx512; every kernel gives the same bits; "
+                 "-separate: the SIMD passes one after the other, not fused, "
+                 "dem::Options::fused_pass); the first one's figures go to erodem.txt")
+      ->check(CLI::IsMember({"automatic", "scalar", "avx2", "avx512", "automatic-separate",
+                             "avx2-separate", "avx512-separate"}))
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   std::vector<dem::Kernel> kernels;
-  for (const std::string& k : kernel_names)
+  std::vector<bool> fused;
+  for (std::string k : kernel_names) {
+    const std::string sep = "-separate";
+    fused.push_back(!k.ends_with(sep));
+    if (!fused.back())
+      k.resize(k.size() - sep.size());
     kernels.push_back(k == "scalar"   ? dem::Kernel::scalar
                       : k == "avx2"   ? dem::Kernel::avx2
                       : k == "avx512" ? dem::Kernel::avx512
                                       : dem::Kernel::automatic);
+  }
   std::filesystem::create_directories(dir);
   const std::string cache = dir + "/packing_" + std::to_string(n_total) + "_" +
                             std::to_string(seed) + (random_order ? "_random" : "_morton") + ".h5";
@@ -242,8 +250,9 @@ int main(int argc, char** argv) {
     // one simulation per kernel, timed in turn (repeat r of each kernel, then r + 1): the
     // machine's load falls on all of them alike
     std::vector<std::unique_ptr<dem::Simulation>> sims;
-    for (dem::Kernel k : kernels) {
-      o.kernel = k;
+    for (std::size_t q = 0; q < kernels.size(); ++q) {
+      o.kernel = kernels[q];
+      o.fused_pass = fused[q];
       sims.push_back(std::make_unique<dem::Simulation>(s, o));
       sims.back()->step(warm);
     }
@@ -271,7 +280,8 @@ int main(int argc, char** argv) {
         medians.push_back(med[q]);
         cpus.push_back(cpu[q][cpu[q].size() / 2]);
       }
-      const std::string kn = dem::kernel_name(sim.kernel());
+      const std::string kn =
+          std::string(dem::kernel_name(sim.kernel())) + (fused[q] ? "" : "-separate");
       const std::string tag = nk > 1 ? " kernel " + kn : "";
       std::printf("erodem threads %d%s: %.4f us per particle-step wall (median of %d x %lld "
                   "steps; min %.4f max %.4f); process CPU %.4f us; %lld Verlet rebuilds; %zu "
@@ -294,10 +304,11 @@ int main(int argc, char** argv) {
     }
     for (std::size_t q = 1; q < nk; ++q) {
       const bool same = sims[q]->state().pos == sims[0]->state().pos;
-      std::printf("erodem threads %d: kernel %s / kernel %s (wall medians): %.3fx; positions "
-                  "%s\n",
-                  t, dem::kernel_name(sims[0]->kernel()), dem::kernel_name(sims[q]->kernel()),
-                  med[0] / med[q], same ? "bit-identical" : "DIFFER");
+      std::printf("erodem threads %d: kernel %s%s / kernel %s%s (wall medians): %.3fx; "
+                  "positions %s\n",
+                  t, dem::kernel_name(sims[0]->kernel()), fused[0] ? "" : "-separate",
+                  dem::kernel_name(sims[q]->kernel()), fused[q] ? "" : "-separate", med[0] / med[q],
+                  same ? "bit-identical" : "DIFFER");
     }
   }
   for (std::size_t k = 1; k < medians.size(); ++k)
