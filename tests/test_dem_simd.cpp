@@ -448,7 +448,7 @@ TEST_CASE("SIMD lanes: the fused pass (pairs, sums and leapfrog block by block) 
     o.kernel = k;
     o.threads = threads;
     o.serial_below = 0;
-    o.fused_pass = fused;
+    o.layout = fused ? dem::Layout::fused : dem::Layout::separate;
     auto sim = std::make_unique<dem::Simulation>(s, o);
     sim->step(300);
     return sim;
@@ -486,7 +486,7 @@ TEST_CASE("SIMD lanes: an overlap past the limit inside the fused pass stops wit
     o.kernel = k;
     o.threads = threads;
     o.serial_below = 0;
-    o.fused_pass = fused;
+    o.layout = fused ? dem::Layout::fused : dem::Layout::separate;
     o.max_overlap = 0.1;
     dem::Simulation sim(s, o);
     try {

@@ -94,6 +94,7 @@ Simulation::Simulation(const State& s, const Options& opt)
   nt_ = n < static_cast<std::size_t>(std::max(0, opt_.serial_below))
             ? 1
             : (opt_.threads > 0 ? opt_.threads : omp_get_max_threads());
+  fused_ = opt_.layout == Layout::fused || (opt_.layout == Layout::automatic && nt_ == 1);
   if (s.id.size() != n || s.pos.size() != n || s.vel.size() != n || s.angvel.size() != n ||
       s.fraction.size() != n)
     throw InputError("dem: per-particle arrays of the state differ in length");
@@ -455,7 +456,7 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
     live_changes_.resize(std::size_t(nt_));
     for (auto& l : live_changes_)
       l.clear();
-    if (next != nullptr && opt_.fused_pass) {
+    if (next != nullptr && fused_) {
       fused_pass<Friction>(pb, next);
       return;
     }
@@ -727,11 +728,19 @@ template <bool Friction> void Simulation::fused_pass(const PairBatch& pb, NextSt
           gdone_[std::size_t(i / block)] != 0 && gdeferred_[std::size_t(i)] == 0;
     check_health_forces(&moved);
   }
-  // the rest: the deferred particles and the blocks a stop left, every pair done
+  // the rest: the deferred particles and the blocks a stop left, every pair done; the blocks
+  // with some shared out evenly (the deferred are all in the later threads' ranges)
+  rest_.clear();
+  for (std::int64_t k = 0; k < nb; ++k)
+    if (gdone_[std::size_t(k)] == 0 ||
+        gnd_[std::size_t(k)] < std::min(n, (k + 1) * block) - k * block)
+      rest_.push_back(static_cast<std::int32_t>(k));
+  const std::int64_t nrest = static_cast<std::int64_t>(rest_.size());
 #pragma omp parallel for schedule(static) num_threads(nt_) reduction(max                           \
                                                                      : dmax2) reduction(||         \
                                                                                         : bad)
-  for (std::int64_t k = 0; k < nb; ++k) {
+  for (std::int64_t q = 0; q < nrest; ++q) {
+    const std::int64_t k = rest_[std::size_t(q)];
     const std::int64_t i0 = k * block, i1 = std::min(n, i0 + block);
     const std::int64_t p0 = gdone_[std::size_t(k)] != 0 ? i0 + gnd_[std::size_t(k)] : i0;
     if (p0 == i1)

@@ -50,6 +50,14 @@ template <class T> struct Aligned32 {
   template <class U> bool operator==(const Aligned32<U>&) const { return true; }
 };
 
+/// The SIMD kernels' passes of a step (Options::layout). fused: one pass over the blocks of 256
+/// particles does a block's Verlet pairs, its wall contacts, then its sums and next leapfrog,
+/// while its records and particles are in the cache; separate: the pair pass, then the sums and
+/// leapfrog (bitwise the same). With several threads the fused pass leaves the particles with a
+/// pair from an earlier thread's range for after all ranges (4-5 % of the 50k scene's), whose
+/// cost ate the gain (README "Performance"): automatic is fused on one thread, separate on more.
+enum class Layout { automatic, fused, separate };
+
 struct Options {
   int threads = 0;         ///< OpenMP threads (<= 0: OpenMP default)
   int serial_below = 1000; ///< scenes with fewer particles run on one thread
@@ -93,10 +101,8 @@ struct Options {
   /// the pair pass's contact law: SIMD lanes where the CPU has them (automatic), or the
   /// scalar reference; every kernel gives the same bits (dem/contact_batch.hpp)
   Kernel kernel = Kernel::automatic;
-  /// SIMD kernels: one pass per step does a block of particles' pairs, then their sums and
-  /// their next leapfrog, while the block's pairs and particles are in the cache (bitwise the
-  /// separate passes; README "Performance"). false: the three passes one after the other
-  bool fused_pass = true;
+  /// SIMD kernels: how a step's passes are laid out (Layout; every layout gives the same bits)
+  Layout layout = Layout::automatic;
 };
 
 /// How the time step was chosen (written to files).
@@ -223,6 +229,7 @@ private:
   double max_displacement2() const;
   template <bool Friction> void gather_particles(NextStep* next);
   template <bool Friction> void fused_pass(const PairBatch& pb, NextStep* next);
+  bool fused_ = false; // the fused pass (Options::layout, resolved for nt_)
   GatherBatch gather_batch();
   void sum_wall_forces();
   /// pair c's last force on a from its record, as contact_law made it (PairRec)
@@ -296,14 +303,15 @@ private:
   // the SIMD gather: live entries per block of particles, the threads' block ranges
   std::vector<std::int32_t> gblock_live_;
   std::vector<std::int64_t> split_gather_;
-  // the fused pass (fused_pass): the threads' ranges of gather blocks; the deferred particles
-  // (in a thread's range, with a pair whose a is in an earlier thread's range: their sums and
-  // leapfrog wait for all threads' pairs), placed last in their block's gorder_ slots, gnd_[k]
-  // the others of block k; the blocks that were integrated in the pass; per thread the live
-  // changes of deferred particles' slots (pair | side << 31), applied after the pass
+  // the fused pass (fused_pass, with several threads only where asked): the threads' ranges of
+  // gather blocks; the deferred particles (in a thread's range, with a pair whose a is in an
+  // earlier thread's range: their sums and leapfrog wait for all threads' pairs), placed last in
+  // their block's gorder_ slots, gnd_[k] the others of block k; the blocks that were integrated in
+  // the pass; per thread the live changes of deferred particles' slots (pair | side << 31), applied
+  // after the pass
   std::vector<std::int64_t> split_fused_;
   std::vector<std::uint8_t> gdeferred_, gdone_;
-  std::vector<std::int32_t> gnd_;
+  std::vector<std::int32_t> gnd_, rest_; // rest_: the blocks left for after the pass
   std::vector<std::vector<std::uint32_t>> live_queue_;
   std::vector<double> kn_pair_, kt_pair_; // the SIMD pair pass's K_n, K_t per Verlet pair
   // the forces of compute_forces_static (per pair), in use until the next pair pass

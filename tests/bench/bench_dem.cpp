@@ -160,24 +160,33 @@ int main(int argc, char** argv) {
   app.add_option("--kernel", kernel_names,
                  "pair-pass kernels to time, alternating repeat by repeat on the same scene "
                  "(automatic, scalar, avx2, avx512; every kernel gives the same bits; "
-                 "-separate: the SIMD passes one after the other, not fused, "
-                 "dem::Options::fused_pass); the first one's figures go to erodem.txt")
-      ->check(CLI::IsMember({"automatic", "scalar", "avx2", "avx512", "automatic-separate",
-                             "avx2-separate", "avx512-separate"}))
+                 "-fused, -separate: the SIMD passes' layout, dem::Layout, else automatic); "
+                 "the first one's figures go to erodem.txt")
+      ->check(
+          CLI::IsMember({"automatic", "scalar", "avx2", "avx512", "automatic-fused", "avx2-fused",
+                         "avx512-fused", "automatic-separate", "avx2-separate", "avx512-separate"}))
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   std::vector<dem::Kernel> kernels;
-  std::vector<bool> fused;
+  std::vector<dem::Layout> layouts;
   for (std::string k : kernel_names) {
-    const std::string sep = "-separate";
-    fused.push_back(!k.ends_with(sep));
-    if (!fused.back())
-      k.resize(k.size() - sep.size());
+    layouts.push_back(dem::Layout::automatic);
+    for (const auto& [suffix, l] :
+         {std::pair{"-fused", dem::Layout::fused}, std::pair{"-separate", dem::Layout::separate}})
+      if (k.ends_with(suffix)) {
+        layouts.back() = l;
+        k.resize(k.size() - std::string(suffix).size());
+      }
     kernels.push_back(k == "scalar"   ? dem::Kernel::scalar
                       : k == "avx2"   ? dem::Kernel::avx2
                       : k == "avx512" ? dem::Kernel::avx512
                                       : dem::Kernel::automatic);
   }
+  auto layout_tag = [&](std::size_t q) {
+    return layouts[q] == dem::Layout::fused      ? "-fused"
+           : layouts[q] == dem::Layout::separate ? "-separate"
+                                                 : "";
+  };
   std::filesystem::create_directories(dir);
   const std::string cache = dir + "/packing_" + std::to_string(n_total) + "_" +
                             std::to_string(seed) + (random_order ? "_random" : "_morton") + ".h5";
@@ -252,7 +261,7 @@ int main(int argc, char** argv) {
     std::vector<std::unique_ptr<dem::Simulation>> sims;
     for (std::size_t q = 0; q < kernels.size(); ++q) {
       o.kernel = kernels[q];
-      o.fused_pass = fused[q];
+      o.layout = layouts[q];
       sims.push_back(std::make_unique<dem::Simulation>(s, o));
       sims.back()->step(warm);
     }
@@ -280,8 +289,7 @@ int main(int argc, char** argv) {
         medians.push_back(med[q]);
         cpus.push_back(cpu[q][cpu[q].size() / 2]);
       }
-      const std::string kn =
-          std::string(dem::kernel_name(sim.kernel())) + (fused[q] ? "" : "-separate");
+      const std::string kn = std::string(dem::kernel_name(sim.kernel())) + layout_tag(q);
       const std::string tag = nk > 1 ? " kernel " + kn : "";
       std::printf("erodem threads %d%s: %.4f us per particle-step wall (median of %d x %lld "
                   "steps; min %.4f max %.4f); process CPU %.4f us; %lld Verlet rebuilds; %zu "
@@ -306,8 +314,8 @@ int main(int argc, char** argv) {
       const bool same = sims[q]->state().pos == sims[0]->state().pos;
       std::printf("erodem threads %d: kernel %s%s / kernel %s%s (wall medians): %.3fx; "
                   "positions %s\n",
-                  t, dem::kernel_name(sims[0]->kernel()), fused[0] ? "" : "-separate",
-                  dem::kernel_name(sims[q]->kernel()), fused[q] ? "" : "-separate", med[0] / med[q],
+                  t, dem::kernel_name(sims[0]->kernel()), layout_tag(0),
+                  dem::kernel_name(sims[q]->kernel()), layout_tag(q), med[0] / med[q],
                   same ? "bit-identical" : "DIFFER");
     }
   }
