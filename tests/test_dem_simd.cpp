@@ -508,3 +508,40 @@ TEST_CASE("SIMD lanes: an overlap past the limit inside the fused pass stops wit
       CHECK(message(dem::Kernel::automatic, threads, fused) == ref);
     }
 }
+
+TEST_CASE("the Verlet skin changes no bit, only how often the list is rebuilt", "[dem][simd]") {
+  // every touching pair is in the list whatever the skin (the rebuild rule), a pair's force and
+  // history do not depend on the pairs around it, and each particle's sum runs over its touching
+  // pairs in the order of their partners: the skin is a cost knob (README "Performance")
+  const State s = test::dense_sheared_packing(10, 3);
+  // fixed skins (skin_min = skin) and the default, which follows the motion (0.1 to 0.5)
+  auto run = [&](dem::Kernel k, double skin, bool fixed) {
+    dem::Options o;
+    o.kernel = k;
+    o.threads = 1;
+    o.skin = skin;
+    if (fixed)
+      o.skin_min = skin;
+    auto sim = std::make_unique<dem::Simulation>(s, o);
+    sim->step(400);
+    return sim;
+  };
+  const auto ref = run(dem::Kernel::scalar, 0.5, true);
+  for (dem::Kernel k : {dem::Kernel::scalar, dem::Kernel::automatic})
+    for (const auto& [skin, fixed] : {std::pair{0.05, true}, std::pair{0.2, true},
+                                      std::pair{1.0, true}, std::pair{0.5, false}}) {
+      INFO(dem::kernel_name(k) << ", skin " << skin << (fixed ? " fixed" : " adaptive"));
+      const auto sim = run(k, skin, fixed);
+      CHECK(same_bits(sim->state(), ref->state()));
+      bool forces = true;
+      for (std::size_t i = 0; i < sim->size(); ++i)
+        forces = forces && bits_equal(sim->forces()[i], ref->forces()[i]) &&
+                 bits_equal(sim->torques()[i], ref->torques()[i]);
+      CHECK(forces);
+      CHECK(sim->wall_force() == ref->wall_force());
+      if (skin < 0.5)
+        CHECK(sim->rebuilds() > ref->rebuilds());
+      CHECK(sim->skin() <= skin);
+      CHECK(sim->skin() >= std::min(skin, 0.1));
+    }
+}

@@ -211,7 +211,18 @@ void Simulation::update_particle_properties(bool rescale_radius) {
 // Verlet list
 void Simulation::rebuild() {
   const std::size_t n = r_.size();
-  skin_ = opt_.skin * r_min_;
+  // the skin follows the motion (Options::skin_min; a cost knob: no bit depends on it)
+  if (skin_frac_ < 0.0 || opt_.skin_min >= opt_.skin) {
+    skin_frac_ = opt_.skin;
+  } else {
+    const std::int64_t interval = step_ - step_built_;
+    if (interval < 50)
+      skin_frac_ = std::min(opt_.skin, 1.25 * skin_frac_);
+    else if (interval > 200)
+      skin_frac_ = std::max(opt_.skin_min, 0.8 * skin_frac_);
+  }
+  step_built_ = step_;
+  skin_ = skin_frac_ * r_min_;
   PairList pl = find_pairs(x_, r_, skin_, nt_);
   const std::size_t np = pl.a.size();
   // carry the history and the last force of pairs present in both lists (both sorted

@@ -61,7 +61,14 @@ enum class Layout { automatic, fused, separate };
 struct Options {
   int threads = 0;         ///< OpenMP threads (<= 0: OpenMP default)
   int serial_below = 1000; ///< scenes with fewer particles run on one thread
-  double skin = 0.5;       ///< Verlet skin as a fraction of the smallest radius
+  double skin = 0.5;       ///< Verlet skin as a fraction of the smallest radius (the largest)
+  /// the smallest skin (fraction of the smallest radius; >= skin: the skin is fixed). The skin
+  /// follows the motion: a rebuild that comes fewer than 50 steps after the last one makes it
+  /// 1.25 times larger (up to skin), one more than 200 steps after makes it 0.8 times smaller
+  /// (down to skin_min). It is a cost knob only: every touching pair is in the list whatever
+  /// the skin, so no result depends on it (test_dem_simd), and a slow shear's pair pass does not
+  /// test the pairs a fast compaction needs (README "Performance")
+  double skin_min = 0.1;
   int dt_interval = 100;   ///< steps between critical time step updates (METHODS 2.2)
   double fixed_dt = 0.0;   ///< > 0: use this time step (s) instead of the rule
   double servo_gain = 0.5; ///< fraction of the wall force error closed per step (METHODS 2.3)
@@ -180,6 +187,8 @@ public:
   double time() const { return time_; }
   std::int64_t steps_done() const { return step_; }
   std::int64_t rebuilds() const { return rebuilds_; }
+  /// the Verlet skin of the last rebuild, fraction of the smallest radius (Options::skin_min)
+  double skin() const { return skin_frac_; }
   /// the pair-pass kernel in use (Options::kernel resolved on this CPU)
   Kernel kernel() const { return kernel_; }
 
@@ -331,7 +340,9 @@ private:
   std::vector<double> r_build_;
   Box box_build_;
   double skin_ = 0.0;
-  double dr_max_ = 0.0; // largest radius increase since the last build
+  double skin_frac_ = -1.0;     // the skin as a fraction of r_min_ (< 0: not set yet)
+  std::int64_t step_built_ = 0; // step_ at the last rebuild
+  double dr_max_ = 0.0;         // largest radius increase since the last build
   std::int64_t rebuilds_ = 0;
   // walls
   Box box_;

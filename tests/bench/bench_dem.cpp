@@ -132,7 +132,11 @@ int main(int argc, char** argv) {
   std::string dir = "build/bench/dem";
   std::uint64_t seed = 1;
   double skin = dem::Options{}.skin;
-  app.add_option("--skin", skin, "Verlet skin, fraction of the smallest radius")
+  app.add_option("--skin", skin, "Verlet skin, fraction of the smallest radius (the largest)")
+      ->capture_default_str();
+  double skin_min = dem::Options{}.skin_min;
+  app.add_option("--skin-min", skin_min,
+                 "smallest Verlet skin (dem::Options::skin_min; >= --skin: fixed)")
       ->capture_default_str();
   app.add_option("--particles", n_total, "particle budget of the packing")->capture_default_str();
   app.add_option("--steps", steps, "steps per timed repeat")->capture_default_str();
@@ -152,6 +156,13 @@ int main(int argc, char** argv) {
                  "replicate the scene K x K x K by mirror images (large packings from a compacted "
                  "one; not in equilibrium: a wall contact becomes a pair with twice its force)")
       ->check(CLI::Range(1, 20))
+      ->capture_default_str();
+  double strain_rate = 0.01;
+  app.add_option("--strain-rate", strain_rate,
+                 "axial strain rate of the timed shear (1/s; the peers' scenes use it too): the "
+                 "validate campaign shears at 0.5, which moves the particles enough to rebuild "
+                 "the Verlet list every few hundred steps")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   bool random_order = false;
   app.add_flag("--random-order", random_order,
@@ -209,7 +220,7 @@ int main(int argc, char** argv) {
   s.material.friction_deg = 35.0;
   s.material.damping = 0.3;
   s.box.control = {AxisControl::strain, AxisControl::stress, AxisControl::stress};
-  s.box.strain_rate = Vec3(0.01, 0, 0);
+  s.box.strain_rate = Vec3(strain_rate, 0, 0);
   s.box.stress_target = Vec3(0, 100e3, 100e3);
   s.box.reference_size = s.box.size();
   const std::size_t n = s.size();
@@ -240,7 +251,7 @@ int main(int argc, char** argv) {
     p["friction_deg"] = 35;
     p["damping"] = 0.3;
     p["dt"] = dt;
-    p["strain_rate"] = 0.01;
+    p["strain_rate"] = strain_rate;
     p["stress"] = 100000.0;
     p["lo"] = {s.box.lo.x(), s.box.lo.y(), s.box.lo.z()};
     p["hi"] = {s.box.hi.x(), s.box.hi.y(), s.box.hi.z()};
@@ -256,6 +267,7 @@ int main(int argc, char** argv) {
     o.threads = t;
     o.fixed_dt = dt;
     o.skin = skin;
+    o.skin_min = skin_min;
     // one simulation per kernel, timed in turn (repeat r of each kernel, then r + 1): the
     // machine's load falls on all of them alike
     std::vector<std::unique_ptr<dem::Simulation>> sims;
@@ -293,10 +305,10 @@ int main(int argc, char** argv) {
       const std::string tag = nk > 1 ? " kernel " + kn : "";
       std::printf("erodem threads %d%s: %.4f us per particle-step wall (median of %d x %lld "
                   "steps; min %.4f max %.4f); process CPU %.4f us; %lld Verlet rebuilds; %zu "
-                  "contacts, %zu Verlet pairs; kernel %s\n",
+                  "contacts, %zu Verlet pairs (skin %.3f r_min); kernel %s\n",
                   t, tag.c_str(), med[q], repeats, (long long)steps, us[q].front(), us[q].back(),
                   cpu[q][cpu[q].size() / 2], (long long)(sim.rebuilds() - rb0[q]),
-                  sim.contact_count(), sim.pair_count(), kn.c_str());
+                  sim.contact_count(), sim.pair_count(), sim.skin(), kn.c_str());
       struct rusage ru {};
       getrusage(RUSAGE_SELF, &ru);
       std::printf("erodem threads %d%s memory: the simulation's arrays %.0f bytes per particle "
