@@ -544,4 +544,76 @@ TEST_CASE("the Verlet skin changes no bit, only how often the list is rebuilt", 
       CHECK(sim->skin() <= skin);
       CHECK(sim->skin() >= std::min(skin, 0.1));
     }
+  // growth as a compaction grows its radii (set_radii, then one step, which may rebuild the list
+  // in between), with the time step made anew at every step: the wall contacts of the last pass
+  // must survive a rebuild made by set_radii, or the time step would depend on the skin
+  auto grow = [&](double skin, bool fixed) {
+    dem::Options o;
+    o.threads = 1;
+    o.skin = skin;
+    o.dt_interval = 1;
+    if (fixed)
+      o.skin_min = skin;
+    auto sim = std::make_unique<dem::Simulation>(s, o);
+    for (int k = 0; k < 3; ++k)
+      sim->set_stress_target(k, 50e3);
+    for (int i = 1; i <= 300; ++i) {
+      std::vector<double> r = s.radius;
+      for (double& v : r)
+        v *= 1.0 + 2e-4 * i;
+      sim->set_radii(r);
+      sim->step(1);
+    }
+    return sim;
+  };
+  const auto gref = grow(0.5, true);
+  for (const auto& [skin, fixed] :
+       {std::pair{0.05, true}, std::pair{0.2, true}, std::pair{0.5, false}}) {
+    INFO("growth, skin " << skin << (fixed ? " fixed" : " adaptive"));
+    const auto sim = grow(skin, fixed);
+    CHECK(same_bits(sim->state(), gref->state()));
+    CHECK(bits_equal(sim->dt(), gref->dt()));
+    if (fixed && skin < 0.5)
+      CHECK(sim->rebuilds() > gref->rebuilds());
+  }
+}
+
+TEST_CASE("a rebuild made by set_radii keeps the last pass's wall contacts: the time step does "
+          "not depend on the skin",
+          "[dem][simd]") {
+  // one grain pinched between the two walls of axis 1, its only contacts, growing by 1e-3 of its
+  // radius a step with the time step made anew at every step (a smaller grain floats beside it):
+  // a small skin makes set_radii rebuild the list every few steps; without the wall contacts
+  // carried over, the time step after such a rebuild would fall back on the P-wave rule
+  State s = empty_state(Vec3(-0.999e-3, -0.01, -0.01), Vec3(0.999e-3, 0.01, 0.01));
+  add_particle(s, Vec3(0, 0, 0), 1e-3);
+  add_particle(s, Vec3(0, 0.005, 0.005), 0.8e-3);
+  auto grow = [&](dem::Kernel k, double skin) {
+    dem::Options o;
+    o.kernel = k;
+    o.skin = o.skin_min = skin;
+    o.dt_interval = 1;
+    auto sim = std::make_unique<dem::Simulation>(s, o);
+    std::vector<dem::DtRule> rules;
+    for (int i = 1; i <= 100; ++i) {
+      std::vector<double> r = s.radius;
+      for (double& v : r)
+        v *= 1.0 + 1e-3 * i;
+      sim->set_radii(r);
+      sim->step(1);
+      rules.push_back(sim->dt_rule());
+    }
+    return std::pair{std::move(sim), rules};
+  };
+  const auto [ref, ref_rules] = grow(dem::Kernel::scalar, 0.5);
+  REQUIRE(ref->wall_contact_count() == 2);
+  CHECK(std::count(ref_rules.begin(), ref_rules.end(), dem::DtRule::contacts) == 100);
+  for (dem::Kernel k : {dem::Kernel::scalar, dem::Kernel::automatic})
+    for (double skin : {0.02, 0.1}) {
+      INFO(dem::kernel_name(k) << ", skin " << skin);
+      const auto [sim, rules] = grow(k, skin);
+      CHECK(sim->rebuilds() > ref->rebuilds());
+      CHECK(rules == ref_rules);
+      CHECK(same_bits(sim->state(), ref->state()));
+    }
 }

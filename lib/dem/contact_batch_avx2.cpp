@@ -3,6 +3,7 @@
 #include "dem/contact_batch.hpp"
 
 #ifdef __AVX2__
+#include <algorithm>
 #include <immintrin.h>
 
 namespace {
@@ -297,6 +298,7 @@ void integrate(const erodem::dem::ParticleBatch& p, const std::int32_t* list, st
 template <bool Friction>
 void gather(const erodem::dem::GatherBatch& g, std::int64_t p0, std::int64_t p1) {
   const __m256d half = _mm256_set1_pd(0.5);
+  const std::int32_t elast = p1 > p0 ? g.start[p1] - 1 : 0; // the range's last entry
   for (std::int64_t p = p0; p < p1; ++p) {
     const std::ptrdiff_t i = g.order[p];
     __m256d f = _mm256_setzero_pd(), t = _mm256_setzero_pd();
@@ -308,10 +310,11 @@ void gather(const erodem::dem::GatherBatch& g, std::int64_t p0, std::int64_t p1)
     const std::int32_t e1 = g.start[p] + g.nlive[p];
     for (std::int32_t e = g.start[p]; e < e1; ++e) {
       // the records are read in the entries' order, mostly not in the cache: ask for the one
-      // kGatherAhead entries on (the list has that many more, the padding)
+      // kGatherAhead entries on, within the range's entries (another thread's fused pass may be
+      // moving the slots past them)
+      const std::int32_t ea = std::min(e + erodem::dem::kGatherAhead, elast);
       _mm_prefetch(
-          reinterpret_cast<const char*>(
-              g.rec + 8 * std::ptrdiff_t(g.entry[e + erodem::dem::kGatherAhead] & 0x7fffffffu)),
+          reinterpret_cast<const char*>(g.rec + 8 * std::ptrdiff_t(g.entry[ea] & 0x7fffffffu)),
           _MM_HINT_T0);
       const std::uint32_t q = g.entry[e];
       const double* o = g.rec + 8 * std::ptrdiff_t(q & 0x7fffffffu);

@@ -209,7 +209,7 @@ void Simulation::update_particle_properties(bool rescale_radius) {
 
 // ---------------------------------------------------------------------------
 // Verlet list
-void Simulation::rebuild() {
+void Simulation::rebuild(bool carry_walls) {
   const std::size_t n = r_.size();
   // the skin follows the motion (Options::skin_min; a cost knob: no bit depends on it)
   if (skin_frac_ < 0.0 || opt_.skin_min >= opt_.skin) {
@@ -268,7 +268,17 @@ void Simulation::rebuild() {
     build_gather_lists();
     update_pair_stiffness();
   }
-  // wall candidates
+  // wall candidates. The last pass's wall forces follow their contacts, as the pairs' do: a
+  // touching wall contact is a candidate whatever the skin, so what reads them before the next
+  // pass (critical_dt after set_radii, the state) does not depend on the skin
+  std::vector<std::int32_t> owp;
+  std::vector<std::int8_t> oww;
+  std::vector<double> owfn;
+  if (carry_walls) {
+    owp.swap(wp_);
+    oww.swap(ww_);
+    owfn.swap(wfn_);
+  }
   wp_.clear();
   ww_.clear();
   wstart_.assign(n + 1, 0);
@@ -283,6 +293,12 @@ void Simulation::rebuild() {
     wstart_[i + 1] = static_cast<std::int32_t>(wp_.size());
   }
   wfn_.assign(wp_.size(), 0.0);
+  for (std::size_t e = 0, o = 0; e < wp_.size() && o < owp.size(); ++e) { // both sorted
+    while (o < owp.size() && (owp[o] < wp_[e] || (owp[o] == wp_[e] && oww[o] < ww_[e])))
+      ++o;
+    if (o < owp.size() && owp[o] == wp_[e] && oww[o] == ww_[e])
+      wfn_[e] = owfn[o];
+  }
   x_build_ = x_;
   r_build_ = r_;
   dr_max_ = 0.0;
@@ -1140,8 +1156,10 @@ void Simulation::set_friction(double deg) {
   for (PairRec& q : pairs_.rec) {
     const double fmax = q.fn * tan_phi_;
     const double f2 = q.ft.squaredNorm();
-    if (f2 > fmax * fmax)
-      q.ft *= (fmax > 0.0 ? fmax / std::sqrt(f2) : 0.0);
+    if (!(fmax > 0.0))
+      q.ft.setZero(); // friction 0 (or no normal force) clears the history: +0, not -0
+    else if (f2 > fmax * fmax)
+      q.ft *= fmax / std::sqrt(f2);
   }
   compute_forces_static();
 }
@@ -1338,7 +1356,7 @@ void Simulation::remove_particles(std::vector<std::size_t> idx) {
   }
   update_particle_properties(false);
   sync_xr();
-  rebuild();
+  rebuild(false);
   compute_forces_static();
   if (opt_.fixed_dt <= 0.0)
     update_dt();

@@ -267,7 +267,9 @@ private:
     const std::size_t i = std::size_t(side_b ? pairs_.b[std::size_t(c)] : pairs_.a[std::size_t(c)]);
     return (r_pass_held_ ? r_pass_[i] : r_[i]) - 0.5 * pairs_.rec[std::size_t(c)].delta;
   }
-  void rebuild();
+  /// carry_walls: the last pass's wall forces follow their contacts (false: the particles were
+  /// renumbered; compute_forces_static makes them anew)
+  void rebuild(bool carry_walls = true);
   void build_gather_lists();
   void apply_live_changes();
   void apply_live_change(std::int32_t c, int side);
