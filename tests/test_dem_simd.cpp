@@ -26,6 +26,28 @@ std::vector<dem::Kernel> simd_kernels() {
   return k;
 }
 
+/// kernel k on `threads` threads, small scenes too, with the passes laid out as asked
+dem::Options options(dem::Kernel k, int threads, dem::Layout layout = dem::Layout::automatic) {
+  dem::Options o;
+  o.kernel = k;
+  o.threads = threads;
+  o.serial_below = 0;
+  o.layout = layout;
+  return o;
+}
+
+/// the same state (positions, velocities, spins, contacts, box, dt), forces, torques and wall
+/// forces, bit for bit
+void check_same_run(const dem::Simulation& sim, const dem::Simulation& ref) {
+  CHECK(same_bits(sim.state(), ref.state()));
+  bool forces = true;
+  for (std::size_t i = 0; i < sim.size(); ++i)
+    forces = forces && bits_equal(sim.forces()[i], ref.forces()[i]) &&
+             bits_equal(sim.torques()[i], ref.torques()[i]);
+  CHECK(forces);
+  CHECK(sim.wall_force() == ref.wall_force());
+}
+
 /// particles and pairs as the simulation holds them
 struct Scene {
   std::vector<Vec3> x, v, w;
@@ -302,13 +324,7 @@ TEST_CASE("SIMD lanes: a dense frictional run is bitwise the scalar kernel's, on
       INFO(dem::kernel_name(k) << ", " << threads << " threads");
       dem::Simulation sim(s, opts(k, threads));
       sim.step(400);
-      CHECK(same_bits(sim.state(), r));
-      bool forces = true;
-      for (std::size_t i = 0; i < s.size(); ++i)
-        forces = forces && bits_equal(sim.forces()[i], ref.forces()[i]) &&
-                 bits_equal(sim.torques()[i], ref.torques()[i]);
-      CHECK(forces);
-      CHECK(sim.wall_force() == ref.wall_force());
+      check_same_run(sim, ref);
       // resume: 200 + 200 steps through a state
       dem::Simulation half(s, opts(k, threads));
       half.step(200);
@@ -374,13 +390,7 @@ TEST_CASE("SIMD lanes: several gather blocks, radius changes and removals keep t
   for (int threads : {1, 2}) {
     INFO(threads << " threads");
     const auto sim = run(dem::Kernel::automatic, threads);
-    CHECK(same_bits(sim->state(), ref->state()));
-    bool forces = true;
-    for (std::size_t i = 0; i < sim->size(); ++i)
-      forces = forces && bits_equal(sim->forces()[i], ref->forces()[i]) &&
-               bits_equal(sim->torques()[i], ref->torques()[i]);
-    CHECK(forces);
-    CHECK(sim->wall_force() == ref->wall_force());
+    check_same_run(*sim, *ref);
   }
 }
 
@@ -425,13 +435,7 @@ TEST_CASE("SIMD lanes: pairs that separate and touch again (the gather's live sl
   for (int threads : {1, 2}) {
     INFO(threads << " threads");
     const Run q = run(dem::Kernel::automatic, threads);
-    CHECK(same_bits(q.sim->state(), ref.sim->state()));
-    bool forces = true;
-    for (std::size_t i = 0; i < q.sim->size(); ++i)
-      forces = forces && bits_equal(q.sim->forces()[i], ref.sim->forces()[i]) &&
-               bits_equal(q.sim->torques()[i], ref.sim->torques()[i]);
-    CHECK(forces);
-    CHECK(q.sim->wall_force() == ref.sim->wall_force());
+    check_same_run(*q.sim, *ref.sim);
   }
 }
 
@@ -444,12 +448,8 @@ TEST_CASE("SIMD lanes: the fused pass (pairs, sums and leapfrog block by block) 
   const State s = test::dense_sheared_packing(10, 3);
   REQUIRE(s.size() > 768);
   auto run = [&](dem::Kernel k, int threads, bool fused) {
-    dem::Options o;
-    o.kernel = k;
-    o.threads = threads;
-    o.serial_below = 0;
-    o.layout = fused ? dem::Layout::fused : dem::Layout::separate;
-    auto sim = std::make_unique<dem::Simulation>(s, o);
+    auto sim = std::make_unique<dem::Simulation>(
+        s, options(k, threads, fused ? dem::Layout::fused : dem::Layout::separate));
     sim->step(300);
     return sim;
   };
@@ -460,13 +460,7 @@ TEST_CASE("SIMD lanes: the fused pass (pairs, sums and leapfrog block by block) 
     for (bool fused : {true, false}) {
       INFO(threads << " threads, " << (fused ? "fused" : "separate"));
       const auto sim = run(dem::Kernel::automatic, threads, fused);
-      CHECK(same_bits(sim->state(), ref->state()));
-      bool forces = true;
-      for (std::size_t i = 0; i < sim->size(); ++i)
-        forces = forces && bits_equal(sim->forces()[i], ref->forces()[i]) &&
-                 bits_equal(sim->torques()[i], ref->torques()[i]);
-      CHECK(forces);
-      CHECK(sim->wall_force() == ref->wall_force());
+      check_same_run(*sim, *ref);
     }
 }
 
@@ -482,11 +476,7 @@ TEST_CASE("SIMD lanes: an overlap past the limit inside the fused pass stops wit
                                     s.radius.begin()); // the largest
   s.vel[j] = Vec3(40.0, -18.0, 9.0);
   auto message = [&](dem::Kernel k, int threads, bool fused) {
-    dem::Options o;
-    o.kernel = k;
-    o.threads = threads;
-    o.serial_below = 0;
-    o.layout = fused ? dem::Layout::fused : dem::Layout::separate;
+    dem::Options o = options(k, threads, fused ? dem::Layout::fused : dem::Layout::separate);
     o.max_overlap = 0.1;
     dem::Simulation sim(s, o);
     try {
@@ -532,13 +522,7 @@ TEST_CASE("the Verlet skin changes no bit, only how often the list is rebuilt", 
                                       std::pair{1.0, true}, std::pair{0.5, false}}) {
       INFO(dem::kernel_name(k) << ", skin " << skin << (fixed ? " fixed" : " adaptive"));
       const auto sim = run(k, skin, fixed);
-      CHECK(same_bits(sim->state(), ref->state()));
-      bool forces = true;
-      for (std::size_t i = 0; i < sim->size(); ++i)
-        forces = forces && bits_equal(sim->forces()[i], ref->forces()[i]) &&
-                 bits_equal(sim->torques()[i], ref->torques()[i]);
-      CHECK(forces);
-      CHECK(sim->wall_force() == ref->wall_force());
+      check_same_run(*sim, *ref);
       if (skin < 0.5)
         CHECK(sim->rebuilds() > ref->rebuilds());
       CHECK(sim->skin() <= skin);
