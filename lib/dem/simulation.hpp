@@ -18,7 +18,11 @@
 // the skin is used up, then evaluate the contact forces at the new positions (the
 // tangential increment is the relative displacement of that very step). Hence an
 // exported State holds positions and the contact forces that belong to them, and a
-// Simulation built from it continues bit-identically (checkpoint/resume).
+// Simulation built from it continues bit-identically (checkpoint/resume). Within a call of
+// step(n) the SIMD kernels do a step's forces and the next step's leapfrog in one pass over
+// blocks of particles (Layout::fused, one thread) or in two; the order of operations of every
+// particle and pair is the same, and so are the bits. The Verlet skin (Options::skin_min) is a
+// cost knob only: every touching pair is in the list whatever it is.
 //
 // Threads: every reduction is done per particle or serially in a fixed order, so
 // results are bit-identical for any thread count (and of course for the same one).
