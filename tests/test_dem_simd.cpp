@@ -456,12 +456,16 @@ TEST_CASE("SIMD lanes: the fused pass (pairs, sums and leapfrog block by block) 
   const auto ref = run(dem::Kernel::scalar, 1, true);
   REQUIRE(ref->contact_count() > 250);
   REQUIRE(ref->rebuilds() > 0);
-  for (int threads : {1, 2, 3, 4})
-    for (bool fused : {true, false}) {
-      INFO(threads << " threads, " << (fused ? "fused" : "separate"));
-      const auto sim = run(dem::Kernel::automatic, threads, fused);
-      check_same_run(*sim, *ref);
-    }
+  std::vector<dem::Kernel> ks = simd_kernels(); // the fused pass calls either ISA's lanes
+  ks.push_back(dem::Kernel::automatic);
+  for (dem::Kernel k : ks)
+    for (int threads : {1, 2, 3, 4})
+      for (bool fused : {true, false}) {
+        INFO(dem::kernel_name(k) << ", " << threads << " threads, "
+                                 << (fused ? "fused" : "separate"));
+        const auto sim = run(k, threads, fused);
+        check_same_run(*sim, *ref);
+      }
 }
 
 TEST_CASE("SIMD lanes: an overlap past the limit inside the fused pass stops with the message "
