@@ -80,7 +80,8 @@ void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::in
 void integrate_list_avx2(bool friction, bool damping, const ParticleBatch& p,
                          const std::int32_t* list, std::int64_t m, double& dmax2, bool& bad);
 
-/// entries past the end of GatherBatch::entry (pair 0), the distance of the gather's prefetch
+/// the distance of the gather's prefetch, in entries (it stays within the entries of the
+/// particles gathered; GatherBatch::entry also has that many past its end, pair 0)
 inline constexpr std::int32_t kGatherAhead = 64;
 /// The gather's arrays (Simulation::gather_particles): per particle its Verlet pairs in one
 /// list, the pairs with a == i then those with b == i, each part by ascending pair (entry:
