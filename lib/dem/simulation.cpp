@@ -344,7 +344,7 @@ void Simulation::build_gather_lists() {
     split_fused_.resize(std::size_t(nt_) + 1);
     balanced_split(cost, std::int64_t(nblk), 8 * std::int64_t(kGatherBlock), split_fused_);
     gdeferred_.assign(n, 0);
-    for (int t = 1; t < nt_; ++t) {
+    for (int t = 1; fused_ && t < nt_; ++t) {
       const std::size_t p0 = std::size_t(split_fused_[std::size_t(t)]) * kGatherBlock;
       const std::size_t p1 =
           std::min(n, std::size_t(split_fused_[std::size_t(t) + 1]) * kGatherBlock);
@@ -451,14 +451,38 @@ void Simulation::maybe_rebuild(double dmax2) {
 
 // ---------------------------------------------------------------------------
 // forces
+template <bool Friction, class OnChange>
+std::size_t Simulation::pair_chunk(const PairBatch& pb, std::int64_t c0, std::int64_t c1,
+                                   double& worst, OnChange&& changed) {
+  // the SIMD pair pass on the pairs [c0, c1) (at most kPairBlock): the distance test, the pairs
+  // that just separated cleared, each changed live flag to `changed`, the law in the lanes
+  std::int32_t idx[kPairBlock + 4], sep[kPairBlock], chg[kPairBlock];
+  std::size_t nsep = 0, nchg = 0;
+  const std::size_t m = touching_avx2(pb, c0, c1, idx, sep, nsep, chg, nchg);
+  for (std::size_t q = 0; q < nsep; ++q)
+    separate_pair<Friction>(pairs_.rec[std::size_t(sep[q])]);
+  for (std::size_t q = 0; q < nchg; ++q)
+    changed(chg[q]);
+  worst = contact_batch(kernel_, Friction, pb, idx, m, worst);
+  return m;
+}
+
+double Simulation::wall_contact(std::size_t e) {
+  // METHODS 1.3: wall contact e's normal force (frictionless walls) at the present positions;
+  // its overlap / the particle's radius returned (minus the gap where it does not touch)
+  const std::int32_t i = wp_[e];
+  const double delta = wall_overlap(x_[i], r_[i], box_, ww_[e]);
+  wfn_[e] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0;
+  return delta / r_[i];
+}
+
 template <bool Friction> void Simulation::compute_forces(NextStep* next) {
   const std::int64_t np = static_cast<std::int64_t>(pairs_.size());
   const double dt = dt_, tp = tan_phi_;
   double worst = 0.0; // largest relative overlap of this step
   // most Verlet pairs are not touching; a pair that just separated loses its force and its
-  // history (METHODS 2.1)
-  auto separate = [&](std::int64_t c) { separate_pair<Friction>(pairs_.rec[std::size_t(c)]); };
-  // the forces are this pass's from here (compute_forces_static's are dropped), made with r_
+  // history (METHODS 2.1, separate_pair). The forces are this pass's from here
+  // (compute_forces_static's are dropped), made with r_
   if (static_forces_) {
     static_forces_ = false;
     static_out_ = std::vector<PairOut>();
@@ -501,7 +525,7 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
         PairRec& q = pairs_.rec[std::size_t(c)];
         if ((x_[b] - x_[a]).squaredNorm() >= rs * rs) { // NaN: on to the law (NaN forces)
           if (q.fn != 0.0)
-            separate(c);
+            separate_pair<Friction>(q);
           continue;
         }
         const PairForce pf =
@@ -530,29 +554,18 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
                               : t == 0                ? split_pairs_.back()
                                                       : 0; // fewer threads than asked: one does all
       double wt = worst;
-      for (std::int64_t k = k0; k < k1; ++k) {
-        std::int32_t idx[block + 4], sep[block], chg[block];
-        std::size_t nsep = 0, nchg = 0;
-        const std::int64_t c1 = std::min(np, (k + 1) * block);
-        const std::size_t m = touching_avx2(pb, k * block, c1, idx, sep, nsep, chg, nchg);
-        for (std::size_t q = 0; q < nsep; ++q)
-          separate(sep[q]);
-        changes.insert(changes.end(), chg, chg + nchg);
-        block_touch_[std::size_t(k)] = static_cast<std::int32_t>(m);
-        wt = contact_batch(kernel, Friction, pb, idx, m, wt);
-      }
+      for (std::int64_t k = k0; k < k1; ++k)
+        block_touch_[std::size_t(k)] = static_cast<std::int32_t>(
+            pair_chunk<Friction>(pb, k * block, std::min(np, (k + 1) * block), wt,
+                                 [&](std::int32_t c) { changes.push_back(c); }));
 #pragma omp critical(erodem_dem_worst)
       worst = std::max(worst, wt); // a max: the same in any order (NaN ratios are ignored)
 #pragma omp barrier
     }
     const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
 #pragma omp for schedule(static) reduction(max : worst)
-    for (std::int64_t e = 0; e < nw; ++e) {
-      const std::int32_t i = wp_[e];
-      const double delta = wall_overlap(x_[i], r_[i], box_, ww_[e]);
-      wfn_[e] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0; // frictionless
-      worst = std::max(worst, delta / r_[i]);
-    }
+    for (std::int64_t e = 0; e < nw; ++e)
+      worst = std::max(worst, wall_contact(std::size_t(e)));
   }
   if (kernel != Kernel::scalar)
     apply_live_changes();
@@ -588,11 +601,8 @@ void Simulation::compute_forces_static() {
   if (kernel_ != Kernel::scalar)
     build_gather_lists(); // the live flags are new
   const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
-  for (std::int64_t e = 0; e < nw; ++e) {
-    const std::int32_t i = wp_[e];
-    const double delta = wall_overlap(x_[i], r_[i], box_, ww_[e]);
-    wfn_[e] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0;
-  }
+  for (std::int64_t e = 0; e < nw; ++e)
+    wall_contact(std::size_t(e));
   gather(tan_phi_ > 0.0);
 }
 
@@ -680,7 +690,6 @@ template <bool Friction> void Simulation::fused_pass(const PairBatch& pb, NextSt
   const ParticleBatch pt = particle_batch(next->dt, next->zeta, next->lim);
   const bool damping = next->damping, check = opt_.health_checks;
   const double max_overlap = opt_.max_overlap;
-  const Kernel kernel = kernel_;
   gdone_.assign(std::size_t(nb), 0);
   live_queue_.resize(std::size_t(nt_));
   for (auto& q : live_queue_)
@@ -701,30 +710,17 @@ template <bool Friction> void Simulation::fused_pass(const PairBatch& pb, NextSt
     for (std::int64_t k = k0; k < k1; ++k) {
       const std::int64_t i0 = k * block, i1 = std::min(n, i0 + block);
       const std::int64_t ce = own_start_[std::size_t(i1)];
-      for (std::int64_t c0 = own_start_[std::size_t(i0)]; c0 < ce; c0 += kPairBlock) {
-        std::int32_t idx[kPairBlock + 4], sep[kPairBlock], chg[kPairBlock];
-        std::size_t nsep = 0, nchg = 0;
-        const std::int64_t c1 = std::min(ce, c0 + kPairBlock);
-        const std::size_t m = touching_avx2(pb, c0, c1, idx, sep, nsep, chg, nchg);
-        for (std::size_t q = 0; q < nsep; ++q)
-          separate_pair<Friction>(pairs_.rec[std::size_t(sep[q])]);
-        for (std::size_t q = 0; q < nchg; ++q) {
-          const std::int32_t c = chg[q];
+      for (std::int64_t c0 = own_start_[std::size_t(i0)]; c0 < ce; c0 += kPairBlock)
+        pair_chunk<Friction>(pb, c0, std::min(ce, c0 + kPairBlock), wt, [&](std::int32_t c) {
           for (int side = 0; side < 2; ++side) {
             if (gdeferred_[std::size_t(side == 0 ? pairs_.a[c] : pairs_.b[c])] != 0)
               queue.push_back(static_cast<std::uint32_t>(c) | (side == 0 ? 0u : 0x80000000u));
             else
               apply_live_change(c, side);
           }
-        }
-        wt = contact_batch(kernel, Friction, pb, idx, m, wt);
-      }
-      for (std::int32_t e = wstart_[std::size_t(i0)]; e < wstart_[std::size_t(i1)]; ++e) {
-        const std::int32_t i = wp_[std::size_t(e)];
-        const double delta = wall_overlap(x_[i], r_[i], box_, ww_[std::size_t(e)]);
-        wfn_[std::size_t(e)] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0; // frictionless
-        wt = std::max(wt, delta / r_[i]);
-      }
+        });
+      for (std::int32_t e = wstart_[std::size_t(i0)]; e < wstart_[std::size_t(i1)]; ++e)
+        wt = std::max(wt, wall_contact(std::size_t(e)));
       if (check && !stopped && (wt > max_overlap || stop.load(std::memory_order_relaxed))) {
         stopped = true; // this thread integrates no more blocks: the check needs the positions
         stop.store(true, std::memory_order_relaxed);

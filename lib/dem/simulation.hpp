@@ -242,7 +242,10 @@ private:
   double max_displacement2() const;
   template <bool Friction> void gather_particles(NextStep* next);
   template <bool Friction> void fused_pass(const PairBatch& pb, NextStep* next);
-  bool fused_ = false; // the fused pass (Options::layout, resolved for nt_)
+  template <bool Friction, class OnChange>
+  std::size_t pair_chunk(const PairBatch& pb, std::int64_t c0, std::int64_t c1, double& worst,
+                         OnChange&& changed);
+  double wall_contact(std::size_t e);
   GatherBatch gather_batch();
   void sum_wall_forces();
   /// pair c's last force on a from its record, as contact_law made it (PairRec)
@@ -294,6 +297,7 @@ private:
   Options opt_;
   Kernel kernel_ = Kernel::scalar;
   int nt_ = 1;
+  bool fused_ = false; // the fused pass (Options::layout, resolved for nt_)
   // particles (structure of arrays)
   std::vector<std::int64_t> id_;
   std::vector<std::uint8_t> fraction_;
