@@ -15,9 +15,8 @@ namespace {
 const double R = 0.003;
 
 fs::path tmpdir() {
-  fs::path d =
-      fs::temp_directory_path() / ("erodem_test_build_porenet_" + std::to_string(getpid()));
-  fs::create_directories(d);
+  static const fs::path d = test::temp_dir("test_build_porenet"); // removed at exit
+  fs::create_directories(d); // a test case may have removed it
   return d;
 }
 

@@ -3,6 +3,7 @@
 #include "io/h5.hpp"
 #include "io/json.hpp"
 #include "io/state_io.hpp"
+#include "tool_runner.hpp"
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <csignal>
@@ -18,11 +19,8 @@ namespace fs = std::filesystem;
 
 namespace {
 std::string tmpdir() {
-  static std::string d = [] {
-    auto p = fs::temp_directory_path() / ("erodem_test_io_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p.string();
-  }();
+  static const std::string d = test::temp_dir("test_io"); // removed at exit
+  fs::create_directories(d); // a test case may have removed it
   return d;
 }
 

@@ -267,8 +267,8 @@ int run(const std::string& args) {
   return test::run_tool("transport-fines", args);
 }
 fs::path tmpdir() {
-  fs::path d = fs::temp_directory_path() / ("erodem_test_transport_" + std::to_string(getpid()));
-  fs::create_directories(d);
+  static const fs::path d = test::temp_dir("test_transport"); // removed at exit
+  fs::create_directories(d); // a test case may have removed it
   return d;
 }
 // a state: the lattice as skeleton (strong contacts), the fines loose (one weak contact each)

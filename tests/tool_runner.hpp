@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <system_error>
+#include <vector>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -36,12 +38,33 @@ inline int validate(const std::string& file, const std::string& log = "/dev/null
                      "/data-schema/validate.py " + file + " > " + log + " 2>&1");
 }
 
-/// a fresh directory under the system temp dir, unique to this process and name
+/// the temp dirs of this process, removed when it exits (ERODEM_KEEP_TMP=1 keeps them, to
+/// look at a failed test's files): the fixtures shared between test cases live in them
+struct TempDirRegistry {
+  std::vector<std::filesystem::path> dirs;
+  ~TempDirRegistry() {
+    const char* keep = std::getenv("ERODEM_KEEP_TMP");
+    if (keep && std::string(keep) == "1")
+      return;
+    for (const auto& d : dirs) {
+      std::error_code ec;
+      std::filesystem::remove_all(d, ec);
+    }
+  }
+};
+inline TempDirRegistry& temp_dir_registry() {
+  static TempDirRegistry r;
+  return r;
+}
+
+/// a fresh directory under the system temp dir, unique to this process and name, removed
+/// when the process exits
 inline std::string temp_dir(const std::string& name) {
   auto p = std::filesystem::temp_directory_path() /
            ("erodem_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
+  temp_dir_registry().dirs.push_back(p);
   return p.string();
 }
 

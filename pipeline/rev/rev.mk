@@ -49,6 +49,11 @@ all: stages
 	$(MAKE) -f pipeline/rev/rev.mk table
 stages: $(foreach d,$(DIRS),$(d)/dense.analysis.h5 $(d)/dense.shear.h5)
 
+# fd 3: the stage's log; a run that resumes (its checkpoint is there) appends to it
+logopen = if [ -e $@.checkpoint ] && [ -e $@.log ]; then \
+  echo "==> resumed from $@.checkpoint, $$(date -u +%FT%TZ)" >> $@.log; exec 3>>$@.log; \
+  else exec 3>$@.log; fi
+
 # the directory names carry fc, L/D_max and the seed
 fc_of = $(patsubst fc%,%,$(word 1,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
 ld_of = $(patsubst ld%,%,$(word 2,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
@@ -59,11 +64,11 @@ seed_of = $(patsubst s%,%,$(word 3,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1))))
 	$(LAUNCH) $(BIN)/generate -o $@ --fc $(call fc_of,$*) --l-over-dmax $(call ld_of,$*) \
 	  --seed $(call seed_of,$*) $(REV_GENERATE_OPTS) > $@.log 2>&1
 %/dense.h5: %/sample.h5 $(STAMPS)/compact
-	$(LAUNCH) $(BIN)/compact $< -o $@ --threads $(THREADS) $(REV_COMPACT_OPTS) > $@.log 2>&1
+	$(logopen); $(LAUNCH) $(BIN)/compact $< -o $@ --threads $(THREADS) $(REV_COMPACT_OPTS) >&3 2>&1
 %/dense.analysis.h5: %/dense.h5
 	$(LAUNCH) $(BIN)/analyze-micro $< -o $@ --no-particles > $@.log 2>&1
 %/dense.shear.h5: %/dense.h5 $(STAMPS)/shear
-	$(LAUNCH) $(BIN)/shear -i $< -o $@ --threads $(THREADS) $(REV_SHEAR_OPTS) > $@.log 2>&1
+	$(logopen); $(LAUNCH) $(BIN)/shear -i $< -o $@ --threads $(THREADS) $(REV_SHEAR_OPTS) >&3 2>&1
 
 # the table of the sets whose replicates are all finished (at least 2 of them)
 table:
