@@ -31,9 +31,9 @@ struct Progress {
     static const char* names[] = {"growth", "servo", "re-stabilise", "done"};
     std::fprintf(
         stderr,
-        "%sphi_c %.3f  %-12s step %9lld  p %.4g kPa  unbalanced %.3g (all particles %.3g)  dt "
-        "%.3g s  %.0f s%s",
-        tty ? "\r" : "", phi, names[std::min(p.phase, 3)], (long long)p.total_steps,
+        "%sphi_c %.3f  %-12s step %9lld  e %.5f  p %.4g kPa  unbalanced %.3g (all particles "
+        "%.3g)  dt %.3g s  %.0f s%s",
+        tty ? "\r" : "", phi, names[std::min(p.phase, 3)], (long long)p.total_steps, p.e,
         measure::mean_stress(s.wall_stress()) / 1e3, s.unbalanced_force_ratio(),
         s.unbalanced_force_ratio_all(), s.dt(), now, tty ? "   " : "\n");
     std::fflush(stderr);

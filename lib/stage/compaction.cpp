@@ -352,6 +352,7 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
     auto hook = [&](const dem::Simulation& s, const CompactionProgress& p) {
       rs.prog = p;
       const measure::VoidRatios v = measure::void_ratios(s.state());
+      rs.prog.e = v.e;
       const Vec3 sg = s.wall_stress();
       col("step", double(s.steps_done()));
       col("time", s.time());
@@ -362,7 +363,7 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
       col("unbalanced", s.unbalanced_force_ratio());
       col("unbalanced_all", s.unbalanced_force_ratio_all());
       if (hooks.progress)
-        hooks.progress(s, p, phi, false);
+        hooks.progress(s, rs.prog, phi, false);
       if (ck_every > 0 && p.total_steps - last_ck >= ck_every) {
         write_checkpoint(s);
         last_ck = p.total_steps;

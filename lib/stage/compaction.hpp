@@ -36,6 +36,7 @@ struct CompactionProgress {
   int phase = 0;                ///< 0 growth, 1 servo at phi_c, 2 re-stabilise at phi_shear, 3 done
   std::int64_t phase_steps = 0; ///< steps done in the current phase
   std::int64_t total_steps = 0; ///< steps done by the whole compaction
+  double e = -1.0;              ///< void ratio at the last check (-1: none yet), for progress
 };
 
 struct CompactionReport {
