@@ -15,8 +15,9 @@ namespace {
 const double R = 0.003;
 
 fs::path tmpdir() {
-  static const fs::path d = test::temp_dir("test_build_porenet"); // removed at exit
-  fs::create_directories(d); // a test case may have removed it
+  // removed at exit; made again where a test case has removed it
+  static const fs::path d = test::temp_dir("test_build_porenet");
+  fs::create_directories(d);
   return d;
 }
 

@@ -19,8 +19,9 @@ namespace fs = std::filesystem;
 
 namespace {
 std::string tmpdir() {
-  static const std::string d = test::temp_dir("test_io"); // removed at exit
-  fs::create_directories(d); // a test case may have removed it
+  // removed at exit; made again where a test case has removed it
+  static const std::string d = test::temp_dir("test_io");
+  fs::create_directories(d);
   return d;
 }
 

@@ -267,8 +267,9 @@ int run(const std::string& args) {
   return test::run_tool("transport-fines", args);
 }
 fs::path tmpdir() {
-  static const fs::path d = test::temp_dir("test_transport"); // removed at exit
-  fs::create_directories(d); // a test case may have removed it
+  // removed at exit; made again where a test case has removed it
+  static const fs::path d = test::temp_dir("test_transport");
+  fs::create_directories(d);
   return d;
 }
 // a state: the lattice as skeleton (strong contacts), the fines loose (one weak contact each)
