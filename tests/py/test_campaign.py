@@ -169,7 +169,20 @@ def main(bin_dir):
         check(not os.path.exists(os.path.join(c.out, victim)), "the failed stage leaves no target (.DELETE_ON_ERROR)")
         check(os.path.exists(os.path.join(c.out, victim + ".log")), "its log stays for the post-mortem")
         done1 = {o for _, o in calls1 if o != victim and os.path.exists(os.path.join(c.out, o))}
+        # a stage whose checkpoint is there resumes and appends to its log (Makefile.runs logopen);
+        # these shears do not resume from the marker (and remove it when they finish)
+        vlog, vck = os.path.join(c.out, victim + ".log"), os.path.join(c.out, victim + ".checkpoint")
+        with open(vlog) as fh:
+            old_log = fh.read()
+        with open(vck, "w") as fh:
+            fh.write("marker")
         r, calls2 = c.make("LOOSE_PHI=30", shear2)
+        with open(vlog) as fh:
+            new_log = fh.read()
+        check(old_log != "" and new_log.startswith(old_log) and "==> resumed from" in new_log[len(old_log):],
+              "a stage with a checkpoint appends to the log of the run it resumes")
+        if os.path.exists(vck):
+            os.remove(vck)
         outs2 = [o for _, o in calls2]
         check(r.returncode == 0, "the next run succeeds")
         check(victim in outs2, "the next run reruns the failed stage")
