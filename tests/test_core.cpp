@@ -1,8 +1,9 @@
-// Unit tests of lib/core: the material check (METHODS 1.3), the solid masses (METHODS 5) and
-// the RNG's shuffle and weighted draw, each computed in one place.
+// Unit tests of lib/core: the material check (METHODS 1.3), the solid masses (METHODS 5), the
+// RNG's shuffle and weighted draw, each computed in one place, and the Morton order of a state.
 #include "core/material_check.hpp"
 #include "core/rng.hpp"
 #include "core/solid_mass.hpp"
+#include "core/spatial_order.hpp"
 #include "core/sphere.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -89,4 +90,51 @@ TEST_CASE("Rng discrete draws as the weighted loops of before", "[core]") {
   CHECK(count[1] == 0); // zero weight: never drawn
   CHECK(count[4] == Approx(20000 * 3.0 / 5.5).epsilon(0.05));
   CHECK(Rng(3).discrete(std::vector<double>{1.0}) == 0);
+}
+
+TEST_CASE("spatial_order: Morton order, each particle keeps its data and its contacts", "[core]") {
+  // six particles on the box's diagonal in descending order: the Morton order reverses them
+  State s;
+  s.resize(6);
+  s.box.lo = Vec3::Zero();
+  s.box.hi = Vec3(1, 1, 1);
+  for (std::size_t i = 0; i < 6; ++i) {
+    const double t = 0.05 + 0.15 * double(5 - i);
+    s.id[i] = std::int64_t(10 + i);
+    s.radius[i] = 0.01 * double(i + 1);
+    s.pos[i] = Vec3(t, t, t);
+    s.vel[i] = Vec3(double(i), 0, 0);
+    s.angvel[i] = Vec3(0, double(i), 0);
+    s.fraction[i] = std::uint8_t(i % 2);
+  }
+  // pairs (the tangential force is the one on a), and a wall contact
+  s.contacts = {Contact{0, 1, 1.0, Vec3(1, 2, 3)}, Contact{2, 5, 2.0, Vec3(0, 1, 0)},
+                Contact{3, -2, 3.0, Vec3::Zero()}, Contact{1, 4, 4.0, Vec3(0, 0, 5)}};
+  const State before = s;
+  spatial_order(s, false);
+  CHECK(s.id == std::vector<std::int64_t>{15, 14, 13, 12, 11, 10});
+  for (std::size_t j = 0; j < 6; ++j) {
+    const std::size_t i = std::size_t(s.id[j] - 10);
+    CHECK(s.radius[j] == before.radius[i]);
+    CHECK(s.pos[j] == before.pos[i]);
+    CHECK(s.vel[j] == before.vel[i]);
+    CHECK(s.angvel[j] == before.angvel[i]);
+    CHECK(s.fraction[j] == before.fraction[i]);
+  }
+  // old index i is new 5 - i: (0, 1) -> (5, 4) swapped, ft on the new a (old b) is -ft;
+  // (2, 5) -> (3, 0) swapped; wall of 3 -> wall of 2; (1, 4) -> (4, 1) swapped. Listed by a,
+  // its pairs by b, then its walls.
+  REQUIRE(s.contacts.size() == 4);
+  auto same = [](const Contact& c, std::int64_t a, std::int64_t b, double fn, const Vec3& ft) {
+    return c.a == a && c.b == b && c.fn == fn && c.ft == ft;
+  };
+  CHECK(same(s.contacts[0], 0, 3, 2.0, Vec3(0, -1, 0)));
+  CHECK(same(s.contacts[1], 1, 4, 4.0, Vec3(0, 0, -5)));
+  CHECK(same(s.contacts[2], 2, -2, 3.0, Vec3::Zero()));
+  CHECK(same(s.contacts[3], 4, 5, 1.0, Vec3(-1, -2, -3)));
+  // a new cloud: ids 0..N-1 in the new order
+  State g = before;
+  spatial_order(g, true);
+  CHECK(g.id == std::vector<std::int64_t>{0, 1, 2, 3, 4, 5});
+  CHECK(g.pos == s.pos);
 }

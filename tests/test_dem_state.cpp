@@ -1,5 +1,6 @@
 // DEM state round trip, determinism across thread counts, checkpoint/resume,
 // friction change, particle removal.
+#include "core/spatial_order.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/inertia.hpp"
 #include "dem/simulation.hpp"
@@ -90,6 +91,62 @@ TEST_CASE("the resultant forces equal a pair-by-pair sum of the contacts to 1e-1
       tmax = std::max(tmax, v.norm());
     CHECK(tmax > 1e-3 * fmean * rmean);
   }
+}
+
+TEST_CASE("a state in Morton order gives every particle the same forces and history (1e-12)",
+          "[dem]") {
+  // compact writes its state through spatial_order: the same packing, other storage order, so
+  // the same contacts with their history and the same resultants but for the order of the sums
+  State s = sheared_scene();
+  dem::Simulation sim(s);
+  sim.step(700);
+  const State st = sim.state();
+  State so = st;
+  spatial_order(so, false);
+  std::map<std::int64_t, std::size_t> at; // id -> index in st
+  for (std::size_t i = 0; i < st.size(); ++i)
+    at[st.id[i]] = i;
+  std::size_t moved = 0;
+  for (std::size_t j = 0; j < so.size(); ++j)
+    moved += at.at(so.id[j]) != j;
+  REQUIRE(moved > so.size() / 2); // the compaction left the cloud's order behind
+  dem::Simulation re(so);
+  const State back = re.state();
+  REQUIRE(back.contacts.size() == st.contacts.size());
+  REQUIRE(st.contacts.size() > 100);
+  double fmean = 0.0, rmean = 0.0;
+  for (const Contact& c : st.contacts)
+    fmean += std::hypot(c.fn, c.ft.norm()) / double(st.contacts.size());
+  for (double r : st.radius)
+    rmean += r / double(st.size());
+  double ef = 0.0, et = 0.0;
+  for (std::size_t j = 0; j < so.size(); ++j) {
+    const std::size_t i = at.at(so.id[j]);
+    ef = std::max(ef, (re.forces()[j] - sim.forces()[i]).norm() / fmean);
+    et = std::max(et, (re.torques()[j] - sim.torques()[i]).norm() / (fmean * rmean));
+  }
+  INFO("largest force difference " << ef << ", torque " << et);
+  CHECK(ef < 1e-12);
+  CHECK(et < 1e-12);
+  // and each contact's history by the ids of its particles (the sign of ft follows a)
+  std::map<std::pair<std::int64_t, std::int64_t>, Vec3> ft;
+  for (const Contact& c : st.contacts)
+    if (c.b >= 0)
+      ft[{st.id[std::size_t(c.a)], st.id[std::size_t(c.b)]}] = c.ft;
+  std::size_t found = 0;
+  for (const Contact& c : back.contacts) {
+    if (c.b < 0)
+      continue;
+    const std::int64_t ia = so.id[std::size_t(c.a)], ib = so.id[std::size_t(c.b)];
+    if (auto it = ft.find({ia, ib}); it != ft.end()) {
+      CHECK(c.ft == it->second);
+      ++found;
+    } else if (auto jt = ft.find({ib, ia}); jt != ft.end()) {
+      CHECK(c.ft == Vec3(-jt->second));
+      ++found;
+    }
+  }
+  CHECK(found == ft.size());
 }
 
 TEST_CASE("export/import continues the same contacts bit-identically (resume)", "[dem]") {

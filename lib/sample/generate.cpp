@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include "core/rng.hpp"
 #include "core/solid_mass.hpp"
+#include "core/spatial_order.hpp"
 #include "core/sphere.hpp"
 #include <algorithm>
 #include <cmath>
@@ -174,49 +175,6 @@ void OverlapGrid::insert(const Vec3& c, double r) {
   r_.push_back(r);
 }
 
-void spatial_order(State& s) {
-  // Morton (Z-order) key of each centre on a 2^21 grid per axis: neighbours in space become
-  // neighbours in memory, so the DEM's pair loops touch cached particles (DESIGN: performance)
-  const std::size_t n = s.size();
-  if (n < 2)
-    return;
-  const Vec3 lo = s.box.lo, ext = s.box.size();
-  auto spread = [](std::uint64_t v) { // 21 bits -> every third bit
-    v &= 0x1fffff;
-    v = (v | v << 32) & 0x1f00000000ffffULL;
-    v = (v | v << 16) & 0x1f0000ff0000ffULL;
-    v = (v | v << 8) & 0x100f00f00f00f00fULL;
-    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-    v = (v | v << 2) & 0x1249249249249249ULL;
-    return v;
-  };
-  std::vector<std::uint64_t> key(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint64_t c[3];
-    for (int k = 0; k < 3; ++k) {
-      const double t = ext[k] > 0 ? (s.pos[i][k] - lo[k]) / ext[k] : 0.0;
-      c[k] = static_cast<std::uint64_t>(std::clamp(t, 0.0, 1.0) * 2097151.0);
-    }
-    key[i] = spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2;
-  }
-  std::vector<std::size_t> perm(n);
-  for (std::size_t i = 0; i < n; ++i)
-    perm[i] = i;
-  std::stable_sort(perm.begin(), perm.end(),
-                   [&](std::size_t a, std::size_t b) { return key[a] < key[b]; });
-  State o = s;
-  for (std::size_t j = 0; j < n; ++j) {
-    const std::size_t i = perm[j];
-    o.id[j] = static_cast<std::int64_t>(j);
-    o.radius[j] = s.radius[i];
-    o.pos[j] = s.pos[i];
-    o.vel[j] = s.vel[i];
-    o.angvel[j] = s.angvel[i];
-    o.fraction[j] = s.fraction[i];
-  }
-  s = std::move(o);
-}
-
 State generate_cloud(const Psd& psd, const GenerateOptions& opt, GenerateReport& rep) {
   if (!(opt.initial_porosity > 0 && opt.initial_porosity < 1))
     throw UsageError("initial porosity: must be in (0, 1)");
@@ -271,7 +229,7 @@ State generate_cloud(const Psd& psd, const GenerateOptions& opt, GenerateReport&
   for (double x : d)
     mass += sphere_mass(0.5 * x, rho);
   s.original_solid_mass = mass;
-  spatial_order(s);
+  spatial_order(s, true); // core/spatial_order.hpp
   return s;
 }
 

@@ -50,10 +50,6 @@ void draw_diameters(const Psd& psd, const GenerateOptions& opt, double rho,
 /// overlap test). Throws UsageError when the sizing is impossible or the cloud too dense.
 State generate_cloud(const Psd& psd, const GenerateOptions& opt, GenerateReport& rep);
 
-/// Reorders the particles of a contact-free state along a Morton (Z-order) curve of their
-/// centres and renumbers the ids 0..N-1 in that order (memory locality for the DEM).
-void spatial_order(State& s);
-
 /// Imports a packing: lines "x y z r" (m; YADE export.text format, '#' comments).
 /// Fines are r < fine_below/2. Box = bounding box of the spheres (walls touching).
 State read_text_packing(const std::string& path, double fine_below, const Material& m);

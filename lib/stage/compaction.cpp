@@ -1,6 +1,7 @@
 #include "stage/compaction.hpp"
 #include "core/error.hpp"
 #include "core/solid_mass.hpp"
+#include "core/spatial_order.hpp"
 #include "dem/rigidity.hpp"
 #include "dem/time_step.hpp"
 #include "measure/contact_geometry.hpp"
@@ -419,6 +420,10 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
   // ---- the answer's summary ----
   CompactResult out;
   out.state = final_state;
+  // written in Morton order, ids kept: the compaction has moved the particles far from the
+  // cloud's order, and the next stage's pair loops read them by neighbourhood (README
+  // "Performance")
+  spatial_order(out.state, false);
   out.state.original_solid_mass = original_solid_mass(out.state);
   out.series = rs.series;
   const measure::VoidRatios v = measure::void_ratios(out.state);

@@ -3,6 +3,7 @@
 // servo-controlled at 100 kPa, damping 0.3, fixed dt), cost in microseconds per
 // particle-step on 1 and 2 threads (median of repeats). Also writes the same packing
 // and scene for YADE (pipeline/bench/run_bench.sh runs it and prints the ratio).
+#include "core/spatial_order.hpp"
 #include "dem/simulation.hpp"
 #include "io/json.hpp"
 #include "io/state_io.hpp"
@@ -167,6 +168,10 @@ int main(int argc, char** argv) {
   bool random_order = false;
   app.add_flag("--random-order", random_order,
                "shuffle the particles' storage order (generate writes them in Morton order)");
+  bool morton = false;
+  app.add_flag("--morton", morton,
+               "put a --state in Morton order first (core::spatial_order, ids kept: what compact "
+               "writes since 2026-12-18; a state compacted before is in its cloud's order)");
   std::vector<std::string> kernel_names{"automatic"};
   app.add_option("--kernel", kernel_names,
                  "pair-pass kernels to time, alternating repeat by repeat on the same scene "
@@ -214,6 +219,8 @@ int main(int argc, char** argv) {
     f.provenance.tool = "bench_dem";
     io::write_state_file(cache, f);
   }
+  if (morton)
+    spatial_order(s, false);
   if (tile > 1)
     s = mirror_tiles(s, tile);
   // the shear-stage scene
