@@ -68,10 +68,13 @@ Selection take_until(const State& s, const std::vector<std::size_t>& ordered, do
 
 namespace {
 std::vector<std::size_t> fines_of(const State& s) {
+  // by ascending id: a seeded draw over them then depends on the particles, not on their
+  // storage order (compact writes Morton order; in a state of before, ids ascend with it)
   std::vector<std::size_t> f;
   for (std::size_t i = 0; i < s.size(); ++i)
     if (s.fraction[i] == fine)
       f.push_back(i);
+  std::stable_sort(f.begin(), f.end(), [&](auto a, auto b) { return s.id[a] < s.id[b]; });
   return f;
 }
 } // namespace

@@ -169,6 +169,10 @@ TransportResult transport_fines(const PoreGraph& g, const std::vector<Vec3>& pos
   for (std::size_t i = 0; i < detachable.size(); ++i)
     if (detachable[i])
       order.push_back(static_cast<int>(i));
+  if (opt.ids != nullptr)
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return (*opt.ids)[std::size_t(a)] < (*opt.ids)[std::size_t(b)];
+    });
   Rng rng(opt.seed);
   rng.shuffle(order);
 

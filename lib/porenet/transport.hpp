@@ -54,6 +54,10 @@ struct TransportOptions {
   /// Weight::flux with clogging: the flow is solved again, plugged constrictions closed, after
   /// every `reflow_every` new plugs (0: never), so the fluxes and k follow the clogging
   long reflow_every = 100;
+  /// the particles' ids (or null): the random order of the fines is drawn over them taken by
+  /// ascending id, so that it does not depend on the storage order (compact writes Morton
+  /// order); null: storage order
+  const std::vector<std::int64_t>* ids = nullptr;
 };
 
 enum Fate : std::uint8_t { blocked = 0, eroded = 1 };

@@ -68,6 +68,7 @@ TransportStageResult run_transport_stage(const State& s, const TransportScene& s
   if (!st.gradients.empty() && to.weight != Weight::flux)
     throw UsageError("hydraulic gradients need the flux weight");
   out.walk = to;
+  to.ids = &s.id; // the walks' random order by id, not by storage order (not kept in out)
 
   const auto t1 = std::chrono::steady_clock::now();
   TransportResult& res = out.result;
