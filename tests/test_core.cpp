@@ -138,3 +138,39 @@ TEST_CASE("spatial_order: Morton order, each particle keeps its data and its con
   CHECK(g.id == std::vector<std::int64_t>{0, 1, 2, 3, 4, 5});
   CHECK(g.pos == s.pos);
 }
+
+TEST_CASE("spatial_order: the Z order of a 2 x 2 x 2 grid and the DEM's contact list", "[core]") {
+  // cell code x + 2 y + 4 z (x the lowest bit of the Morton key); input i sits in cell code[i]
+  const int code[8] = {5, 2, 7, 0, 3, 6, 1, 4};
+  State s;
+  s.resize(8);
+  s.box.lo = Vec3::Zero();
+  s.box.hi = Vec3(2, 2, 2);
+  for (std::size_t i = 0; i < 8; ++i) {
+    const int c = code[i];
+    s.id[i] = std::int64_t(100 + i);
+    s.radius[i] = 0.1;
+    s.pos[i] = Vec3(0.5 + (c & 1), 0.5 + ((c >> 1) & 1), 0.5 + ((c >> 2) & 1));
+  }
+  // unsorted: pairs that swap and that do not, two pairs and two walls of one particle
+  s.contacts = {Contact{0, 3, 1.0, Vec3(1, 0, 0)}, Contact{3, -4, 2.0, Vec3::Zero()},
+                Contact{7, 2, 3.0, Vec3(0, 1, 0)}, Contact{3, 1, 4.0, Vec3(0, 0, 1)},
+                Contact{3, -1, 5.0, Vec3::Zero()}, Contact{3, 6, 6.0, Vec3(1, 1, 0)}};
+  spatial_order(s, false);
+  for (std::size_t j = 0; j < 8; ++j) // new index j holds the input of code j
+    CHECK(code[s.id[j] - 100] == int(j));
+  // input 3 (code 0) is new 0: its pairs by partner (6 -> 1, 1 -> 2, 0 -> 5, that one swapped),
+  // then its walls in their order; then (7, 2) -> (4, 7), not swapped
+  REQUIRE(s.contacts.size() == 6);
+  const std::int64_t a[6] = {0, 0, 0, 0, 0, 4}, b[6] = {1, 2, 5, -4, -1, 7};
+  const double fn[6] = {6.0, 4.0, 1.0, 2.0, 5.0, 3.0};
+  const Vec3 ft[6] = {Vec3(1, 1, 0), Vec3(0, 0, 1), Vec3(-1, 0, 0),
+                      Vec3::Zero(),  Vec3::Zero(),  Vec3(0, 1, 0)};
+  for (std::size_t k = 0; k < 6; ++k) {
+    INFO("contact " << k);
+    CHECK(s.contacts[k].a == a[k]);
+    CHECK(s.contacts[k].b == b[k]);
+    CHECK(s.contacts[k].fn == fn[k]);
+    CHECK(s.contacts[k].ft == ft[k]);
+  }
+}

@@ -114,6 +114,12 @@ TEST_CASE("a state in Morton order gives every particle the same forces and hist
   const State back = re.state();
   REQUIRE(back.contacts.size() == st.contacts.size());
   REQUIRE(st.contacts.size() > 100);
+  // the reordered list is the one the DEM writes for that order
+  bool same_list = true;
+  for (std::size_t k = 0; k < so.contacts.size(); ++k)
+    same_list = same_list && so.contacts[k].a == back.contacts[k].a &&
+                so.contacts[k].b == back.contacts[k].b;
+  CHECK(same_list);
   double fmean = 0.0, rmean = 0.0;
   for (const Contact& c : st.contacts)
     fmean += std::hypot(c.fn, c.ft.norm()) / double(st.contacts.size());

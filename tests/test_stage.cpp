@@ -2,6 +2,7 @@
 // falsi) on analytic monotone functions, a tiny compaction through the stage API and its
 // resume from a checkpoint, the one checkpoint format's round trip, the inertia-number
 // policy, a tiny extraction, the settings' errors naming quantities.
+#include "core/spatial_order.hpp"
 #include "dem/inertia.hpp"
 #include "io/checkpoint.hpp"
 #include "io/state_io.hpp"
@@ -14,6 +15,7 @@
 #include "tool_runner.hpp"
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <map>
 
 using namespace erodem;
 using namespace erodem::stage;
@@ -91,7 +93,30 @@ TEST_CASE("a tiny compaction through the stage API reaches its target stress", "
   CHECK(r.summary.at("phi_c") == 20.0);
   CHECK(r.state.material.friction_deg == 35.0);
   CHECK(r.state.original_solid_mass > 0);
-  CHECK(r.state.radius[0] == Approx(s.radius[0] * 1.2).epsilon(1e-12));
+  // written in Morton order with the ids kept (core/spatial_order.hpp): the same particles, each
+  // grown to its nominal radius, its contacts with it
+  {
+    std::map<std::int64_t, std::size_t> at; // id -> index in the input
+    for (std::size_t i = 0; i < s.size(); ++i)
+      at[s.id[i]] = i;
+    REQUIRE(r.state.size() == s.size());
+    bool radii = true;
+    for (std::size_t j = 0; j < r.state.size(); ++j) {
+      const auto it = at.find(r.state.id[j]);
+      REQUIRE(it != at.end());
+      radii = radii && r.state.radius[j] == Approx(s.radius[it->second] * 1.2).epsilon(1e-12);
+      at.erase(it);
+    }
+    CHECK(radii);
+    CHECK(at.empty()); // every id once
+    State sorted = r.state, input = s;
+    spatial_order(sorted, false);
+    spatial_order(input, false);
+    CHECK(sorted.id == r.state.id); // already in that order
+    CHECK(input.id != s.id);        // which the input was not: the check can fail
+    for (const Contact& c : r.state.contacts)
+      CHECK((c.b < 0 || c.a < c.b));
+  }
   CHECK(r.series.rows() > 0);
   REQUIRE(written.size() >= 2);
   CHECK(written[0].stage == "compact");

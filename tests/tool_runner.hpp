@@ -42,9 +42,10 @@ inline int validate(const std::string& file, const std::string& log = "/dev/null
 /// look at a failed test's files): the fixtures shared between test cases live in them
 struct TempDirRegistry {
   std::vector<std::filesystem::path> dirs;
+  pid_t owner = ::getpid(); // a forked child that exits normally leaves them to its parent
   ~TempDirRegistry() {
     const char* keep = std::getenv("ERODEM_KEEP_TMP");
-    if (keep && std::string(keep) == "1")
+    if ((keep && std::string(keep) == "1") || ::getpid() != owner)
       return;
     for (const auto& d : dirs) {
       std::error_code ec;

@@ -49,9 +49,10 @@ all: stages
 	$(MAKE) -f pipeline/rev/rev.mk table
 stages: $(foreach d,$(DIRS),$(d)/dense.analysis.h5 $(d)/dense.shear.h5)
 
-# fd 3: the stage's log; a run that resumes (its checkpoint is there) appends to it
+# fd 3: the stage's log; a run whose checkpoint is there (it resumes) appends to it after a
+# marker line (Makefile.runs logopen; pipeline/rev/rev_table.py reads what follows the last one)
 logopen = if [ -e $@.checkpoint ] && [ -e $@.log ]; then \
-  echo "==> resumed from $@.checkpoint, $$(date -u +%FT%TZ)" >> $@.log; exec 3>>$@.log; \
+  echo "--- $@.checkpoint present: the log goes on, $$(date -u +%FT%TZ)" >> $@.log; exec 3>>$@.log; \
   else exec 3>$@.log; fi
 
 # the directory names carry fc, L/D_max and the seed

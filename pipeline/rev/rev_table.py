@@ -49,7 +49,9 @@ def main():
                     log = os.path.join(d, stage + ".log")
                     if os.path.exists(os.path.join(d, stage)) or not os.path.exists(log):
                         continue
-                    err = [x for x in open(log, errors="replace").read().splitlines() if "error:" in x]
+                    # the run going on now: what follows the last marker of a continued log
+                    text = open(log, errors="replace").read().split("present: the log goes on")[-1]
+                    err = [x for x in text.splitlines() if "error:" in x]
                     if err:
                         failed.append((fc, ld, seed, stage, err[-1].strip()))
             if len(done) >= 2:

@@ -169,9 +169,11 @@ int main(int argc, char** argv) {
   app.add_flag("--random-order", random_order,
                "shuffle the particles' storage order (generate writes them in Morton order)");
   bool morton = false;
+  auto* random_flag = app.get_option("--random-order");
   app.add_flag("--morton", morton,
                "put a --state in Morton order first (core::spatial_order, ids kept: what compact "
-               "writes since 2026-12-18; a state compacted before is in its cloud's order)");
+               "writes since 2026-12-18; a state compacted before is in its cloud's order)")
+      ->excludes(random_flag);
   std::vector<std::string> kernel_names{"automatic"};
   app.add_option("--kernel", kernel_names,
                  "pair-pass kernels to time, alternating repeat by repeat on the same scene "

@@ -179,7 +179,7 @@ def main(bin_dir):
         r, calls2 = c.make("LOOSE_PHI=30", shear2)
         with open(vlog) as fh:
             new_log = fh.read()
-        check(old_log != "" and new_log.startswith(old_log) and "==> resumed from" in new_log[len(old_log):],
+        check(old_log != "" and new_log.startswith(old_log) and "present: the log goes on" in new_log[len(old_log):],
               "a stage with a checkpoint appends to the log of the run it resumes")
         if os.path.exists(vck):
             os.remove(vck)
