@@ -1,4 +1,5 @@
 #include "core/spatial_order.hpp"
+#include "core/error.hpp"
 #include <algorithm>
 #include <cstdint>
 #include <tuple>
@@ -24,7 +25,8 @@ void spatial_order(State& s, bool renumber_ids) {
     std::uint64_t c[3];
     for (int k = 0; k < 3; ++k) {
       const double t = ext[k] > 0 ? (s.pos[i][k] - lo[k]) / ext[k] : 0.0;
-      c[k] = static_cast<std::uint64_t>(std::clamp(t, 0.0, 1.0) * 2097151.0);
+      // t in [0, 1] (a NaN to 0: no undefined conversion)
+      c[k] = t > 0.0 ? static_cast<std::uint64_t>((t < 1.0 ? t : 1.0) * 2097151.0) : 0;
     }
     key[i] = spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2;
   }
@@ -53,6 +55,8 @@ void spatial_order(State& s, bool renumber_ids) {
   o.contacts.clear();
   for (std::size_t q = 0; q < s.contacts.size(); ++q) {
     Contact c = s.contacts[q];
+    if (c.a < 0 || c.a >= std::int64_t(n) || c.b >= std::int64_t(n))
+      throw InputError("spatial_order: a contact refers to a missing particle");
     c.a = at[std::size_t(c.a)];
     if (c.b >= 0) {
       c.b = at[std::size_t(c.b)];
