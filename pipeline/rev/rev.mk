@@ -49,11 +49,8 @@ all: stages
 	$(MAKE) -f pipeline/rev/rev.mk table
 stages: $(foreach d,$(DIRS),$(d)/dense.analysis.h5 $(d)/dense.shear.h5)
 
-# fd 3: the stage's log; a run whose checkpoint is there (it resumes) appends to it after a
-# marker line (Makefile.runs logopen; pipeline/rev/rev_table.py reads what follows the last one)
-logopen = if [ -e $@.checkpoint ] && [ -e $@.log ]; then \
-  echo "--- $@.checkpoint present: the log goes on, $$(date -u +%FT%TZ)" >> $@.log; exec 3>>$@.log; \
-  else exec 3>$@.log; fi
+# fd 3: the stage's log (pipeline/logopen.mk: a resumed stage appends to it)
+include pipeline/logopen.mk
 
 # the directory names carry fc, L/D_max and the seed
 fc_of = $(patsubst fc%,%,$(word 1,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1)))))
