@@ -139,6 +139,37 @@ TEST_CASE("a tiny compaction through the stage API reaches its target stress", "
     }
     CHECK(b.series.columns == r.series.columns);
   }
+  SECTION("re-sorted every 300 servo steps, a run resumed mid-servo ends in the same bytes") {
+    CompactSettings c3 = c;
+    c3.resort_every = 300;
+    std::vector<Checkpoint> w3;
+    Checkpointing ck3;
+    ck3.every = 100;
+    ck3.write = [&](const Checkpoint& k) { w3.push_back(k); };
+    const CompactResult r3 = run_compact(c3, input_of(s), {}, ck3, hooks);
+    // a checkpoint of the servo phase between two re-sorts, after at least one of them in it
+    const Checkpoint* mid = nullptr;
+    for (const Checkpoint& k : w3)
+      if (k.get("phase") == 1 && std::int64_t(k.get("phase_steps")) > 600 &&
+          std::int64_t(k.get("phase_steps")) % 300 != 0) {
+        mid = &k;
+        break;
+      }
+    REQUIRE(mid != nullptr);
+    INFO("resumed at servo step " << mid->get("phase_steps") << " of "
+                                  << r3.summary.at("servo_steps"));
+    CHECK(r3.summary.at("servo_steps") > mid->get("phase_steps") + 300); // re-sorts to come
+    Checkpointing again;
+    again.resume = [&](const Checkpoint&) -> std::optional<Checkpoint> { return *mid; };
+    const CompactResult b = run_compact(c3, input_of(s), {}, again, hooks);
+    CHECK(b.state.pos == r3.state.pos);
+    CHECK(b.state.vel == r3.state.vel);
+    CHECK(b.state.id == r3.state.id);
+    CHECK(b.series.columns == r3.series.columns);
+    // the schedule is part of the run: the same physics in other last bits (the sums' order)
+    CHECK(r3.summary.at("e") == Approx(r.summary.at("e")).margin(0.01));
+    CHECK(!(r3.state.pos == r.state.pos));
+  }
   SECTION("settings out of range are refused naming the quantity, not an option") {
     CompactSettings bad = c;
     bad.stress = -1;

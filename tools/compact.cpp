@@ -113,6 +113,12 @@ int main(int argc, char** argv) {
                    "rattlers and floating fines left out)")
         ->check(above(0))
         ->capture_default_str();
+    app.add_option("--resort-every", c->resort_every,
+                   "servo and re-stabilisation: the particles put in Morton order at the phase's "
+                   "start and every this many steps (memory locality, a cost knob; 0: never). It "
+                   "changes the last bits, so a checkpoint is resumed only with the same value")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     app.add_option("--stress-tol", c->stress_tol,
                    "equilibrium: servo stresses within this relative error of the target (-)")
         ->check(above(0))

@@ -127,6 +127,7 @@ public:
   /// Contacts of the state (pairs and ft) are restored as the contact history.
   /// Throws InputError for an inconsistent state.
   explicit Simulation(const State& s, const Options& opt = {});
+  const Options& options() const { return opt_; }
 
   /// Advance n steps. Throws NumericalError (naming the particle and the step) when
   /// the simulation becomes unhealthy; the object is not to be used after it (the fused pass

@@ -25,6 +25,19 @@ std::vector<double> expansion_radii(const std::vector<double>& r_start,
   return r;
 }
 
+namespace {
+// the simulation anew from its state in Morton order: a Simulation made from a state continues
+// it bit for bit (checkpoints), here in another storage order
+void morton_resort(dem::Simulation& sim) {
+  const dem::Options o = sim.options();
+  const double peak = sim.peak_relative_overlap();
+  State s = sim.state();
+  spatial_order(s, false);
+  sim = dem::Simulation(s, o);
+  sim.carry_peak_relative_overlap(peak);
+}
+} // namespace
+
 CompactionReport compact_isotropic(dem::Simulation& sim, const std::vector<double>& r_start,
                                    const std::vector<double>& r_target, const CompactionParams& p,
                                    CompactionProgress& prog, const CompactionHook& hook) {
@@ -70,19 +83,30 @@ CompactionReport compact_isotropic(dem::Simulation& sim, const std::vector<doubl
       for (int k = 0; k < 3; ++k)
         sim.set_stress_target(k, p.stress);
     }
-    const std::int64_t before = prog.phase_steps;
-    auto advance = [&](std::int64_t done) {
-      prog.total_steps += before + done - prog.phase_steps;
-      prog.phase_steps = before + done;
-    };
-    EquilibriumReport r =
-        run_until_equilibrium(sim, p.criteria, std::max<std::int64_t>(0, p.max_steps - before),
-                              [&](const dem::Simulation& s, std::int64_t done) {
-                                advance(done);
-                                if (hook)
-                                  hook(s, prog);
-                              });
-    advance(r.steps);
+    // in pieces of resort_every steps (from the phase's start, so a resumed run re-sorts where
+    // the uninterrupted one does), each begun with the particles in Morton order
+    EquilibriumReport r;
+    for (;;) {
+      const std::int64_t before = prog.phase_steps;
+      if (p.resort_every > 0 && before % p.resort_every == 0)
+        morton_resort(sim);
+      const std::int64_t budget = std::max<std::int64_t>(0, p.max_steps - before);
+      const std::int64_t piece =
+          p.resort_every > 0 ? std::min(budget, p.resort_every - before % p.resort_every) : budget;
+      auto advance = [&](std::int64_t done) {
+        prog.total_steps += before + done - prog.phase_steps;
+        prog.phase_steps = before + done;
+      };
+      r = run_until_equilibrium(sim, p.criteria, piece,
+                                [&](const dem::Simulation& s, std::int64_t done) {
+                                  advance(done);
+                                  if (hook)
+                                    hook(s, prog);
+                                });
+      advance(r.steps);
+      if (r.converged || prog.phase_steps >= p.max_steps || r.steps < piece)
+        break;
+    }
     r.steps = prog.phase_steps;
     (ph == 1 ? rep.servo : rep.restabilise) = r;
     if (!r.converged) {
@@ -266,6 +290,7 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
                      {"unbalanced_tol", cf.unbalanced_tol},
                      {"stress_tol", cf.stress_tol},
                      {"servo_inertia", cf.servo_inertia},
+                     {"resort_every", double(cf.resort_every)},
                      {"density_scaling", cf.density_scaling},
                      {"unbalanced_measure", unbalanced_measure_version}};
 
@@ -278,6 +303,7 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
   cp.stress = cf.stress;
   cp.growth_steps = growth_steps;
   cp.max_steps = cf.max_steps;
+  cp.resort_every = cf.resort_every;
   cp.criteria.unbalanced_tol = cf.unbalanced_tol;
   cp.criteria.stress_tol = cf.stress_tol;
   // checkpoints at equilibrium checks only: the interval rounded up to a multiple of them

@@ -28,6 +28,10 @@ struct CompactionParams {
   double stress = 100e3;             ///< isotropic target (Pa)
   std::int64_t growth_steps = 20000; ///< radius expansion duration (steps)
   std::int64_t max_steps = 2000000;  ///< per phase (servo and re-stabilisation)
+  /// servo and re-stabilisation: the particles put in Morton order (core/spatial_order.hpp) at
+  /// the phase's start and every this many of its steps, the pair loops' memory locality
+  /// (0: never). A cost knob that changes the last bits (the sums' order): README "Performance"
+  std::int64_t resort_every = 50000;
   EquilibriumCriteria criteria;
 };
 
@@ -76,6 +80,7 @@ struct CompactSettings {
   // last e within 1e-4 of the converged one on 7,938 loose and 19,603 dense particles;
   // 0.01 (METHODS 2.4) left a loose e 0.019 high
   double unbalanced_tol = 0.002, stress_tol = 0.01;
+  std::int64_t resort_every = CompactionParams{}.resort_every; ///< CompactionParams::resort_every
   double servo_inertia = dem::Options{}.servo_max_inertia, density_scaling = 1.0;
 };
 
