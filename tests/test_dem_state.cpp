@@ -33,6 +33,17 @@ TEST_CASE("same scene on 1 and 2 threads gives bit-identical results", "[dem]") 
 }
 
 namespace {
+/// the scales of the force and torque errors: the mean contact force (normal and tangential)
+/// and the mean radius
+std::pair<double, double> force_scales(const State& st) {
+  double fmean = 0.0, rmean = 0.0;
+  for (const Contact& c : st.contacts)
+    fmean += std::hypot(c.fn, c.ft.norm()) / double(st.contacts.size());
+  for (double r : st.radius)
+    rmean += r / double(st.size());
+  return {fmean, rmean};
+}
+
 /// Resultant forces and torques from a state's contact list, pair by pair with the contact
 /// law's static form (independent of the kernel's gather).
 void reference_resultants(const State& s, std::vector<Vec3>& f, std::vector<Vec3>& t) {
@@ -71,11 +82,7 @@ TEST_CASE("the resultant forces equal a pair-by-pair sum of the contacts to 1e-1
     REQUIRE(st.contacts.size() > 100);
     std::vector<Vec3> f, t;
     reference_resultants(st, f, t);
-    double fmean = 0.0, rmean = 0.0;
-    for (const Contact& c : st.contacts)
-      fmean += std::hypot(c.fn, c.ft.norm()) / double(st.contacts.size());
-    for (double r : st.radius)
-      rmean += r / double(st.size());
+    const auto [fmean, rmean] = force_scales(st);
     double ef = 0.0, et = 0.0;
     for (std::size_t i = 0; i < st.size(); ++i) {
       ef = std::max(ef, (sim.forces()[i] - f[i]).norm() / fmean);
@@ -120,11 +127,7 @@ TEST_CASE("a state in Morton order gives every particle the same forces and hist
     same_list = same_list && so.contacts[k].a == back.contacts[k].a &&
                 so.contacts[k].b == back.contacts[k].b;
   CHECK(same_list);
-  double fmean = 0.0, rmean = 0.0;
-  for (const Contact& c : st.contacts)
-    fmean += std::hypot(c.fn, c.ft.norm()) / double(st.contacts.size());
-  for (double r : st.radius)
-    rmean += r / double(st.size());
+  const auto [fmean, rmean] = force_scales(st);
   double ef = 0.0, et = 0.0;
   for (std::size_t j = 0; j < so.size(); ++j) {
     const std::size_t i = at.at(so.id[j]);
