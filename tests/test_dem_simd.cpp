@@ -214,6 +214,12 @@ Scene random_pairs(std::size_t np, std::uint64_t seed) {
   return s;
 }
 
+/// radii r times f (a growth phase's set_radii)
+std::vector<double> grown(std::vector<double> r, double f) {
+  for (double& v : r)
+    v *= f;
+  return r;
+}
 } // namespace
 
 TEST_CASE("SIMD lanes: random touching pairs bitwise equal to the scalar contact law",
@@ -546,10 +552,7 @@ TEST_CASE("the Verlet skin changes no bit, only how often the list is rebuilt", 
     for (int k = 0; k < 3; ++k)
       sim->set_stress_target(k, 50e3);
     for (int i = 1; i <= 300; ++i) {
-      std::vector<double> r = s.radius;
-      for (double& v : r)
-        v *= 1.0 + 2e-4 * i;
-      sim->set_radii(r);
+      sim->set_radii(grown(s.radius, 1.0 + 2e-4 * i));
       sim->step(1);
     }
     return sim;
@@ -584,10 +587,7 @@ TEST_CASE("a rebuild made by set_radii keeps the last pass's wall contacts: the 
     auto sim = std::make_unique<dem::Simulation>(s, o);
     std::vector<dem::DtRule> rules;
     for (int i = 1; i <= 100; ++i) {
-      std::vector<double> r = s.radius;
-      for (double& v : r)
-        v *= 1.0 + 1e-3 * i;
-      sim->set_radii(r);
+      sim->set_radii(grown(s.radius, 1.0 + 1e-3 * i));
       sim->step(1);
       rules.push_back(sim->dt_rule());
     }
