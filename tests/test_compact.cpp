@@ -128,9 +128,16 @@ TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 % and resu
   CHECK(fa.provenance.inputs.size() == 1);
   CHECK(fa.provenance.inputs[0].sha256.size() == 64);
   // interrupted (equilibrium budget too small: error, checkpoint kept), then resumed
-  CHECK(run(s + " -o " + b + " --phi 20 --threads 2 --max-steps 500 --checkpoint-every 1000") == 5);
+  const std::string blog = d / "budget.log";
+  CHECK(run(s + " -o " + b + " --phi 20 --threads 2 --max-steps 500 --checkpoint-every 1000",
+            blog) == 5);
   CHECK_FALSE(fs::exists(b));
   CHECK(fs::exists(b + ".checkpoint"));
+  // the message says how to go on (what the next lines do)
+  CHECK(slurp(blog).find("within the step budget of 500") != std::string::npos);
+  CHECK(slurp(blog).find("the checkpoint " + b +
+                         ".checkpoint is kept: the same command with a "
+                         "larger --max-steps and --resume goes on from it") != std::string::npos);
   CHECK(run(s + " -o " + b + " --phi 20 --threads 1 --resume") == 2); // other options
   // resumed under the old option names with the default values: the same run
   REQUIRE(

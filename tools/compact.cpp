@@ -193,7 +193,21 @@ int main(int argc, char** argv) {
                                   double phi, bool final) { progress->report(s, p, phi, final); };
       const stage::Checkpointing ck =
           checkpointing("compact", *out, *in, *checkpoint_every, *resume, false);
-      const stage::CompactResult r = stage::run_compact(cf, si, brackets, ck, hooks);
+      const stage::CompactResult r = [&] {
+        try {
+          return stage::run_compact(cf, si, brackets, ck, hooks);
+        } catch (const BudgetError& e) { // how to go on from here
+          std::string m = e.what();
+          if (*checkpoint_every > 0)
+            m += "; the checkpoint " + io::checkpoint_path(*out) +
+                 " is kept: the same command with a larger --max-steps" +
+                 (*resume ? "" : " and --resume") + " goes on from it";
+          else
+            m += "; rerun with a larger --max-steps (with --checkpoint-every N --resume a rerun "
+                 "goes on where a run stopped)";
+          throw BudgetError(m);
+        }
+      }();
       if (progress->tty)
         std::fprintf(stderr, "\n");
 

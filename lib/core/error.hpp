@@ -37,5 +37,10 @@ struct IoError : Error {
 struct NumericalError : Error {
   explicit NumericalError(const std::string& w) : Error(Exit::numerical, w) {}
 };
+/// an equilibrium phase used up its step budget (a NumericalError: the same exit code); the
+/// tool says how to go on (a larger budget, from its checkpoint)
+struct BudgetError : NumericalError {
+  explicit BudgetError(const std::string& w) : NumericalError(w) {}
+};
 
 } // namespace erodem

@@ -399,11 +399,17 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
     rep = compact_isotropic(*sim, st.radius, r_target, cp, rs.prog, hook);
     if (hooks.progress)
       hooks.progress(*sim, rs.prog, phi, true);
-    if (!rep.converged)
-      throw NumericalError("compaction at phi_c = " + std::to_string(phi) +
-                           " did not reach equilibrium within the step budget of " +
-                           std::to_string(cf.max_steps) + " (unbalanced " +
-                           std::to_string(sim->unbalanced_force_ratio()) + ")");
+    if (!rep.converged) {
+      char b[200];
+      const Vec3 sw = sim->wall_stress();
+      std::snprintf(b, sizeof b,
+                    " (unbalanced %.3g for a tolerance %.3g; wall stresses %.4g %.4g %.4g kPa)",
+                    sim->unbalanced_force_ratio(), cp.criteria.unbalanced_tol, sw[0] / 1e3,
+                    sw[1] / 1e3, sw[2] / 1e3);
+      throw BudgetError("compaction at phi_c = " + std::to_string(phi) +
+                        " did not reach equilibrium within the step budget of " +
+                        std::to_string(cf.max_steps) + " steps per phase" + b);
+    }
     final_state = sim->state();
     have_final = true;
     const double val = value_of(measure::void_ratios(final_state));
