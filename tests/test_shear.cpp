@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 using namespace erodem;
@@ -207,6 +208,49 @@ TEST_CASE("a dense dilatant drained shear holds sigma_2 and sigma_3 within 2 % a
   CHECK(f.summary.get("max_dilatancy") > 1.0); // strongly
   CHECK(f.summary.get("max_lateral_stress_error") < 0.02);
   CHECK(f.summary.get("max_lateral_inertia_number") < 1e-2); // the walls stay quasi-static
+
+  // --stop-past-peak: the same run, stopped at the first row 1 % past the largest q/p so far and
+  // 2 % below it; its rows are the full run's first rows, bit for bit, and its peak the full
+  // run's (this sample has one peak)
+  REQUIRE(run_tool("shear",
+                   "-i " + d + "/c.h5 -o " + d +
+                       "/stop.h5 --strain-rate 2 --final-strain 0.08 --record-every 1e-3 "
+                       "--threads 2 --stop-past-peak 0.01 --peak-drop 0.02",
+                   d + "/stop.log") == 0);
+  auto g = io::read_state_file(d + "/stop.h5", {false, {"sheared"}});
+  CHECK(g.summary.get("stopped_past_peak") == 1.0);
+  CHECK_FALSE(g.summary.has("qp_residual")); // not measured: the run stopped early
+  CHECK(f.summary.has("qp_residual"));
+  CHECK_FALSE(f.summary.has("stopped_past_peak"));
+  const std::size_t m = g.series.rows();
+  REQUIRE(m < e1.size());
+  REQUIRE(g.series.names == f.series.names);
+  for (std::size_t c = 0; c < f.series.names.size(); ++c) {
+    INFO("column " << f.series.names[c]);
+    CHECK(std::equal(g.series.columns[c].begin(), g.series.columns[c].end(),
+                     f.series.columns[c].begin()));
+  }
+  CHECK(g.summary.get("qp_max") == f.summary.get("qp_max"));
+  CHECK(g.summary.get("eps_at_peak") == f.summary.get("eps_at_peak"));
+  // the rule holds at the last row and at no earlier one
+  const auto& qf = col(f, "q_over_p");
+  double best = -1e300, eps_best = 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    if (qf[i] > best) {
+      best = qf[i];
+      eps_best = e1[i];
+    }
+    const bool rule = e1[i] >= eps_best + 0.01 && qf[i] <= 0.98 * best;
+    INFO("row " << i << " eps_1 = " << e1[i]);
+    CHECK(rule == (i == m - 1));
+  }
+  char line[64];
+  std::snprintf(line, sizeof line, "stopped past the peak at eps_1 = %.4f", e1[m - 1]);
+  CHECK(test::slurp(d + "/stop.log").find(line) != std::string::npos);
+  // a stop past the peak and a held target stress ratio exclude each other
+  CHECK(run_tool("shear", "-i " + d + "/c.h5 -o " + d +
+                              "/x.h5 --stop-past-peak 0.01 --target-eta 0.5") == 2);
+  CHECK_FALSE(fs::exists(d + "/x.h5"));
 }
 
 TEST_CASE("shear stops when the lateral stress strays beyond --max-lateral-error", "[shear]") {

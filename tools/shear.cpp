@@ -6,6 +6,8 @@
 #include "io/state_io.hpp"
 #include "measure/contact_geometry.hpp"
 #include "stage/triaxial.hpp"
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -42,6 +44,18 @@ int main(int argc, char** argv) {
     app.add_option("--snapshot-at", p->snapshot_strains,
                    "axial strains of full snapshots (-), e.g. 0.02 0.05")
         ->check(interval(0, 0.9));
+    app.add_option("--stop-past-peak", p->stop_past_peak,
+                   "stop at the first record this much axial strain past the largest q/p so far "
+                   "and at least --peak-drop below it (-; 0: run to --final-strain). For studies "
+                   "of the peak only (make rev): the peak is the whole run's, the summary has no "
+                   "residual")
+        ->check(interval(0, 0.9, false, true))
+        ->capture_default_str();
+    app.add_option("--peak-drop", p->peak_drop,
+                   "with --stop-past-peak: the fall of q/p below its largest value that the stop "
+                   "also needs (fraction)")
+        ->check(interval(0, 1, true, true))
+        ->capture_default_str();
     auto oeta = app.add_option("--target-eta", *eta,
                                "stop when q/p reaches this value and hold it (servo on s1)")
                     ->check(interval(0, 3, true, true));
@@ -73,10 +87,11 @@ int main(int argc, char** argv) {
         "too soft for the axial stress of a peak (METHODS 1.3) or the "
         "lateral stress error exceeds --max-lateral-error");
     const OptionNames names = {
-        {"strain rate", "--strain-rate"},      {"final strain", "--final-strain"},
-        {"record interval", "--record-every"}, {"snapshot strain", "--snapshot-at"},
-        {"target eta", "--target-eta"},        {"friction", "--friction"},
-        {"confining stress", "--confining"},   {"max lateral error", "--max-lateral-error"}};
+        {"strain rate", "--strain-rate"},       {"final strain", "--final-strain"},
+        {"record interval", "--record-every"},  {"snapshot strain", "--snapshot-at"},
+        {"target eta", "--target-eta"},         {"friction", "--friction"},
+        {"confining stress", "--confining"},    {"max lateral error", "--max-lateral-error"},
+        {"stop past peak", "--stop-past-peak"}, {"peak drop", "--peak-drop"}};
     return naming_options(names, [=, &run]() -> int {
       // options first, before the input is read
       if (ofric->count())
@@ -139,8 +154,18 @@ int main(int argc, char** argv) {
       io::write_state_file(*out, sf);
       std::filesystem::remove(io::checkpoint_path(*out));
       const stage::TriaxialResult& t = r.triaxial;
-      std::printf("(q/p)_max = %.4f at eps_1 = %.4f; residual %.4f; max dilatancy %.3f\n", t.qp_max,
-                  t.eps_at_peak, t.qp_residual, t.max_dilatancy);
+      const auto e1 = std::find(r.series.names.begin(), r.series.names.end(), "eps_1");
+      const double eps_end =
+          e1 == r.series.names.end()
+              ? std::nan("")
+              : r.series.columns[std::size_t(e1 - r.series.names.begin())].back();
+      if (t.stopped_past_peak)
+        std::printf("(q/p)_max = %.4f at eps_1 = %.4f; stopped past the peak at eps_1 = %.4f (no "
+                    "residual); max dilatancy %.3f\n",
+                    t.qp_max, t.eps_at_peak, eps_end, t.max_dilatancy);
+      else
+        std::printf("(q/p)_max = %.4f at eps_1 = %.4f; residual %.4f; max dilatancy %.3f\n",
+                    t.qp_max, t.eps_at_peak, t.qp_residual, t.max_dilatancy);
       std::printf("indicators: lateral stress error max %.2g, homogenised vs wall mismatch max "
                   "%.2g, I = %.2g, lateral walls' I max %.2g\n",
                   t.max_lateral_error, t.max_hom_mismatch, r.inertia_number, t.max_lateral_inertia);

@@ -158,6 +158,16 @@ TriaxialResult run_triaxial(
       }
       if (eps1 >= p.final_strain)
         break;
+      if (p.stop_past_peak > 0) { // past the largest q/p of the rows so far, and below it
+        const auto& qpc = col(prog.series, "q_over_p");
+        const std::size_t ib =
+            std::size_t(std::distance(qpc.begin(), std::max_element(qpc.begin(), qpc.end())));
+        if (eps1 >= col(prog.series, "eps_1")[ib] + p.stop_past_peak &&
+            qp <= (1.0 - p.peak_drop) * qpc[ib]) {
+          res.stopped_past_peak = true;
+          break;
+        }
+      }
     }
     if (checkpoint && checkpoint_every > 0 && since_checkpoint >= checkpoint_every) {
       checkpoint(sim, prog);
@@ -226,6 +236,13 @@ void check_shear_settings(const ShearSettings& s) {
                        std::to_string(p.final_strain) + "]");
   if (p.target_eta && !(*p.target_eta > 0 && *p.target_eta < 3))
     throw UsageError("target eta must be in (0, 3)");
+  if (!(p.stop_past_peak >= 0 && p.stop_past_peak < p.final_strain))
+    throw UsageError("stop past peak must be in [0, final strain " +
+                     std::to_string(p.final_strain) + ")");
+  if (p.stop_past_peak > 0 && p.target_eta)
+    throw UsageError("stop past peak and target eta exclude each other");
+  if (!(p.peak_drop > 0 && p.peak_drop < 1))
+    throw UsageError("peak drop must be in (0, 1)");
   if (!(p.confining > 0))
     throw UsageError("confining stress must be > 0");
   if (!(p.max_lateral_error >= 0))
@@ -247,6 +264,10 @@ ParameterKey shear_parameter_key(const ShearSettings& s) {
                     {"snapshot_strains", double(p.snapshot_strains.size())}};
   for (std::size_t i = 0; i < p.snapshot_strains.size(); ++i)
     k.emplace_back("snapshot_strain_" + std::to_string(i), p.snapshot_strains[i]);
+  if (p.stop_past_peak > 0) { // only then: the checkpoints of runs without it stay valid
+    k.emplace_back("stop_past_peak", p.stop_past_peak);
+    k.emplace_back("peak_drop", p.peak_drop);
+  }
   return k;
 }
 
@@ -337,7 +358,10 @@ ShearResult run_shear(const ShearSettings& s, const State& input, const std::str
   Summary& S = out.summary;
   S.set("qp_max", r.qp_max);
   S.set("eps_at_peak", r.eps_at_peak);
-  S.set("qp_residual", r.qp_residual);
+  if (r.stopped_past_peak) // METHODS 3.3's residual needs the run to its final strain
+    S.set("stopped_past_peak", 1.0);
+  else
+    S.set("qp_residual", r.qp_residual);
   S.set("max_dilatancy", r.max_dilatancy);
   S.set("max_lateral_stress_error", r.max_lateral_error);
   S.set("homogenised_vs_wall_mismatch", r.max_hom_mismatch);

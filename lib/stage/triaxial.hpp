@@ -23,6 +23,11 @@ struct TriaxialParams {
   EquilibriumCriteria hold;             ///< equilibrium while holding eta
   std::int64_t hold_max_steps = 2000000;
   double residual_window = 0.02; ///< (q/p)_residual = mean over the last 2 % of strain
+  /// > 0: stop at the first record whose axial strain is this far past the largest q/p so far
+  /// and whose q/p is at least peak_drop below it (a study of the peak only, e.g. `make rev`:
+  /// the peak and the series up to the stop are those of the whole run; no residual)
+  double stop_past_peak = 0.0;
+  double peak_drop = 0.05; ///< the fall below (q/p)_max that stop_past_peak also needs
   /// a drained test holds sigma_2 and sigma_3: stop with NumericalError as soon as a row's
   /// |s_lat - target|/target exceeds this (0: never; shear --force)
   double max_lateral_error = 0.1;
@@ -41,6 +46,7 @@ struct TriaxialResult {
   double max_hom_mismatch = 0;
   double max_overlap = 0; ///< largest relative overlap over the records
   bool reached_eta = false;
+  bool stopped_past_peak = false; ///< stop_past_peak ended the run: qp_residual is not measured
   std::int64_t steps = 0;
 };
 
