@@ -191,12 +191,16 @@ TEST_CASE("a dense dilatant drained shear holds sigma_2 and sigma_3 within 2 % a
   REQUIRE(run_tool("generate", "-o " + d + "/s.h5 --coarse 40 --fc 0.3 --seed 3") == 0);
   REQUIRE(run_tool("compact", d + "/s.h5 -o " + d + "/c.h5 --phi 0 --threads 2",
                    d + "/compact.log") == 0);
-  REQUIRE(run_tool("shear",
-                   "-i " + d + "/c.h5 -o " + d +
-                       "/sh.h5 --strain-rate 2 --final-strain 0.08 --record-every 1e-3 "
-                       "--threads 2",
-                   d + "/shear.log") == 0);
-  auto f = io::read_state_file(d + "/sh.h5", {false, {"sheared"}});
+  // the shear of this test: 2 /s to 8 %, with `more` options, to <d>/<name>.h5
+  auto shear = [&](const std::string& name, const std::string& more) {
+    REQUIRE(run_tool("shear",
+                     "-i " + d + "/c.h5 -o " + d + "/" + name +
+                         ".h5 --strain-rate 2 --final-strain 0.08 --record-every 1e-3 --threads 2" +
+                         more,
+                     d + "/" + name + ".log") == 0);
+    return io::read_state_file(d + "/" + name + ".h5", {false, {"sheared"}});
+  };
+  auto f = shear("sh", "");
   const auto &e1 = col(f, "eps_1"), &s2 = col(f, "s2"), &s3 = col(f, "s3"), &ev = col(f, "eps_v");
   REQUIRE(e1.size() >= 80);
   for (std::size_t i = 0; i < e1.size(); ++i) {
@@ -212,12 +216,7 @@ TEST_CASE("a dense dilatant drained shear holds sigma_2 and sigma_3 within 2 % a
   // --stop-past-peak: the same run, stopped at the first row 1 % past the largest q/p so far and
   // 2 % below it; its rows are the full run's first rows, bit for bit, and its peak the full
   // run's (this sample has one peak)
-  REQUIRE(run_tool("shear",
-                   "-i " + d + "/c.h5 -o " + d +
-                       "/stop.h5 --strain-rate 2 --final-strain 0.08 --record-every 1e-3 "
-                       "--threads 2 --stop-past-peak 0.01 --peak-drop 0.02",
-                   d + "/stop.log") == 0);
-  auto g = io::read_state_file(d + "/stop.h5", {false, {"sheared"}});
+  auto g = shear("stop", " --stop-past-peak 0.01 --peak-drop 0.02");
   CHECK(g.summary.get("stopped_past_peak") == 1.0);
   CHECK_FALSE(g.summary.has("qp_residual")); // not measured: the run stopped early
   CHECK(f.summary.has("qp_residual"));
