@@ -250,6 +250,8 @@ TEST_CASE("a dense dilatant drained shear holds sigma_2 and sigma_3 within 2 % a
   CHECK(run_tool("shear", "-i " + d + "/c.h5 -o " + d +
                               "/x.h5 --stop-past-peak 0.01 --target-eta 0.5") == 2);
   CHECK_FALSE(fs::exists(d + "/x.h5"));
+  CHECK(run_tool("shear", "-i " + d + "/c.h5 -o " + d + "/x.h5 --peak-drop 0.1") == 2);
+  CHECK_FALSE(fs::exists(d + "/x.h5"));
 }
 
 TEST_CASE("shear stops when the lateral stress strays beyond --max-lateral-error", "[shear]") {

@@ -51,11 +51,13 @@ int main(int argc, char** argv) {
                    "residual")
         ->check(interval(0, 0.9, false, true))
         ->capture_default_str();
-    app.add_option("--peak-drop", p->peak_drop,
-                   "with --stop-past-peak: the fall of q/p below its largest value that the stop "
-                   "also needs (fraction)")
-        ->check(interval(0, 1, true, true))
-        ->capture_default_str();
+    auto odrop =
+        app.add_option(
+               "--peak-drop", p->peak_drop,
+               "with --stop-past-peak: the fall of q/p below its largest value that the stop "
+               "also needs (fraction)")
+            ->check(interval(0, 1, true, true))
+            ->capture_default_str();
     auto oeta = app.add_option("--target-eta", *eta,
                                "stop when q/p reaches this value and hold it (servo on s1)")
                     ->check(interval(0, 3, true, true));
@@ -98,6 +100,8 @@ int main(int argc, char** argv) {
         s->friction = *friction;
       if (oeta->count())
         p->target_eta = *eta;
+      if (odrop->count() && !(p->stop_past_peak > 0))
+        throw UsageError("--peak-drop is a condition of --stop-past-peak: give both or neither");
       stage::check_shear_settings(*s);
       if (*ckpt_every < 0)
         throw UsageError("--checkpoint-every must be >= 0");
