@@ -1,8 +1,8 @@
 # Campaign "study": the study's matrix at its sample size, for a cluster:
 #   make -f Makefile.runs CAMPAIGN=study BIN=$PWD/build/bin LAUNCH="srun -n1 -c8" THREADS=8 -j 64
 # (see README "Campaigns" for an sbatch script and the cost estimate). Samples of
-# L/D_max = 10 (85k-290k particles). Size: at L/D_max 7 dense fc 0.2 replicates (four so far) scatter
-# with C_v of e and (q/p)_max of about 1 % and 2 % ("Sample size (REV)"), and the mean still
+# L/D_max = 10 (85k-290k particles). Size: at L/D_max 7 five dense fc 0.2 replicates scatter
+# with C_v of e and (q/p)_max of 1.7 % and 2.2 % ("Sample size (REV)"), and the mean still
 # moves from 5 to 7; 10 is not measured (the study's relation, METHODS 4, puts C_v below 2 %
 # there). Shear to 15 % axial strain (METHODS 3.3) at 0.5 /s: the fastest rate whose (q/p)_max
 # is within 2 % of the slowest measured at the study's size (0.1 /s; README "Strain rate at

@@ -1,7 +1,7 @@
 # Campaign "validate": the intact samples of the study at the size it found representative
 # (L/D_max about 7, METHODS 4; `make rev` measures the C_v of this size: dense fc 0.2
-# replicates scatter there with C_v of e about 1 % and of (q/p)_max about 2 %, and the means
-# still move from L/D_max 5 to 7: e -0.045, (q/p)_max +9 %, README "Sample size (REV)"; one
+# replicates scatter there with C_v of e 1.7 % and of (q/p)_max 2.2 % (five seeds), and the means
+# still move from L/D_max 5 to 7: e -0.046, (q/p)_max +8.6 %, README "Sample size (REV)"; one
 # seed per fine content, so a difference between two fine contents below a few % of (q/p)_max
 # is within one sample's scatter), fine contents 0 to
 # 40 % in steps of 5 %, the loosest (phi_c = 35 deg) and densest (phi_c = 0) compactions, each
