@@ -138,6 +138,12 @@ TEST_CASE("a small sample compacts to equilibrium at 100 kPa within 1 % and resu
   CHECK(slurp(blog).find("the checkpoint " + b +
                          ".checkpoint is kept: the same command with a "
                          "larger --max-steps and --resume goes on from it") != std::string::npos);
+  { // a budget used up before the first checkpoint: no checkpoint to name
+    const std::string c = d / "c.h5", clog = d / "budget0.log";
+    CHECK(run(s + " -o " + c + " --phi 20 --max-steps 500 --checkpoint-every 10000000", clog) == 5);
+    CHECK_FALSE(fs::exists(c + ".checkpoint"));
+    CHECK(slurp(clog).find("no checkpoint was written yet") != std::string::npos);
+  }
   CHECK(run(s + " -o " + b + " --phi 20 --threads 1 --resume") == 2); // other options
   // resumed under the old option names with the default values: the same run
   REQUIRE(

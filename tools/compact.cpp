@@ -191,17 +191,33 @@ int main(int argc, char** argv) {
       auto progress = std::make_shared<Progress>();
       hooks.progress = [progress](const dem::Simulation& s, const stage::CompactionProgress& p,
                                   double phi, bool final) { progress->report(s, p, phi, final); };
-      const stage::Checkpointing ck =
+      stage::Checkpointing ck =
           checkpointing("compact", *out, *in, *checkpoint_every, *resume, false);
+      // whether this run has a checkpoint to go on from: one it resumed or one it wrote
+      auto have_ckpt = std::make_shared<bool>(false);
+      if (ck.write)
+        ck.write = [w = ck.write, have_ckpt](const stage::Checkpoint& c) {
+          w(c);
+          *have_ckpt = true;
+        };
+      if (ck.resume)
+        ck.resume = [rd = ck.resume, have_ckpt](const stage::Checkpoint& tags) {
+          std::optional<stage::Checkpoint> c = rd(tags);
+          *have_ckpt = *have_ckpt || c.has_value();
+          return c;
+        };
       const stage::CompactResult r = [&] {
         try {
           return stage::run_compact(cf, si, brackets, ck, hooks);
         } catch (const BudgetError& e) { // how to go on from here
           std::string m = e.what();
-          if (*checkpoint_every > 0)
+          if (*have_ckpt)
             m += "; the checkpoint " + io::checkpoint_path(*out) +
                  " is kept: the same command with a larger --max-steps" +
                  (*resume ? "" : " and --resume") + " goes on from it";
+          else if (*checkpoint_every > 0)
+            m += "; no checkpoint was written yet (the budget ran out within the first "
+                 "--checkpoint-every interval): rerun with a larger --max-steps";
           else
             m += "; rerun with a larger --max-steps (with --checkpoint-every N --resume a rerun "
                  "goes on where a run stopped)";

@@ -44,11 +44,12 @@ int main(int argc, char** argv) {
     app.add_option("--snapshot-at", p->snapshot_strains,
                    "axial strains of full snapshots (-), e.g. 0.02 0.05")
         ->check(interval(0, 0.9));
-    app.add_option("--stop-past-peak", p->stop_past_peak,
-                   "stop at the first record this much axial strain past the largest q/p so far "
-                   "and at least --peak-drop below it (-; 0: run to --final-strain). For studies "
-                   "of the peak only (make rev): the peak is the whole run's, the summary has no "
-                   "residual")
+    app.add_option(
+           "--stop-past-peak", p->stop_past_peak,
+           "stop at the first record this much axial strain past the largest q/p so far "
+           "and at least --peak-drop below it (-; 0: run to --final-strain). For studies "
+           "of the peak only (make rev): the rows and the peak up to the stop are the whole "
+           "run's (a later, higher peak is not looked for); no residual in the summary")
         ->check(interval(0, 0.9, false, true))
         ->capture_default_str();
     auto odrop =

@@ -441,8 +441,11 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
       CompactionProgress pr;
       cp.phi_c_deg = best_phi;
       rep = compact_isotropic(*sim, st.radius, r_target, cp, pr);
-      if (!rep.converged)
-        throw NumericalError("compaction did not reach equilibrium");
+      if (!rep.converged) // not checkpointed: the search's answer computed again
+        throw NumericalError(
+            "compaction at the search's answer phi_c = " + std::to_string(best_phi) +
+            " did not reach equilibrium within the step budget of " + std::to_string(cf.max_steps) +
+            " steps per phase: rerun with a larger --max-steps");
       final_state = sim->state();
       rs.prog = pr;
     }

@@ -32,7 +32,10 @@ int main(int argc, char** argv) {
                  "fixed: all six walls held where they are")
       ->check(CLI::IsMember({"servo", "fixed"}))
       ->capture_default_str();
-  app.add_option("--dt-factor", dt_factor, "time step as a fraction of the rule's (METHODS 2.2)")
+  app.add_option("--dt-factor", dt_factor,
+                 "a fixed time step, this fraction of the rule's at the start (METHODS 2.2; 1: "
+                 "the rule, updated as the run goes). The state's --servo-inertia and "
+                 "--density-scaling are not applied: the defaults")
       ->check(CLI::Range(1e-3, 1.0))
       ->capture_default_str();
   app.add_option("--damping", damping, "Cundall local damping (default: the state's)")
