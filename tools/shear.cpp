@@ -49,7 +49,9 @@ int main(int argc, char** argv) {
            "stop at the first record this much axial strain past the largest q/p so far "
            "and at least --peak-drop below it (-; 0: run to --final-strain). For studies "
            "of the peak only (make rev): the rows and the peak up to the stop are the whole "
-           "run's (a later, higher peak is not looked for); no residual in the summary")
+           "run's (a later, higher peak is not looked for); no residual in the summary. For dense "
+           "samples with a peak: a loose sample's q/p can dip and rise again (README "
+           "\"Sample size (REV)\")")
         ->check(interval(0, 0.9, false, true))
         ->capture_default_str();
     auto odrop =

@@ -20,7 +20,8 @@ REV_GENERATE_OPTS ?=
 REV_COMPACT_OPTS ?= --phi 0 --checkpoint-every 50000 --resume
 # 0.5 /s: within 2 % of the slowest rate at the study's size (README "Strain rate at study
 # size"); to 15 % (METHODS 3.3): the small samples are looser (wall effect) and peak late. The
-# table needs only the peak: a set of large dense samples may add --stop-past-peak 0.03 (the
+# table needs only the peak: a set of large dense samples (not loose ones: their q/p dips and
+# climbs again) may add --stop-past-peak 0.03 (the
 # run stops 3 % past the largest q/p so far once q/p is 5 % below it: the same rows and peak,
 # unless a higher one came later, about a third of the steps; no residual): REV_SHEAR_OPTS="--strain-rate 0.5 --final-strain
 # 0.15 --record-every 1e-3 --checkpoint-every 50000 --resume --stop-past-peak 0.03"
