@@ -357,6 +357,65 @@ TEST_CASE("rev-stats: C_v across replicate sets, study relation, refit", "[rev-s
   // C_v of the study's Gr = 3 relation at this set's L/D and fc
   CHECK_THAT(column(row, 13), WithinRel(-2.0 * 3.03 - 0.196 * 100.0 / 27.0 + 21.8, 1e-5));
 
+  SECTION("--sets-csv: the sets read back from the CSV give the same table and refit") {
+    REQUIRE(run_tool("rev-stats", "--sets-csv " + d + "/rev.csv -o " + d + "/rev2.csv",
+                     d + "/log2") == 0);
+    const std::string log2 = test::slurp(d + "/log2");
+    CHECK(log2.find("refit of C_v(max) on 3 sets") != std::string::npos);
+    // the refit line's coefficients are those of the analysis files' run, to the CSV's digits
+    auto refit_line = [](const std::string& l) {
+      const auto p = l.find("refit of C_v");
+      return l.substr(p, l.find('\n', p) - p);
+    };
+    CHECK(refit_line(log2).substr(0, 40) == refit_line(log).substr(0, 40));
+    std::istringstream a(csv), b(test::slurp(d + "/rev2.csv"));
+    std::string la, lb;
+    std::getline(a, la);
+    std::getline(b, lb);
+    CHECK(la == lb); // the header
+    int rows = 0;
+    while (std::getline(a, la)) {
+      REQUIRE(std::getline(b, lb));
+      for (int c = 0; c < 17; ++c) // every column, to the 6 digits the CSV keeps
+        CHECK_THAT(column(lb, c), WithinRel(column(la, c), 2e-5));
+      ++rows;
+    }
+    CHECK(rows == 3);
+    CHECK_FALSE(std::getline(b, lb));
+    // with --set sets first: 2 + 3 sets, more points than coefficients
+    REQUIRE(run_tool("rev-stats",
+                     "--set " + d + "/a0.h5 " + d + "/a1.h5 --set " + d + "/a2.h5 " + d +
+                         "/a3.h5 --sets-csv " + d + "/rev.csv",
+                     d + "/log3") == 0);
+    const std::string log3 = test::slurp(d + "/log3");
+    CHECK(log3.find("refit of C_v(max) on 5 sets") != std::string::npos);
+    CHECK(log3.find("as many sets as coefficients") == std::string::npos);
+  }
+
+  SECTION("--sets-csv: bad CSVs") {
+    auto put = [&](const std::string& name, const std::string& text) {
+      std::ofstream(d + "/" + name) << text;
+      return d + "/" + name;
+    };
+    const std::string good = row;
+    const std::string header_line = header + "\n";
+    CHECK(run_tool("rev-stats", "--sets-csv " + d + "/none.csv") == 4);
+    CHECK(run_tool("rev-stats", "--sets-csv " + put("h.csv", "set,n\n" + good + "\n"),
+                   d + "/logh") == 3);
+    CHECK(test::slurp(d + "/logh").find("h.csv: line 1") != std::string::npos);
+    CHECK(run_tool("rev-stats", "--sets-csv " + put("e.csv", "")) == 3);
+    CHECK(run_tool("rev-stats", "--sets-csv " + put("o.csv", header_line)) == 3);
+    CHECK(run_tool("rev-stats", "--sets-csv " + put("w.csv", header_line + good + ",1\n")) == 3);
+    CHECK(run_tool("rev-stats",
+                   "--sets-csv " + put("x.csv", header_line + "1,5,abc" +
+                                                    good.substr(good.find(',', 4)) + "\n"),
+                   d + "/logx") == 3);
+    CHECK(test::slurp(d + "/logx").find("x.csv:2: column") != std::string::npos);
+    CHECK(run_tool("rev-stats",
+                   "--sets-csv " + put("n.csv", header_line + "1,1" + good.substr(3) + "\n")) == 3);
+    CHECK(run_tool("rev-stats", "--cv-admissible 2") == 2); // neither --set nor --sets-csv
+  }
+
   SECTION("bad inputs") {
     CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5") == 2);                 // one replicate
     CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/s1.h5") == 3); // a state file
@@ -365,6 +424,21 @@ TEST_CASE("rev-stats: C_v across replicate sets, study relation, refit", "[rev-s
     CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/a1.h5 --fit-quantity e") == 2);
     CHECK(run_tool("rev-stats", "--set " + d + "/a0.h5 " + d + "/a1.h5 --cv-admissible 0") == 2);
   }
+}
+
+TEST_CASE("rev-stats --sets-csv: the committed sets of the size study", "[rev-stats]") {
+  // pipeline/rev/sets.csv: seven sets of five replicates (README "Sample size (REV)")
+  const std::string csv = std::string(ERODEM_SOURCE_DIR) + "/pipeline/rev/sets.csv";
+  const auto sets = io::read_rev_sets_csv(csv);
+  REQUIRE(sets.size() == 7);
+  for (const auto& s : sets) {
+    CHECK(s.n == 5);
+    CHECK(s.L_over_D > 2.4);
+    CHECK((s.fc_percent == 20 || s.fc_percent == 30));
+  }
+  const auto d = test::temp_dir("rev3");
+  REQUIRE(run_tool("rev-stats", "--sets-csv " + csv, d + "/log") == 0);
+  CHECK(test::slurp(d + "/log").find("refit of C_v(max) on 7 sets") != std::string::npos);
 }
 
 TEST_CASE("rev-stats --shear-set: porosity of the compacted samples and (q/p)_max of their shears",

@@ -38,9 +38,13 @@ int main(int argc, char** argv) {
         "With --shear-set (one per --set, the same files in the same order), porosity and\n"
         "N_C^CC come from the analysis files (of the compacted samples) and (q/p)_max from the\n"
         "summaries of their shears; each shear must have been sheared from the state its\n"
-        "analysis file analysed (SHA-256 in the provenance).");
+        "analysis file analysed (SHA-256 in the provenance).\n"
+        "--sets-csv reads sets back from CSVs that -o wrote (their per-set means and C_v; e.g.\n"
+        "the committed pieces of a size study whose files are gone), after the --set sets, so\n"
+        "the refit can span sets made at different times.");
     auto sets = std::make_shared<std::vector<std::vector<std::string>>>();
     auto shear_sets = std::make_shared<std::vector<std::vector<std::string>>>();
+    auto sets_csv = std::make_shared<std::vector<std::string>>();
     auto label = std::make_shared<std::string>("final");
     auto qp_key = std::make_shared<std::string>("qp_max");
     auto quantity = std::make_shared<std::string>("max");
@@ -48,8 +52,10 @@ int main(int argc, char** argv) {
     auto out = std::make_shared<std::string>();
     app.add_option("--set", *sets,
                    "analysis files of one replicate set (repeat --set for each set; >= 2 files)")
-        ->expected(1, -1)
-        ->required();
+        ->expected(1, -1);
+    app.add_option("--sets-csv", *sets_csv,
+                   "a CSV that rev-stats -o wrote: its rows are sets too, after the --set ones "
+                   "(repeatable)");
     app.add_option("--shear-set", *shear_sets,
                    "the shear files of the replicates of the matching --set, in its order "
                    "((q/p)_max from their summaries)")
@@ -72,6 +78,8 @@ int main(int argc, char** argv) {
       WallTimer timer;
       if (!(*cv_adm > 0))
         throw UsageError("--cv-admissible must be > 0");
+      if (sets->empty() && sets_csv->empty())
+        throw UsageError("give --set (analysis files) or --sets-csv (a rev-stats CSV)");
       for (const auto& s : *sets)
         if (s.size() < 2)
           throw UsageError("--set needs at least 2 replicate files");
@@ -93,6 +101,8 @@ int main(int argc, char** argv) {
       for (const auto& s : *shear_sets)
         for (const auto& f : s)
           inputs.push_back({"--shear-set", f});
+      for (const auto& f : *sets_csv)
+        inputs.push_back({"--sets-csv", f});
       check_distinct_files(inputs, {{"--output", *out}});
       if (!out->empty())
         h5::check_writable(*out, "--output");
@@ -111,11 +121,12 @@ int main(int argc, char** argv) {
                                  shear_sets->empty() ? std::string() : (*shear_sets)[i][j]));
         rows.push_back(measure::rev_row(measure::replicate_set_stats(reps), q, *cv_adm));
       }
+      for (const auto& f : *sets_csv)
+        for (const auto& s : io::read_rev_sets_csv(f))
+          rows.push_back(measure::rev_row(s, q, *cv_adm));
 
       std::ostringstream csv;
-      csv << "set,n,L_over_D_max,fc_percent,Gr,particles,porosity,cv_porosity,N_C_CC,"
-             "cv_N_C_CC,qp_max,cv_qp_max,cv_fit_quantity,cv_study_gr3,cv_study_all_gr,"
-             "min_L_over_D_study,min_particles_study\n";
+      csv << io::kRevCsvHeader << "\n";
       std::printf("%-4s %3s %8s %7s %5s %9s %8s %8s %8s %8s %8s %8s %9s %9s %9s %10s\n", "set", "n",
                   "L/D", "fc%", "Gr", "N", "n_por", "Cv_n%", "NcCC", "Cv_Nc%", "qpmax", "Cv_qp%",
                   "Cv_gr3%", "Cv_all%", "minL/D", "minN");

@@ -4,8 +4,10 @@
 #include "io/json.hpp"
 #include "io/state_io.hpp"
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <sstream>
 
 namespace erodem::io {
 
@@ -366,6 +368,65 @@ measure::Replicate read_replicate(const std::string& path, const std::string& la
   r.Gr = get(v, "Gr");
   r.n_particles = get(v, "N");
   return r;
+}
+
+const char* const kRevCsvHeader =
+    "set,n,L_over_D_max,fc_percent,Gr,particles,porosity,cv_porosity,N_C_CC,cv_N_C_CC,qp_max,"
+    "cv_qp_max,cv_fit_quantity,cv_study_gr3,cv_study_all_gr,min_L_over_D_study,"
+    "min_particles_study";
+
+std::vector<measure::ReplicateSetStats> read_rev_sets_csv(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f)
+    throw IoError(path + ": cannot open for reading");
+  std::string line;
+  if (!std::getline(f, line))
+    throw InputError(path + ": empty, not a rev-stats CSV");
+  if (!line.empty() && line.back() == '\r')
+    line.pop_back();
+  if (line != kRevCsvHeader)
+    throw InputError(path + ": line 1 is not rev-stats' CSV header (" + kRevCsvHeader + ")");
+  std::vector<measure::ReplicateSetStats> out;
+  for (int ln = 2; std::getline(f, line); ++ln) {
+    if (!line.empty() && line.back() == '\r')
+      line.pop_back();
+    if (line.empty())
+      continue;
+    const std::string where = path + ":" + std::to_string(ln) + ": ";
+    std::vector<double> c;
+    std::istringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ',')) {
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || end != cell.c_str() + cell.size())
+        throw InputError(where + "column " + std::to_string(c.size() + 1) + " ('" + cell +
+                         "') is not a number");
+      c.push_back(v);
+    }
+    if (c.size() != 17 || line.back() == ',')
+      throw InputError(where + "has " + std::to_string(c.size()) + " cells, the header 17");
+    measure::ReplicateSetStats s;
+    if (!(c[1] >= 2) || c[1] != std::floor(c[1]) || c[1] > 1e9)
+      throw InputError(where + "n must be an integer >= 2 (replicates of the set)");
+    s.n = static_cast<int>(c[1]);
+    s.L_over_D = c[2];
+    s.fc_percent = c[3];
+    s.Gr = c[4];
+    s.n_particles = c[5];
+    s.porosity = c[6];
+    s.cv_porosity = c[7];
+    s.N_C_CC = c[8];
+    s.cv_N_C_CC = c[9];
+    s.qp_max = c[10];
+    s.cv_qp_max = c[11];
+    out.push_back(s);
+  }
+  if (f.bad())
+    throw IoError(path + ": read error");
+  if (out.empty())
+    throw InputError(path + ": no rows after the header");
+  return out;
 }
 
 } // namespace erodem::io

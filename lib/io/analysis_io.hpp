@@ -67,4 +67,14 @@ AnalysisScalars read_analysis_scalars(const std::string& path);
 measure::Replicate read_replicate(const std::string& path, const std::string& label,
                                   const std::string& qp_key, const std::string& shear_path = {});
 
+/// The header of rev-stats' per-set CSV (data-schema/analysis.md "rev-stats"), without newline.
+extern const char* const kRevCsvHeader;
+
+/// The per-set statistics of a CSV that rev-stats wrote (`-o`; data-schema/analysis.md): one
+/// ReplicateSetStats per row (n, L/D_max, fc %, Gr, particles, the means and C_v of porosity,
+/// N_C^CC and (q/p)_max; the other columns are derived and not read). IoError when it cannot
+/// be read; InputError (naming the file and line) for another header, a row of another width,
+/// a cell that is not a number (`nan` is one) or n < 2.
+std::vector<measure::ReplicateSetStats> read_rev_sets_csv(const std::string& path);
+
 } // namespace erodem::io
