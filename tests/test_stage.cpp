@@ -170,6 +170,31 @@ TEST_CASE("a tiny compaction through the stage API reaches its target stress", "
     CHECK(r3.summary.at("e") == Approx(r.summary.at("e")).margin(0.01));
     CHECK(!(r3.state.pos == r.state.pos));
   }
+  SECTION("a search checkpoints every evaluation every ck.every steps from its start") {
+    // an unreachable e_c: the two bracket ends are compacted (phi_c 0 and 35), then refused
+    CompactSettings cs = c;
+    cs.phi = -1.0;
+    cs.target_ec = 100.0;
+    std::vector<Checkpoint> ws;
+    Checkpointing cks;
+    cks.every = 1000;
+    cks.write = [&](const Checkpoint& k) { ws.push_back(k); };
+    CHECK_THROWS_AS(run_compact(cs, input_of(s), {}, cks, hooks), UsageError);
+    std::map<double, std::vector<std::int64_t>> at; // current_phi -> total_steps of its writes
+    for (const Checkpoint& k : ws)
+      at[k.get("current_phi")].push_back(std::int64_t(k.get("total_steps")));
+    REQUIRE(at.size() == 2);
+    for (const auto& [phi, steps] : at) {
+      INFO("phi_c " << phi << ": " << steps.size() << " checkpoints");
+      REQUIRE(steps.size() >= 2);
+      // the first after 1000 steps of its own evaluation, then about every 1000 (the interval is
+      // rounded up to equilibrium checks)
+      CHECK(steps.front() >= 1000);
+      CHECK(steps.front() < 2000);
+      for (std::size_t i = 1; i < steps.size(); ++i)
+        CHECK(steps[i] - steps[i - 1] < 2000);
+    }
+  }
   SECTION("settings out of range are refused naming the quantity, not an option") {
     CompactSettings bad = c;
     bad.stress = -1;

@@ -373,6 +373,7 @@ CompactResult run_compact(const CompactSettings& cf, const CompactInput& in,
     if (fresh || !sim) {
       sim = std::make_unique<dem::Simulation>(st, dopt);
       rs.prog = {};
+      last_ck = 0; // each evaluation counts its steps from 0: its checkpoints every ck_every
     }
     rs.current_phi = phi;
     cp.phi_c_deg = phi;
