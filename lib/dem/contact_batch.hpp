@@ -62,10 +62,10 @@ std::size_t touching_avx2(const PairBatch& p, std::int64_t c0, std::int64_t c1, 
                           std::int32_t* sep, std::size_t& nsep, std::int32_t* chg,
                           std::size_t& nchg);
 
-/// The integration's arrays (Simulation::run): per particle f, t (in), x, v, w (in/out), x at
-/// the last Verlet build, 1/m, 1/I, radius.
+/// The integration's arrays (Simulation::run): per particle f, t (in), x, v, w (in/out), 1/m,
+/// 1/I, radius.
 struct ParticleBatch {
-  const double *f = nullptr, *t = nullptr, *x_build = nullptr;
+  const double *f = nullptr, *t = nullptr;
   const double *inv_m = nullptr, *inv_i = nullptr, *r = nullptr;
   double *x = nullptr, *v = nullptr, *w = nullptr;
   double* xr = nullptr;                   ///< out: the new x with the radius (PairBatch::xr)
@@ -73,7 +73,7 @@ struct ParticleBatch {
 };
 /// The leapfrog step of Simulation::run<friction, damping> on the particles [i0, i1), in
 /// 4 AVX2 lanes (any SIMD kernel), bitwise the scalar loop's; dmax2 := max(dmax2, the largest
-/// squared displacement since the build), bad := bad || a move past the limit (or NaN).
+/// squared move of this step, |dt v|^2), bad := bad || a move past the limit (or NaN).
 void integrate_avx2(bool friction, bool damping, const ParticleBatch& p, std::int64_t i0,
                     std::int64_t i1, double& dmax2, bool& bad);
 /// integrate_avx2 on the particles list[0..m) (each once), in that order

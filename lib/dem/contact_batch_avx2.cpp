@@ -230,11 +230,10 @@ inline void integrate_one(const erodem::dem::ParticleBatch& p, std::int64_t i, d
     p.xr[4 * i + k] = x[k];
     p.v[o + k] = v[k];
   }
-  const double e0 = x[0] - p.x_build[o], e1 = x[1] - p.x_build[o + 1], e2 = x[2] - p.x_build[o + 2];
-  const double e2n = (e0 * e0 + e1 * e1) + e2 * e2;
-  dmax2 = dmax2 < e2n ? e2n : dmax2;
+  const double m2 = (dx[0] * dx[0] + dx[1] * dx[1]) + dx[2] * dx[2];
+  dmax2 = dmax2 < m2 ? m2 : dmax2;
   const double l = p.lim * p.r[i];
-  bad = bad || !((dx[0] * dx[0] + dx[1] * dx[1]) + dx[2] * dx[2] <= l * l);
+  bad = bad || !(m2 <= l * l);
   if constexpr (Friction) {
     double al[3], w[3];
     for (int k = 0; k < 3; ++k) {
@@ -271,11 +270,10 @@ void integrate(const erodem::dem::ParticleBatch& p, const std::int32_t* list, st
     const vd rr = load1(p.r, j);
     store4_rows(p.xr, j4, x.x, x.y, x.z, rr);
     store3_full(p.v, j, v);
-    const V3 e = x - load3(p.x_build, j);
-    const vd e2n = dot(e, e);
-    dm = select((vm)(dm < e2n), e2n, dm); // std::max(dmax2, e2n)
+    const vd m2 = dot(dx, dx);
+    dm = select((vm)(dm < m2), m2, dm); // std::max(dmax2, m2)
     const vd l = lim * rr;
-    bd = bd | ~(vm)(dot(dx, dx) <= l * l);
+    bd = bd | ~(vm)(m2 <= l * l);
     if constexpr (Friction) {
       const V3 w = load3(p.w, j);
       const V3 al = damped<Damping>(load1(p.inv_i, j) * load3(p.t, j), w, z, hdt);

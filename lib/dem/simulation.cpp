@@ -303,6 +303,15 @@ void Simulation::rebuild(bool carry_walls) {
   r_build_ = r_;
   dr_max_ = 0.0;
   box_build_ = box_;
+  disp_bound_ = 0.0;
+  {
+    // the positions' rounding per step: |fl(x + dx) - (x + dx)| <= sqrt(3) ulp(|x|_max) / 2 in
+    // norm; 8 2^-52 |x|_max also covers |x| growing to twice its build value
+    double xm = 0.0;
+    for (const Vec3& x : x_)
+      xm = std::max(xm, x.cwiseAbs().maxCoeff());
+    disp_margin_ = 8.0 * std::ldexp(xm, -52);
+  }
   ++rebuilds_;
 }
 
@@ -438,15 +447,34 @@ double Simulation::max_displacement2() const {
   return dmax2;
 }
 
-void Simulation::maybe_rebuild(double dmax2) {
-  const double d = std::sqrt(dmax2) + dr_max_;
+bool Simulation::rebuild_due(double displacement) const {
+  const double d = displacement + dr_max_;
   double inward = 0.0;
   for (int k = 0; k < 3; ++k) {
     inward = std::max(inward, box_.lo[k] - box_build_.lo[k]);
     inward = std::max(inward, box_build_.hi[k] - box_.hi[k]);
   }
-  if (2.0 * d > skin_ || d + inward > skin_ || !(d == d))
-    rebuild();
+  return 2.0 * d > skin_ || d + inward > skin_ || !(d == d);
+}
+
+void Simulation::maybe_rebuild(double dmax2) {
+  const double d = std::sqrt(dmax2);
+  if (rebuild_due(d))
+    rebuild(); // sets disp_bound_ = 0
+  else
+    disp_bound_ = d * (1.0 + kBoundSlack) + disp_margin_;
+}
+
+void Simulation::maybe_rebuild_bounded(double step_move2) {
+  // The Verlet test without reading x_build_ every step (README "Performance"): the largest
+  // displacement since the build is at most the sum of each step's largest move, plus each
+  // step's rounding of the positions (disp_margin_: below 2^-52 |x| per step), so while that
+  // bound does not call for a rebuild the exact largest displacement does not either; when it
+  // does, the exact one decides, as it did every step before, and the bound starts again
+  // from it. The same rebuilds at the same steps: the same bits.
+  disp_bound_ += std::sqrt(step_move2) * (1.0 + kBoundSlack) + disp_margin_;
+  if (rebuild_due(disp_bound_))
+    maybe_rebuild(max_displacement2());
 }
 
 // ---------------------------------------------------------------------------
@@ -644,7 +672,6 @@ ParticleBatch Simulation::particle_batch(double dt, double zeta, double lim) {
   pb.xr = xr_.data();
   pb.f = flat(f_);
   pb.t = flat(t_);
-  pb.x_build = flat(x_build_);
   pb.inv_m = inv_m_.data();
   pb.inv_i = inv_i_.data();
   pb.r = r_.data();
@@ -930,7 +957,7 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
       update_dt(); // never due after a fused leapfrog (below)
     const double dt = dt_, z = zeta_, lim = opt_.max_step_move;
     bool bad = false;
-    double dmax2 = 0.0; // largest squared displacement since the last Verlet build
+    double dmax2 = 0.0; // largest squared move of this step
     if (next.done) {
       dmax2 = next.dmax2;
       bad = next.bad;
@@ -961,9 +988,10 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
         const Vec3 x = x_[i] + dx;
         x_[i] = x;
         v_[i] = v;
-        dmax2 = std::max(dmax2, (x - x_build_[i]).squaredNorm());
+        const double m2 = dx.squaredNorm();
+        dmax2 = std::max(dmax2, m2);
         const double l = lim * r_[i];
-        bad = bad || !(dx.squaredNorm() <= l * l);
+        bad = bad || !(m2 <= l * l);
         if constexpr (Friction) {
           Vec3 al = t_[i] * inv_i_[i];
           Vec3 w = w_[i];
@@ -988,7 +1016,7 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
     update_walls();
     time_ += dt;
     ++step_;
-    maybe_rebuild(dmax2);
+    maybe_rebuild_bounded(dmax2);
     // the SIMD gather does the next step's leapfrog, if there is one in this call and its time
     // step is this one's (no update_dt due: its exceptions come after this step's gather)
     next = NextStep{};

@@ -224,8 +224,8 @@ public:
 private:
   template <bool Friction, bool Damping> void run(std::int64_t n);
   /// the next step's leapfrog, done by the SIMD gather block by block (Simulation::run):
-  /// damping, dt, zeta, the blow-up limit in; the largest squared displacement since the
-  /// Verlet build, a move past the limit, and whether it was done, out
+  /// damping, dt, zeta, the blow-up limit in; the step's largest squared move, a move past
+  /// the limit, and whether it was done, out
   struct NextStep {
     bool damping = false;
     double dt = 0.0, zeta = 0.0, lim = 0.0;
@@ -239,7 +239,15 @@ private:
   void sync_xr();
   void update_walls();
   double unbalanced_ratio(int min_contacts) const; ///< METHODS 2.4 over >= min_contacts
+  /// whether a largest displacement since the build (m) calls for a Verlet rebuild (with the
+  /// radius growth and the walls' inward motion; NaN: yes)
+  bool rebuild_due(double displacement) const;
+  /// rebuild if the exact largest squared displacement dmax2 calls for it, else restart the
+  /// bound from it
   void maybe_rebuild(double dmax2);
+  /// the step's largest squared move added to the bound; the exact test only when the bound
+  /// calls for a rebuild
+  void maybe_rebuild_bounded(double step_move2);
   double max_displacement2() const;
   template <bool Friction> void gather_particles(NextStep* next);
   template <bool Friction> void fused_pass(const PairBatch& pb, NextStep* next);
@@ -354,6 +362,10 @@ private:
   double skin_frac_ = -1.0;     // the skin as a fraction of r_min_ (< 0: not set yet)
   std::int64_t step_built_ = 0; // step_ at the last rebuild
   double dr_max_ = 0.0;         // largest radius increase since the last build
+  // a bound on the largest displacement since the build (maybe_rebuild_bounded), its
+  // per-step rounding allowance, and the relative slack on each term (the sums' rounding)
+  double disp_bound_ = 0.0, disp_margin_ = 0.0;
+  static constexpr double kBoundSlack = 1e-6;
   std::int64_t rebuilds_ = 0;
   // walls
   Box box_;
