@@ -569,6 +569,32 @@ TEST_CASE("the Verlet skin changes no bit, only how often the list is rebuilt", 
   }
 }
 
+TEST_CASE("the per-step Verlet bound never lets a due rebuild pass (the exact test after every "
+          "step)",
+          "[dem][simd]") {
+  // Simulation::maybe_rebuild_bounded: the exact largest displacement is computed only when a
+  // bound calls for it; after each step the exact test must find no rebuild due, as it did when
+  // it ran every step. A fast shear and a thin skin, so that the list is rebuilt often
+  const State s = test::dense_sheared_packing(10, 3);
+  for (dem::Kernel k : {dem::Kernel::scalar, dem::Kernel::automatic})
+    for (int chunk : {1, 7}) {
+      INFO(dem::kernel_name(k) << ", steps of " << chunk);
+      dem::Options o;
+      o.kernel = k;
+      o.threads = 1;
+      o.skin = o.skin_min = 0.05;
+      dem::Simulation sim(s, o);
+      sim.set_strain_rate(0, 20.0);
+      bool due = false;
+      for (int i = 0; i < 420 / chunk; ++i) {
+        sim.step(chunk);
+        due = due || sim.verlet_rebuild_due();
+      }
+      CHECK_FALSE(due);
+      CHECK(sim.rebuilds() > 10);
+    }
+}
+
 TEST_CASE("a rebuild made by set_radii keeps the last pass's wall contacts: the time step does "
           "not depend on the skin",
           "[dem][simd]") {

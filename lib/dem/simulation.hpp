@@ -35,6 +35,7 @@
 #include "dem/pair_arrays.hpp"
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <new>
 #include <string>
@@ -192,6 +193,10 @@ public:
   double time() const { return time_; }
   std::int64_t steps_done() const { return step_; }
   std::int64_t rebuilds() const { return rebuilds_; }
+  /// whether the positions now call for a Verlet rebuild by the exact test (the largest
+  /// displacement since the build); false after every step, the bound of the per-step test
+  /// never lets one pass (a check of the tests)
+  bool verlet_rebuild_due() const { return rebuild_due(std::sqrt(max_displacement2())); }
   /// the Verlet skin of the last rebuild, fraction of the smallest radius (Options::skin_min)
   double skin() const { return skin_frac_; }
   /// the pair-pass kernel in use (Options::kernel resolved on this CPU)
