@@ -404,7 +404,9 @@ std::vector<measure::ReplicateSetStats> read_rev_sets_csv(const std::string& pat
                          "') is not a number");
       c.push_back(v);
     }
-    if (c.size() != 17 || line.back() == ',')
+    if (line.back() == ',')
+      throw InputError(where + "ends with an empty cell");
+    if (c.size() != 17)
       throw InputError(where + "has " + std::to_string(c.size()) + " cells, the header 17");
     measure::ReplicateSetStats s;
     if (!(c[1] >= 2) || c[1] != std::floor(c[1]) || c[1] > 1e9)
