@@ -16,6 +16,9 @@ REV_FCS ?= 0.2 0.3
 REV_LDS ?= 2.5 3.5 5 7
 REV_SEEDS ?= 1 2 3 4 5
 REV_CV ?= 2
+# rev-stats CSVs of sets made before (e.g. pipeline/rev/sets.csv, the committed ones): the
+# table's refit spans them too (a set this run has is taken from the run)
+REV_SETS_CSV ?=
 REV_GENERATE_OPTS ?=
 REV_COMPACT_OPTS ?= --phi 0 --checkpoint-every 50000 --resume
 # 0.5 /s: within 2 % of the slowest rate at the study's size (README "Strain rate at study
@@ -76,4 +79,5 @@ seed_of = $(patsubst s%,%,$(word 3,$(subst /, ,$(patsubst $(REV_OUT)/%,%,$(1))))
 # the table of the sets whose replicates are all finished (at least 2 of them)
 table:
 	$(PY) pipeline/rev/rev_table.py --bin $(BIN) --out $(REV_OUT) --cv $(REV_CV) \
-	  --fcs $(REV_FCS) --lds $(REV_LDS) --seeds $(REV_SEEDS)
+	  --fcs $(REV_FCS) --lds $(REV_LDS) --seeds $(REV_SEEDS) \
+	  $(if $(REV_SETS_CSV),--sets-csv $(REV_SETS_CSV))

@@ -35,6 +35,9 @@ def main():
     ap.add_argument("--fcs", nargs="+", required=True)
     ap.add_argument("--lds", nargs="+", required=True)
     ap.add_argument("--seeds", nargs="+", required=True)
+    ap.add_argument("--sets-csv", nargs="*", default=[],
+                    help="rev-stats CSVs of sets made before (e.g. pipeline/rev/sets.csv, the "
+                         "committed ones): rev-stats refits over them and this run's sets")
     a = ap.parse_args()
 
     sets = []  # (fc, ld, [dirs])
@@ -66,12 +69,30 @@ def main():
         cmd += ["--set"] + [os.path.join(d, "dense.analysis.h5") for d in dirs]
     for _, _, dirs in sets:
         cmd += ["--shear-set"] + [os.path.join(d, "dense.shear.h5") for d in dirs]
+    if a.sets_csv:
+        # the sets made before, less those this run has (same fc, L/D_max within 0.5 of the
+        # nominal size): each set once in the refit
+        kept, header = [], None
+        for f in a.sets_csv:
+            lines = open(f).read().splitlines()
+            header = header or lines[0]
+            c = {k: i for i, k in enumerate(lines[0].split(","))}
+            for line in lines[1:]:
+                v = line.split(",")
+                if line and not any(abs(float(v[c["fc_percent"]]) - 100 * float(fc)) < 1e-6 and
+                                    abs(float(v[c["L_over_D_max"]]) - float(ld)) < 0.5
+                                    for fc, ld, _ in sets):
+                    kept.append(line)
+        before = os.path.join(a.out, "sets_before.csv")
+        open(before, "w").write(header + "\n" + "".join(k + "\n" for k in kept))
+        if kept:
+            cmd += ["--sets-csv", before]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         sys.stderr.write(r.stdout + r.stderr)
         return r.returncode
     rows = [line.split(",") for line in open(os.path.join(a.out, "rev.csv")).read().splitlines()]
-    head, rows = rows[0], rows[1:]
+    head, rows = rows[0], rows[1:len(sets) + 1]  # this run's sets (then those of --sets-csv)
     col = {k: i for i, k in enumerate(head)}
 
     out = ["| fc | L/D_max | particles | replicates | e | C_v e % | C_v n % | N_C^CC | C_v % | "
