@@ -586,14 +586,21 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
         block_touch_[std::size_t(k)] = static_cast<std::int32_t>(
             pair_chunk<Friction>(pb, k * block, std::min(np, (k + 1) * block), wt,
                                  [&](std::int32_t c) { changes.push_back(c); }));
+      // the wall contacts read only positions and radii, and write only their own forces: on
+      // without waiting for the other threads' pairs (no barrier in between)
+      const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
+#pragma omp for schedule(static) nowait
+      for (std::int64_t e = 0; e < nw; ++e)
+        wt = std::max(wt, wall_contact(std::size_t(e)));
 #pragma omp critical(erodem_dem_worst)
       worst = std::max(worst, wt); // a max: the same in any order (NaN ratios are ignored)
-#pragma omp barrier
     }
-    const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
+    if (kernel == Kernel::scalar) {
+      const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
 #pragma omp for schedule(static) reduction(max : worst)
-    for (std::int64_t e = 0; e < nw; ++e)
-      worst = std::max(worst, wall_contact(std::size_t(e)));
+      for (std::int64_t e = 0; e < nw; ++e)
+        worst = std::max(worst, wall_contact(std::size_t(e)));
+    }
   }
   if (kernel != Kernel::scalar)
     apply_live_changes();
