@@ -18,6 +18,9 @@
 #                  timed like the cached scenes, never remade.
 #   BENCH_STEPS (400), BENCH_WARMUP (200), BENCH_REPEATS (5): per timed repeat, medians.
 #   BENCH_PEERS    "lammps yade" (default): the peers to run; "" for erodem alone.
+#   BENCH_DEM_OPTS more options of bench_dem, e.g. "--morton" for a state compacted before
+#                  compact wrote Morton order (the peers' scenes are written from the same
+#                  loaded state, so every code gets the same order).
 #   BENCH_COMPACT_THREADS (2): compact's threads when a scene is made.
 # Scenes are made once and cached in BUILD_DIR/bench/scenes/<scene>/state.h5 (a compaction
 # interrupted is resumed from its checkpoint on the next run: --checkpoint-every 20000
@@ -124,6 +127,8 @@ for name in $scenes; do
   mkdir -p "$dir"
   rm -f "$dir/erodem.txt" "$dir/lammps.txt" "$dir/yade.txt"
   args=(--dir "$dir" --steps "$steps" --warmup "$warmup" --repeats "$repeats" --threads 1 2)
+  # shellcheck disable=SC2206 # words of the option string on purpose
+  args+=(${BENCH_DEM_OPTS:-})
   if [ "$state_ok" = yes ]; then
     if [ -n "${given[$name]:-}" ]; then
       args+=(--state "${given[$name]}")
