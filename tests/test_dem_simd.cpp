@@ -96,7 +96,6 @@ std::size_t mismatches(const Scene& s, dem::Kernel k, bool friction, std::size_t
   dem::PairBatch p;
   p.a = s.a.data();
   p.b = s.b.data();
-  p.x = s.x.data()->data();
   p.v = s.v.data()->data();
   p.w = s.w.data()->data();
   p.r = s.r.data();

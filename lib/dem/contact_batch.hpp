@@ -27,9 +27,9 @@ Kernel resolve_kernel(Kernel requested);
 /// The pair and particle arrays the lanes read and write: Vec3 arrays as 3 doubles each
 /// (Eigen::Vector3d is an array of 3 doubles; std::vector<Vec3> is contiguous).
 struct PairBatch {
-  const std::int32_t *a = nullptr, *b = nullptr;         ///< the pairs' particles
-  const double *x = nullptr, *v = nullptr, *w = nullptr; ///< particles: position, velocity, spin
-  const double* r = nullptr;                             ///< particles: radius
+  const std::int32_t *a = nullptr, *b = nullptr; ///< the pairs' particles
+  const double *v = nullptr, *w = nullptr;       ///< particles: velocity, spin (positions: xr)
+  const double* r = nullptr;                     ///< particles: radius
   const double* xr = nullptr; ///< particles: x, y, z, radius (4 doubles each, 32-byte aligned)
   /// pairs: K_n and K_t, series_stiffness of the particles' k_n, k_t (METHODS 2.1; the same
   /// IEEE operations as in the law, done once per Verlet build)
@@ -62,13 +62,14 @@ std::size_t touching_avx2(const PairBatch& p, std::int64_t c0, std::int64_t c1, 
                           std::int32_t* sep, std::size_t& nsep, std::int32_t* chg,
                           std::size_t& nchg);
 
-/// The integration's arrays (Simulation::run): per particle f, t (in), x, v, w (in/out), 1/m,
-/// 1/I, radius.
+/// The integration's arrays (Simulation::run): per particle f, t (in), v, w (in/out), the
+/// position in xr (in/out: the one copy the leapfrog reads and writes; Simulation::x_ follows
+/// it by sync_x), 1/m, 1/I, radius.
 struct ParticleBatch {
   const double *f = nullptr, *t = nullptr;
   const double *inv_m = nullptr, *inv_i = nullptr, *r = nullptr;
-  double *x = nullptr, *v = nullptr, *w = nullptr;
-  double* xr = nullptr;                   ///< out: the new x with the radius (PairBatch::xr)
+  double *v = nullptr, *w = nullptr;
+  double* xr = nullptr;                   ///< in/out: x with the radius (PairBatch::xr)
   double dt = 0.0, zeta = 0.0, lim = 0.0; ///< time step, damping, blow-up limit (radii)
 };
 /// The leapfrog step of Simulation::run<friction, damping> on the particles [i0, i1), in

@@ -124,8 +124,8 @@ std::size_t touching(const erodem::dem::PairBatch& pin, std::int64_t c0, std::in
   std::int64_t c = c0;
   auto one = [&](std::int64_t q) { // the scalar test (the tail)
     const std::ptrdiff_t a = p.a[q], b = p.b[q];
-    const double d0 = p.x[3 * b] - p.x[3 * a], d1 = p.x[3 * b + 1] - p.x[3 * a + 1],
-                 d2 = p.x[3 * b + 2] - p.x[3 * a + 2];
+    const double d0 = p.xr[4 * b] - p.xr[4 * a], d1 = p.xr[4 * b + 1] - p.xr[4 * a + 1],
+                 d2 = p.xr[4 * b + 2] - p.xr[4 * a + 2];
     const double rs = p.r[a] + p.r[b];
     const bool touch = !((d0 * d0 + d1 * d1) + d2 * d2 >= rs * rs); // NaN: touching
     idx[m] = std::int32_t(q);
@@ -225,8 +225,7 @@ inline void integrate_one(const erodem::dem::ParticleBatch& p, std::int64_t i, d
   for (int k = 0; k < 3; ++k) {
     v[k] += dt * a[k];
     dx[k] = dt * v[k];
-    x[k] = p.x[o + k] + dx[k];
-    p.x[o + k] = x[k];
+    x[k] = p.xr[4 * i + k] + dx[k];
     p.xr[4 * i + k] = x[k];
     p.v[o + k] = v[k];
   }
@@ -262,12 +261,14 @@ void integrate(const erodem::dem::ParticleBatch& p, const std::int32_t* list, st
     const V3 a = damped<Damping>(inv_m * load3(p.f, j), v, z, hdt); // f * inv_m
     v = v + dt * a;
     const V3 dx = dt * v;
-    const V3 x = load3(p.x, j) + dx;
-    store3_full(p.x, j, x);
-    Idx j4; // the packed records: x with the radius, loaded below anyway
+    Idx j4; // the packed records (x with the radius): x is read and written there only
     for (int l = 0; l < 4; ++l)
-      j4.i1[l] = 4 * std::ptrdiff_t(List ? std::int64_t(list[i + l]) : i + l);
-    const vd rr = load1(p.r, j);
+      j4.i1[l] = std::ptrdiff_t(List ? std::int64_t(list[i + l]) : i + l);
+    const XR xr = load_xr(p.xr, j4.i1);
+    const V3 x = xr.x + dx;
+    const vd rr = xr.r;
+    for (int l = 0; l < 4; ++l)
+      j4.i1[l] *= 4;
     store4_rows(p.xr, j4, x.x, x.y, x.z, rr);
     store3_full(p.v, j, v);
     const vd m2 = dot(dx, dx);

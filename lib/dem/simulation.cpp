@@ -210,6 +210,7 @@ void Simulation::update_particle_properties(bool rescale_radius) {
 // ---------------------------------------------------------------------------
 // Verlet list
 void Simulation::rebuild(bool carry_walls) {
+  sync_x();
   const std::size_t n = r_.size();
   // the skin follows the motion (Options::skin_min; a cost knob: no bit depends on it)
   if (skin_frac_ < 0.0 || opt_.skin_min >= opt_.skin) {
@@ -473,8 +474,10 @@ void Simulation::maybe_rebuild_bounded(double step_move2) {
   // does, the exact one decides, as it did every step before, and the bound starts again
   // from it. The same rebuilds at the same steps: the same bits.
   disp_bound_ += std::sqrt(step_move2) * (1.0 + kBoundSlack) + disp_margin_;
-  if (rebuild_due(disp_bound_))
+  if (rebuild_due(disp_bound_)) {
+    sync_x();
     maybe_rebuild(max_displacement2());
+  }
 }
 
 // ---------------------------------------------------------------------------
@@ -499,7 +502,12 @@ double Simulation::wall_contact(std::size_t e) {
   // METHODS 1.3: wall contact e's normal force (frictionless walls) at the present positions;
   // its overlap / the particle's radius returned (minus the gap where it does not touch)
   const std::int32_t i = wp_[e];
-  const double delta = wall_overlap(x_[i], r_[i], box_, ww_[e]);
+  // the SIMD kernels' positions are in xr_ (x_ may be behind: x_stale_)
+  const Vec3 x =
+      kernel_ == Kernel::scalar
+          ? x_[i]
+          : Vec3(xr_[4 * std::size_t(i)], xr_[4 * std::size_t(i) + 1], xr_[4 * std::size_t(i) + 2]);
+  const double delta = wall_overlap(x, r_[i], box_, ww_[e]);
   wfn_[e] = delta > 0.0 ? wall_stiffness(kn_[i]) * delta : 0.0;
   return delta / r_[i];
 }
@@ -521,7 +529,6 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
   if (kernel != Kernel::scalar) {
     pb.a = pairs_.a.data();
     pb.b = pairs_.b.data();
-    pb.x = flat(x_);
     pb.v = flat(v_);
     pb.w = flat(w_);
     pb.r = r_.data();
@@ -609,8 +616,10 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
   // the next step's leapfrog in the gather, unless this step fails its check (which reports
   // the positions of this step)
   gather(Friction, unhealthy ? nullptr : next);
-  if (unhealthy)
+  if (unhealthy) {
+    sync_x(); // this step's positions (no leapfrog was done)
     check_health_forces();
+  }
 }
 
 void Simulation::compute_forces_static() {
@@ -660,6 +669,16 @@ void Simulation::sum_wall_forces() {
   }
 }
 
+void Simulation::sync_x() {
+  if (!x_stale_)
+    return;
+  const std::size_t n = r_.size();
+  const double* xr = xr_.data();
+  for (std::size_t i = 0; i < n; ++i)
+    x_[i] = Vec3(xr[4 * i], xr[4 * i + 1], xr[4 * i + 2]);
+  x_stale_ = false;
+}
+
 void Simulation::sync_xr() {
   if (kernel_ == Kernel::scalar)
     return; // the scalar loops read x_ and r_
@@ -682,7 +701,6 @@ ParticleBatch Simulation::particle_batch(double dt, double zeta, double lim) {
   pb.inv_m = inv_m_.data();
   pb.inv_i = inv_i_.data();
   pb.r = r_.data();
-  pb.x = flat(x_);
   pb.v = flat(v_);
   pb.w = flat(w_);
   pb.dt = dt;
@@ -725,6 +743,7 @@ template <bool Friction> void Simulation::fused_pass(const PairBatch& pb, NextSt
   const bool damping = next->damping, check = opt_.health_checks;
   const double max_overlap = opt_.max_overlap;
   gdone_.assign(std::size_t(nb), 0);
+  x_stale_ = true; // the leapfrog below moves the particles in xr_
   live_queue_.resize(std::size_t(nt_));
   for (auto& q : live_queue_)
     q.clear();
@@ -783,6 +802,7 @@ template <bool Friction> void Simulation::fused_pass(const PairBatch& pb, NextSt
     for (std::int64_t i = 0; i < n; ++i)
       moved[std::size_t(i)] =
           gdone_[std::size_t(i / block)] != 0 && gdeferred_[std::size_t(i)] == 0;
+    sync_x(); // the moved particles' next positions are left out
     check_health_forces(&moved);
   }
   // the rest: the deferred particles and the blocks a stop left, every pair done; the blocks
@@ -841,6 +861,7 @@ template <bool Friction> void Simulation::gather_particles(NextStep* next) {
     const bool damping = next->damping;
     double dmax2 = 0.0;
     bool bad = false;
+    x_stale_ = true; // the leapfrog below moves the particles in xr_
 #pragma omp parallel for schedule(static, 1) num_threads(nt_) reduction(||                         \
                                                                         : bad) reduction(max       \
                                                                                          : dmax2)
@@ -972,6 +993,7 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
       const ParticleBatch pb = particle_batch(dt, z, lim);
       constexpr std::int64_t block = 256;
       const std::int64_t nb = (n + block - 1) / block;
+      x_stale_ = true; // the leapfrog below moves the particles in xr_
 #pragma omp parallel for schedule(static) num_threads(nt_) reduction(||                            \
                                                                      : bad) reduction(max          \
                                                                                       : dmax2)
@@ -1011,6 +1033,7 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
       }
     }
     if (bad && opt_.health_checks) {
+      sync_x();
       for (std::int64_t i = 0; i < n; ++i) {
         if (!x_[i].allFinite() || !v_[i].allFinite())
           fail_particle(i, "NaN/Inf in position or velocity");
@@ -1038,6 +1061,7 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
       compute_forces<Friction>();
     }
   }
+  sync_x(); // x_ is the particles' positions between calls
 }
 
 void Simulation::step(std::int64_t n) {
@@ -1102,6 +1126,7 @@ double Simulation::critical_dt() const {
 }
 
 void Simulation::update_dt() {
+  sync_x(); // critical_dt reads x_
   bool any = false;
   for (const PairRec& q : pairs_.rec)
     if (q.fn > 0.0) {

@@ -242,6 +242,8 @@ private:
   void gather(bool friction, NextStep* next = nullptr);
   ParticleBatch particle_batch(double dt, double zeta, double lim);
   void sync_xr();
+  /// x_ from xr_ where the SIMD leapfrog has moved the particles there only (x_stale_)
+  void sync_x();
   void update_walls();
   double unbalanced_ratio(int min_contacts) const; ///< METHODS 2.4 over >= min_contacts
   /// whether a largest displacement since the build (m) calls for a Verlet rebuild (with the
@@ -320,6 +322,10 @@ private:
   // the SIMD kernels' copy of x_ and r_: {x, y, z, r} per particle; written by sync_xr (new
   // x_ or r_) and by the SIMD leapfrog
   std::vector<double, Aligned32<double>> xr_;
+  // the SIMD leapfrog moves the particles in xr_ only (README "Performance"): x_ is behind it
+  // from there until sync_x (at the end of each run call, and before whatever reads x_ inside
+  // one: the Verlet build, the exact displacement test, the time step, the health checks)
+  bool x_stale_ = false;
   // Verlet pairs (sorted by a then b), their history and their last force
   PairArrays pairs_;
   std::vector<std::int32_t> own_start_;          // CSR: pairs with a == i
