@@ -588,7 +588,7 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
       const std::int64_t k1 = nth == std::size_t(nt_) ? split_pairs_[t + 1]
                               : t == 0                ? split_pairs_.back()
                                                       : 0; // fewer threads than asked: one does all
-      double wt = worst;
+      double wt = 0.0; // this thread's max (worst is 0 here; read in the critical only)
       for (std::int64_t k = k0; k < k1; ++k)
         block_touch_[std::size_t(k)] = static_cast<std::int32_t>(
             pair_chunk<Friction>(pb, k * block, std::min(np, (k + 1) * block), wt,
@@ -804,6 +804,7 @@ template <bool Friction> void Simulation::fused_pass(const PairBatch& pb, NextSt
           gdone_[std::size_t(i / block)] != 0 && gdeferred_[std::size_t(i)] == 0;
     sync_x(); // the moved particles' next positions are left out
     check_health_forces(&moved);
+    x_stale_ = true; // the rest's leapfrog below moves particles in xr_ again
   }
   // the rest: the deferred particles and the blocks a stop left, every pair done; the blocks
   // with some shared out evenly (the deferred are all in the later threads' ranges)
@@ -1066,14 +1067,19 @@ template <bool Friction, bool Damping> void Simulation::run(std::int64_t nsteps)
 
 void Simulation::step(std::int64_t n) {
   const bool fr = tan_phi_ > 0.0, dp = zeta_ > 0.0;
-  if (fr && dp)
-    run<true, true>(n);
-  else if (fr)
-    run<true, false>(n);
-  else if (dp)
-    run<false, true>(n);
-  else
-    run<false, false>(n);
+  try {
+    if (fr && dp)
+      run<true, true>(n);
+    else if (fr)
+      run<true, false>(n);
+    else if (dp)
+      run<false, true>(n);
+    else
+      run<false, false>(n);
+  } catch (...) {
+    sync_x(); // x_ is the positions reached, also after an error in the middle of a step
+    throw;
+  }
 }
 
 double Simulation::critical_dt() const {
