@@ -551,9 +551,10 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
   }
 #pragma omp parallel num_threads(nt_)
   {
+    double wt = 0.0; // this thread's largest ratio (worst is 0 here; read in the critical only)
     if (kernel == Kernel::scalar) {
       // the reference: contact_law pair by pair
-#pragma omp for schedule(static) reduction(max : worst)
+#pragma omp for schedule(static) nowait
       for (std::int64_t c = 0; c < np; ++c) {
         const std::int32_t a = pairs_.a[c], b = pairs_.b[c];
         const double rs = r_[a] + r_[b];
@@ -571,7 +572,7 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
           q.n = pf.n;
         q.fn = pf.fn;
         q.delta = pf.delta;
-        worst = std::max(worst, pf.delta / std::min(r_[a], r_[b]));
+        wt = std::max(wt, pf.delta / std::min(r_[a], r_[b]));
       }
     } else {
       // blocks of pairs: the distance test collects the touching ones, whose contact law
@@ -588,26 +589,19 @@ template <bool Friction> void Simulation::compute_forces(NextStep* next) {
       const std::int64_t k1 = nth == std::size_t(nt_) ? split_pairs_[t + 1]
                               : t == 0                ? split_pairs_.back()
                                                       : 0; // fewer threads than asked: one does all
-      double wt = 0.0; // this thread's max (worst is 0 here; read in the critical only)
       for (std::int64_t k = k0; k < k1; ++k)
         block_touch_[std::size_t(k)] = static_cast<std::int32_t>(
             pair_chunk<Friction>(pb, k * block, std::min(np, (k + 1) * block), wt,
                                  [&](std::int32_t c) { changes.push_back(c); }));
-      // the wall contacts read only positions and radii, and write only their own forces: on
-      // without waiting for the other threads' pairs (no barrier in between)
-      const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
+    }
+    // the wall contacts read only positions and radii, and write only their own forces: on
+    // without waiting for the other threads' pairs (no barrier in between)
+    const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
 #pragma omp for schedule(static) nowait
-      for (std::int64_t e = 0; e < nw; ++e)
-        wt = std::max(wt, wall_contact(std::size_t(e)));
+    for (std::int64_t e = 0; e < nw; ++e)
+      wt = std::max(wt, wall_contact(std::size_t(e)));
 #pragma omp critical(erodem_dem_worst)
-      worst = std::max(worst, wt); // a max: the same in any order (NaN ratios are ignored)
-    }
-    if (kernel == Kernel::scalar) {
-      const std::int64_t nw = static_cast<std::int64_t>(wp_.size());
-#pragma omp for schedule(static) reduction(max : worst)
-      for (std::int64_t e = 0; e < nw; ++e)
-        worst = std::max(worst, wall_contact(std::size_t(e)));
-    }
+    worst = std::max(worst, wt); // a max: the same in any order (NaN ratios are ignored)
   }
   if (kernel != Kernel::scalar)
     apply_live_changes();
